@@ -1,0 +1,199 @@
+//! The planner: waypoints by relative motion (the paper's step 4, eqs. 3 and
+//! 13), `W_n = C[n mod p] + T(h_{n+1})` with `h_0` the seed and
+//! `h_{k+1} = H(h_k)`.
+
+use std::sync::Arc;
+
+use crate::chaos::ChaosSpec;
+use crate::contour::SampledContour;
+use crate::error::PlanError;
+use crate::henon::HenonState;
+use crate::vicinity::{Vicinity, VicinityTransform};
+
+/// Largest index [`Plan::state_at`] seeks to by iterating from the seed
+/// (about five seconds of work).
+pub const MAX_SEEK_INDEX: u64 = 1_000_000_000;
+
+/// One waypoint `W_n` in the world frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Waypoint {
+    /// n, counted from 0 at the first waypoint of the plan.
+    pub index: u64,
+    /// Abscissa, metres.
+    pub x: f64,
+    /// Ordinate, metres.
+    pub y: f64,
+}
+
+/// All that is needed to continue a plan: the index of the next waypoint and
+/// the Hénon state `h_n` whose image gives it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanState {
+    /// Index n of the next waypoint.
+    pub next_index: u64,
+    /// `h_n`: the next waypoint uses `H(h_n) = h_{n+1}`.
+    pub henon: HenonState,
+}
+
+/// A validated plan: the sampled contour, the vicinity and the chaos.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    contour: Arc<SampledContour>,
+    vicinity: Vicinity,
+    chaos: ChaosSpec,
+    transform: VicinityTransform,
+}
+
+impl Plan {
+    /// A plan from its parts.
+    ///
+    /// # Examples
+    /// ```
+    /// use nalgebra::Point2;
+    /// use patrol_core::contour::{Circle, Contour, Direction, Sampling};
+    /// use patrol_core::{ChaosSpec, HenonParams, HenonState, Plan, Vicinity};
+    /// let circle = Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap();
+    /// let contour = Contour::Circle(circle).sample(Sampling::Count(40)).unwrap();
+    /// let chaos = ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap();
+    /// let plan = Plan::new(contour, Vicinity::NONE, chaos);
+    /// let w: Vec<_> = plan.waypoints().take(2).collect::<Result<_, _>>().unwrap();
+    /// // W_0 = C[0] + h_1 with h_1 = H(0.1, 0.1) = (1.086, 0.03).
+    /// assert_eq!((w[0].x, w[0].y), (5.0 + 1.086, 0.03));
+    /// ```
+    pub fn new(
+        contour: impl Into<Arc<SampledContour>>,
+        vicinity: Vicinity,
+        chaos: ChaosSpec,
+    ) -> Self {
+        let transform = vicinity.transform(chaos.bound());
+        Self {
+            contour: contour.into(),
+            vicinity,
+            chaos,
+            transform,
+        }
+    }
+
+    /// The sampled contour `C[0..p)`.
+    pub fn contour(&self) -> &SampledContour {
+        &self.contour
+    }
+
+    /// The vicinity.
+    pub fn vicinity(&self) -> Vicinity {
+        self.vicinity
+    }
+
+    /// The chaotic generator.
+    pub fn chaos(&self) -> &ChaosSpec {
+        &self.chaos
+    }
+
+    /// The state at the start of the plan: index 0, the seed.
+    pub fn initial_state(&self) -> PlanState {
+        PlanState {
+            next_index: 0,
+            henon: self.chaos.seed(),
+        }
+    }
+
+    /// The state before waypoint `index`, by iterating the map from the seed
+    /// (O(index) time, O(1) memory).
+    ///
+    /// # Errors
+    /// [`PlanError::StartOutOfRange`] beyond [`MAX_SEEK_INDEX`].
+    pub fn state_at(&self, index: u64) -> Result<PlanState, PlanError> {
+        if index > MAX_SEEK_INDEX {
+            return Err(PlanError::StartOutOfRange {
+                index,
+                max: MAX_SEEK_INDEX,
+            });
+        }
+        let params = self.chaos.params();
+        let mut henon = self.chaos.seed();
+        for _ in 0..index {
+            henon = params.step(henon);
+        }
+        Ok(PlanState {
+            next_index: index,
+            henon,
+        })
+    }
+
+    /// Waypoints from the start, lazily.
+    pub fn waypoints(&self) -> Planner {
+        self.waypoints_from(self.initial_state())
+    }
+
+    /// Waypoints continuing from a saved state, bit-identical to the
+    /// uninterrupted sequence.
+    pub fn waypoints_from(&self, state: PlanState) -> Planner {
+        let p = self.contour.len() as u64;
+        Planner {
+            plan: self.clone(),
+            sample: (state.next_index % p) as usize,
+            state,
+            stopped: false,
+        }
+    }
+}
+
+/// An endless iterator over a plan's waypoints, in O(1) memory.
+///
+/// Items are `Err` only for non-classical maps whose orbit leaves the region
+/// it was validated in; the iterator then ends, so no waypoint outside the
+/// vicinity is ever produced.
+#[derive(Debug, Clone)]
+pub struct Planner {
+    plan: Plan,
+    state: PlanState,
+    /// `state.next_index mod p`, kept incrementally to avoid a division.
+    sample: usize,
+    stopped: bool,
+}
+
+impl Planner {
+    /// The state to continue from after the last waypoint yielded.
+    pub fn state(&self) -> PlanState {
+        self.state
+    }
+
+    /// The plan being followed.
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+}
+
+impl Iterator for Planner {
+    type Item = Result<Waypoint, PlanError>;
+
+    #[inline]
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.stopped {
+            return None;
+        }
+        let chaos = &self.plan.chaos;
+        let h = chaos.params().step(self.state.henon);
+        let index = self.state.next_index;
+        if !chaos.bound_is_proven() && !chaos.bound().contains(h) {
+            self.stopped = true;
+            return Some(Err(PlanError::OrbitLeftBound { index }));
+        }
+        let samples = self.plan.contour.samples();
+        let c = &samples[self.sample];
+        let offset = self.plan.transform.offset_in_world(h, c.tangent);
+        self.sample += 1;
+        if self.sample == samples.len() {
+            self.sample = 0;
+        }
+        self.state = PlanState {
+            next_index: index + 1,
+            henon: h,
+        };
+        Some(Ok(Waypoint {
+            index,
+            x: c.point.x + offset.x,
+            y: c.point.y + offset.y,
+        }))
+    }
+}

@@ -1,0 +1,257 @@
+//! Vicinity adaptation T (the paper's step 3, eq. 10 and §4.3): the affine
+//! change of variables that fits the Hénon state into a circle of diameter d
+//! around each contour sample, and the orientation of the mobile frame.
+
+use nalgebra::Vector2;
+
+use crate::chaos::BoundingCircle;
+use crate::error::VicinityError;
+use crate::henon::HenonState;
+
+/// Smallest accepted vicinity diameter, metres.
+pub const MIN_DIAMETER: f64 = 1e-6;
+/// Largest accepted vicinity diameter, metres.
+pub const MAX_DIAMETER: f64 = 1e6;
+
+/// How the Hénon state is mapped into the mobile frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Adaptation {
+    /// `T(h) = h`: the Hénon state is the offset, in metres (§5.2's circle).
+    None,
+    /// Eq. (10) as printed: `x̃ = 0.3225·d·x + 0.0875·d`, `ỹ = y`. It leaves y
+    /// unscaled, so for small d waypoints leave the d/2 vicinity; kept to
+    /// reproduce the paper's Figs. 8–12.
+    Paper {
+        /// Vicinity diameter d, metres.
+        diameter: f64,
+    },
+    /// `T(h) = s·(h − c)` with `(c, r)` the circle the orbit stays in and
+    /// `s = d / (2r)`: every waypoint lies within d/2 of its contour sample.
+    Fit {
+        /// Vicinity diameter d, metres.
+        diameter: f64,
+    },
+}
+
+/// Whether the mobile frame turns with the contour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Orientation {
+    /// The frame translates and never rotates, as in the paper (eq. 2).
+    #[default]
+    Fixed,
+    /// The frame's x axis follows the contour's tangent at each sample, so the
+    /// pattern looks the same on every side of the boundary. Rotation is an
+    /// isometry, so Lyapunov exponents are unchanged.
+    Tangent,
+}
+
+/// The vicinity a plan keeps to: its adaptation and orientation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vicinity {
+    adaptation: Adaptation,
+    orientation: Orientation,
+}
+
+impl Vicinity {
+    /// No adaptation, fixed frame.
+    pub const NONE: Self = Self {
+        adaptation: Adaptation::None,
+        orientation: Orientation::Fixed,
+    };
+
+    /// A validated vicinity.
+    ///
+    /// # Errors
+    /// [`VicinityError::InvalidDiameter`] when the diameter of `Paper` or
+    /// `Fit` is not finite or outside `[MIN_DIAMETER, MAX_DIAMETER]`.
+    ///
+    /// # Examples
+    /// ```
+    /// use patrol_core::{Adaptation, Orientation, Vicinity};
+    /// let v = Vicinity::new(Adaptation::Fit { diameter: 1.6 }, Orientation::Fixed).unwrap();
+    /// assert_eq!(v.diameter(), Some(1.6));
+    /// assert!(Vicinity::new(Adaptation::Fit { diameter: 0.0 }, Orientation::Fixed).is_err());
+    /// ```
+    pub fn new(adaptation: Adaptation, orientation: Orientation) -> Result<Self, VicinityError> {
+        if let Adaptation::Paper { diameter } | Adaptation::Fit { diameter } = adaptation {
+            if !(diameter.is_finite() && (MIN_DIAMETER..=MAX_DIAMETER).contains(&diameter)) {
+                return Err(VicinityError::InvalidDiameter {
+                    value: diameter,
+                    min: MIN_DIAMETER,
+                    max: MAX_DIAMETER,
+                });
+            }
+        }
+        Ok(Self {
+            adaptation,
+            orientation,
+        })
+    }
+
+    /// The adaptation.
+    pub fn adaptation(&self) -> Adaptation {
+        self.adaptation
+    }
+
+    /// The orientation.
+    pub fn orientation(&self) -> Orientation {
+        self.orientation
+    }
+
+    /// The diameter d, if the adaptation has one.
+    pub fn diameter(&self) -> Option<f64> {
+        match self.adaptation {
+            Adaptation::None => None,
+            Adaptation::Paper { diameter } | Adaptation::Fit { diameter } => Some(diameter),
+        }
+    }
+
+    /// The map T for an orbit bounded by `bound`, with its constants folded.
+    pub fn transform(&self, bound: BoundingCircle) -> VicinityTransform {
+        let affine = match self.adaptation {
+            Adaptation::None => Affine {
+                scale_x: 1.0,
+                scale_y: 1.0,
+                shift_x: 0.0,
+                shift_y: 0.0,
+                kind: AffineKind::Identity,
+            },
+            Adaptation::Paper { diameter } => Affine {
+                scale_x: 0.3225 * diameter,
+                scale_y: 1.0,
+                shift_x: 0.0875 * diameter,
+                shift_y: 0.0,
+                kind: AffineKind::Paper,
+            },
+            Adaptation::Fit { diameter } => {
+                let s = diameter / (2.0 * bound.radius);
+                Affine {
+                    scale_x: s,
+                    scale_y: s,
+                    shift_x: bound.center.x,
+                    shift_y: bound.center.y,
+                    kind: AffineKind::Fit,
+                }
+            }
+        };
+        VicinityTransform {
+            affine,
+            orientation: self.orientation,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum AffineKind {
+    Identity,
+    Paper,
+    Fit,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Affine {
+    scale_x: f64,
+    scale_y: f64,
+    shift_x: f64,
+    shift_y: f64,
+    kind: AffineKind,
+}
+
+/// The vicinity map T with its constants folded, ready for the planner's hot
+/// loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VicinityTransform {
+    affine: Affine,
+    orientation: Orientation,
+}
+
+impl VicinityTransform {
+    /// `T(h)` in the mobile frame, metres. Evaluation order (part of the
+    /// numerical contract): `none` returns `h`; `paper` computes
+    /// `(0.3225 * d) * x + (0.0875 * d)` and keeps `y`; `fit` computes
+    /// `s * (x - c.x)` and `s * (y - c.y)` with `s = d / (2.0 * r)`.
+    #[inline(always)]
+    pub fn offset_in_mobile_frame(&self, h: HenonState) -> Vector2<f64> {
+        let a = &self.affine;
+        match a.kind {
+            AffineKind::Identity => Vector2::new(h.x, h.y),
+            AffineKind::Paper => Vector2::new(a.scale_x * h.x + a.shift_x, h.y),
+            AffineKind::Fit => {
+                Vector2::new(a.scale_x * (h.x - a.shift_x), a.scale_y * (h.y - a.shift_y))
+            }
+        }
+    }
+
+    /// The offset in the world frame: the mobile-frame offset, rotated by the
+    /// contour tangent `(t_x, t_y)` when the orientation is `tangent`
+    /// (`(t_x·o_x − t_y·o_y, t_y·o_x + t_x·o_y)`).
+    #[inline(always)]
+    pub fn offset_in_world(&self, h: HenonState, tangent: Vector2<f64>) -> Vector2<f64> {
+        let o = self.offset_in_mobile_frame(h);
+        match self.orientation {
+            Orientation::Fixed => o,
+            Orientation::Tangent => Vector2::new(
+                tangent.x * o.x - tangent.y * o.y,
+                tangent.y * o.x + tangent.x * o.y,
+            ),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trapping;
+    use approx::assert_relative_eq;
+
+    fn omega_bound() -> BoundingCircle {
+        let (center, radius) = trapping::enclosing_circle();
+        BoundingCircle { center, radius }
+    }
+
+    #[test]
+    fn fit_maps_omega_into_the_vicinity() {
+        let d = 1.6;
+        let t = Vicinity::new(Adaptation::Fit { diameter: d }, Orientation::Fixed)
+            .unwrap()
+            .transform(omega_bound());
+        for v in trapping::OMEGA_VERTICES {
+            assert!(t.offset_in_mobile_frame(v).norm() <= d / 2.0 * (1.0 + 1e-12));
+        }
+        // A and B, on the enclosing circle, land on the vicinity's rim.
+        assert_relative_eq!(
+            t.offset_in_mobile_frame(trapping::OMEGA_VERTICES[0]).norm(),
+            d / 2.0,
+            epsilon = 1e-12
+        );
+    }
+
+    #[test]
+    fn paper_adaptation_is_eq_10() {
+        let t = Vicinity::new(Adaptation::Paper { diameter: 2.0 }, Orientation::Fixed)
+            .unwrap()
+            .transform(omega_bound());
+        let o = t.offset_in_mobile_frame(HenonState::new(1.0, 0.25));
+        assert_relative_eq!(o.x, 0.645 + 0.175, epsilon = 1e-15);
+        assert_eq!(o.y, 0.25);
+    }
+
+    #[test]
+    fn tangent_orientation_rotates_without_scaling() {
+        let t = Vicinity::new(Adaptation::None, Orientation::Tangent)
+            .unwrap()
+            .transform(omega_bound());
+        let up = Vector2::new(0.0, 1.0);
+        let o = t.offset_in_world(HenonState::new(1.0, 0.5), up);
+        assert_relative_eq!(o.x, -0.5);
+        assert_relative_eq!(o.y, 1.0);
+    }
+
+    #[test]
+    fn bad_diameters_are_refused() {
+        for d in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e7] {
+            assert!(Vicinity::new(Adaptation::Paper { diameter: d }, Orientation::Fixed).is_err());
+            assert!(Vicinity::new(Adaptation::Fit { diameter: d }, Orientation::Tangent).is_err());
+        }
+    }
+}
