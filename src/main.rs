@@ -1,1 +1,5 @@
-fn main() {}
+//! `patrol`: serves the HTTP API by default; see `patrol --help`.
+
+fn main() -> anyhow::Result<()> {
+    patrol::cli::main()
+}

@@ -1,0 +1,293 @@
+//! The command line: `patrol serve` (the default) and offline commands that
+//! read the same JSON as the HTTP API and write any representation, through
+//! the same code as the handlers.
+
+use std::collections::BTreeMap;
+use std::io::{Read as _, Write as _};
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use crate::config::{CONFIG_FILE_ENV, Config, ConfigLayer};
+use crate::domain::Limits;
+use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec};
+use crate::domain::plan::{Finiteness, PlanSpec};
+use crate::error::ServiceError;
+use crate::http::extract::parse_json;
+use crate::render::{self, Format, Rendered};
+use crate::startup::{Application, shutdown_signal};
+use crate::wire::analysis::{BifurcationRequest, LyapunovRequest};
+use crate::wire::plan::PlanRequest;
+
+/// Chaotic boundary-patrol path planning.
+#[derive(Debug, Parser)]
+#[command(name = "patrol", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do; `serve` when omitted.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands.
+// Parsed once per process: the size of the serve variant does not matter.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Serve the HTTP API (the default).
+    Serve(ServeArgs),
+    /// Compute a finite plan from a JSON request (as for `POST /v1/plans`).
+    Plan(OfflineArgs<PlanFormat>),
+    /// Run an analysis from a JSON request.
+    Analyze {
+        /// Which analysis.
+        #[command(subcommand)]
+        analysis: Analysis,
+    },
+    /// Print the OpenAPI document.
+    Openapi,
+}
+
+/// The analyses.
+#[derive(Debug, Subcommand)]
+pub enum Analysis {
+    /// Lyapunov exponents (as for `POST /v1/analysis/lyapunov`).
+    Lyapunov(OfflineArgs<AnalysisFormat>),
+    /// A bifurcation diagram (as for `POST /v1/analysis/bifurcation`).
+    Bifurcation(OfflineArgs<AnalysisFormat>),
+}
+
+/// Options of `patrol serve`: a configuration file and per-setting flags,
+/// over the `PATROL_*` environment.
+#[derive(Debug, Default, Args)]
+pub struct ServeArgs {
+    /// A TOML (or `.json`) configuration file.
+    #[arg(long, env = CONFIG_FILE_ENV)]
+    pub config: Option<PathBuf>,
+    /// Settings (each also `PATROL_<NAME>` in the environment).
+    #[command(flatten)]
+    pub settings: ConfigLayer,
+}
+
+/// Representations of a plan.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum PlanFormat {
+    /// The JSON response.
+    Json,
+    /// A GeoJSON FeatureCollection.
+    Geojson,
+    /// `index,x,y`.
+    Csv,
+    /// A plot.
+    Svg,
+}
+
+/// Representations of an analysis.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum AnalysisFormat {
+    /// The JSON response.
+    Json,
+    /// Rows of numbers.
+    Csv,
+    /// A plot.
+    Svg,
+}
+
+impl From<PlanFormat> for Format {
+    fn from(f: PlanFormat) -> Self {
+        match f {
+            PlanFormat::Json => Format::Json,
+            PlanFormat::Geojson => Format::GeoJson,
+            PlanFormat::Csv => Format::Csv,
+            PlanFormat::Svg => Format::Svg,
+        }
+    }
+}
+
+impl From<AnalysisFormat> for Format {
+    fn from(f: AnalysisFormat) -> Self {
+        match f {
+            AnalysisFormat::Json => Format::Json,
+            AnalysisFormat::Csv => Format::Csv,
+            AnalysisFormat::Svg => Format::Svg,
+        }
+    }
+}
+
+/// Input, output and format of an offline command.
+#[derive(Debug, Args)]
+pub struct OfflineArgs<F: ValueEnum + Clone + Send + Sync + 'static> {
+    /// The JSON request; `-` reads standard input.
+    pub file: PathBuf,
+    /// The representation to write.
+    #[arg(long, short, value_enum)]
+    pub format: Option<F>,
+    /// Where to write; standard output when omitted.
+    #[arg(long, short)]
+    pub output: Option<PathBuf>,
+}
+
+/// Runs the command line.
+///
+/// # Errors
+/// Start-up failures, unreadable files, invalid requests (printed as
+/// problem details).
+pub fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    let env: BTreeMap<String, String> = std::env::vars().collect();
+    match cli.command.unwrap_or(Command::Serve(ServeArgs::default())) {
+        Command::Serve(args) => serve(args, &env),
+        Command::Plan(args) => offline(&args.file, args.output.as_ref(), &env, |bytes, limits| {
+            plan(
+                bytes,
+                limits,
+                args.format.map_or(Format::Json, Format::from),
+            )
+        }),
+        Command::Analyze {
+            analysis: Analysis::Lyapunov(args),
+        } => offline(&args.file, args.output.as_ref(), &env, |bytes, limits| {
+            lyapunov(
+                bytes,
+                limits,
+                args.format.map_or(Format::Json, Format::from),
+            )
+        }),
+        Command::Analyze {
+            analysis: Analysis::Bifurcation(args),
+        } => offline(&args.file, args.output.as_ref(), &env, |bytes, limits| {
+            bifurcation(
+                bytes,
+                limits,
+                args.format.map_or(Format::Json, Format::from),
+            )
+        }),
+        Command::Openapi => {
+            let doc = crate::http::openapi_document()
+                .to_pretty_json()
+                .context("serialising the OpenAPI document")?;
+            println!("{doc}");
+            Ok(())
+        }
+    }
+}
+
+fn serve(args: ServeArgs, env: &BTreeMap<String, String>) -> anyhow::Result<()> {
+    let config = Config::load(args.config.as_deref(), env, args.settings)?;
+    crate::telemetry::init(&config)?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    runtime.block_on(async move {
+        let app = Application::build(config).await?;
+        app.run_until(shutdown_signal()).await
+    })
+}
+
+fn offline(
+    file: &PathBuf,
+    output: Option<&PathBuf>,
+    env: &BTreeMap<String, String>,
+    run: impl FnOnce(&[u8], &Limits) -> Result<Rendered, ServiceError>,
+) -> anyhow::Result<()> {
+    let config_file = env.get(CONFIG_FILE_ENV).map(PathBuf::from);
+    let config = Config::load(config_file.as_deref(), env, ConfigLayer::default())?;
+    let mut bytes = Vec::new();
+    if file.as_os_str() == "-" {
+        std::io::stdin()
+            .read_to_end(&mut bytes)
+            .context("reading standard input")?;
+    } else {
+        bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
+    }
+    match run(&bytes, &Limits::from(&config)) {
+        Ok(rendered) => {
+            match output {
+                Some(path) => std::fs::write(path, &rendered.body)
+                    .with_context(|| format!("writing {}", path.display()))?,
+                None => std::io::stdout()
+                    .write_all(&rendered.body)
+                    .context("writing standard output")?,
+            }
+            Ok(())
+        }
+        Err(e) => {
+            let problem = serde_json::to_string_pretty(&e.problem()).unwrap_or_default();
+            eprintln!("{problem}");
+            Err(anyhow::anyhow!(e))
+        }
+    }
+}
+
+/// `patrol plan`: what `POST /v1/plans` computes, in `format`.
+///
+/// # Errors
+/// As the handler's.
+pub fn plan(bytes: &[u8], limits: &Limits, format: Format) -> Result<Rendered, ServiceError> {
+    let request: PlanRequest = parse_json(bytes)?;
+    let spec = PlanSpec::parse(&request, limits, Finiteness::Finite)?;
+    let out = spec.compute()?;
+    render::plan::render(format, &spec, &out)
+}
+
+/// `patrol analyze lyapunov`.
+///
+/// # Errors
+/// As the handler's.
+pub fn lyapunov(bytes: &[u8], limits: &Limits, format: Format) -> Result<Rendered, ServiceError> {
+    let request: LyapunovRequest = parse_json(bytes)?;
+    let spec = LyapunovSpec::parse(&request, limits)?;
+    render::analysis::lyapunov(format, &spec.compute()?)
+}
+
+/// `patrol analyze bifurcation`.
+///
+/// # Errors
+/// As the handler's.
+pub fn bifurcation(
+    bytes: &[u8],
+    limits: &Limits,
+    format: Format,
+) -> Result<Rendered, ServiceError> {
+    let request: BifurcationRequest = parse_json(bytes)?;
+    let spec = BifurcationDiagramSpec::parse(&request, limits)?;
+    let columns = spec.compute()?;
+    render::analysis::bifurcation(format, spec.spec.b, spec.composite.is_some(), &columns)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn command_line_is_consistent() {
+        Cli::command().debug_assert();
+        let cli = Cli::try_parse_from(["patrol"]).unwrap();
+        assert!(cli.command.is_none());
+        let cli = Cli::try_parse_from([
+            "patrol",
+            "serve",
+            "--http-addr",
+            "0.0.0.0:9999",
+            "--max-count",
+            "5",
+        ])
+        .unwrap();
+        let Some(Command::Serve(args)) = cli.command else {
+            panic!("not serve");
+        };
+        assert_eq!(args.settings.max_count, Some(5));
+        assert_eq!(args.settings.http_addr.unwrap().port(), 9999);
+    }
+
+    #[test]
+    fn offline_plan_matches_the_library() {
+        let body = br#"{"contour":{"type":"circle","radius":5},"samples":40,"count":3}"#;
+        let csv = plan(body, &Limits::default(), Format::Csv).unwrap();
+        let text = String::from_utf8(csv.body).unwrap();
+        assert_eq!(text.lines().count(), 4);
+        assert!(text.starts_with("index,x,y\n0,6.086,0.03\n"), "{text}");
+    }
+}

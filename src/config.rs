@@ -1,0 +1,469 @@
+//! The service's configuration: one typed struct, layered
+//! defaults → optional TOML or JSON file → `PATROL_*` environment → flags.
+//!
+//! Every setting is declared once, in [`settings!`]; the macro derives the
+//! full [`Config`], the partial [`ConfigLayer`] that a file, the environment
+//! or the command line supplies, and the table of [`SETTINGS`] the README
+//! documents. The environment is passed in as a map, so tests never touch the
+//! process environment.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::net::SocketAddr;
+use std::path::Path;
+use std::str::FromStr;
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Prefix of every environment variable the service reads.
+pub const ENV_PREFIX: &str = "PATROL_";
+
+/// The environment variable naming a configuration file; it is not a setting.
+pub const CONFIG_FILE_ENV: &str = "PATROL_CONFIG";
+
+/// How log lines are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LogFormat {
+    /// Human-readable lines. The default.
+    #[default]
+    Text,
+    /// One JSON object per line, for log collectors.
+    Json,
+}
+
+impl FromStr for LogFormat {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "text" => Ok(Self::Text),
+            "json" => Ok(Self::Json),
+            other => Err(format!("expected `text` or `json`, got `{other}`")),
+        }
+    }
+}
+
+impl fmt::Display for LogFormat {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Text => "text",
+            Self::Json => "json",
+        })
+    }
+}
+
+/// Why the configuration could not be loaded.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    /// The configuration file could not be read.
+    #[error("cannot read configuration file {path}: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The configuration file is not valid TOML or JSON for [`ConfigLayer`].
+    #[error("configuration file {path}: {detail}")]
+    File {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        detail: String,
+    },
+    /// An environment variable does not parse.
+    #[error("environment variable {name}={value:?}: {detail}")]
+    Env {
+        /// The variable.
+        name: String,
+        /// Its value.
+        value: String,
+        /// What is wrong.
+        detail: String,
+    },
+    /// A `PATROL_*` variable names no setting (most likely a typo).
+    #[error("environment variable {name} is not a setting; known: {known}")]
+    UnknownEnv {
+        /// The variable.
+        name: String,
+        /// The known variables.
+        known: String,
+    },
+    /// A setting is out of range.
+    #[error("setting {name} = {value} is not allowed: {allowed}")]
+    Invalid {
+        /// The setting.
+        name: &'static str,
+        /// Its value.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+}
+
+/// One documented setting: its name, environment variable, default and
+/// meaning.
+#[derive(Debug, Clone, Copy)]
+pub struct Setting {
+    /// Field name, also the key in a configuration file.
+    pub name: &'static str,
+    /// The flag of `patrol serve`.
+    pub flag: &'static str,
+    /// The environment variable.
+    pub env: &'static str,
+    /// The default, as text.
+    pub default: &'static str,
+    /// What it does.
+    pub doc: &'static str,
+}
+
+macro_rules! settings {
+    ($( $(#[doc = $doc:literal])+ $name:ident : $ty:ty = $default:expr, $default_text:literal, $flag:literal, $env:literal; )*) => {
+        /// The service's configuration. See the module documentation for
+        /// how it is layered, and [`SETTINGS`] for every field.
+        #[derive(Debug, Clone, PartialEq, Serialize)]
+        pub struct Config {
+            $( $(#[doc = $doc])+ pub $name: $ty, )*
+        }
+
+        impl Default for Config {
+            fn default() -> Self {
+                Self { $( $name: $default, )* }
+            }
+        }
+
+        /// A partial configuration: what one layer (a file, the environment,
+        /// the command line) sets. Unset fields leave the layer below.
+        #[derive(Debug, Clone, Default, PartialEq, Deserialize, clap::Args)]
+        #[serde(deny_unknown_fields)]
+        pub struct ConfigLayer {
+            $( $(#[doc = $doc])+ #[arg(long = $flag)] pub $name: Option<$ty>, )*
+        }
+
+        impl ConfigLayer {
+            /// The settings found in `env` (`PATROL_*` variables).
+            ///
+            /// # Errors
+            /// [`ConfigError::Env`] for a value that does not parse,
+            /// [`ConfigError::UnknownEnv`] for a `PATROL_*` variable that is
+            /// no setting.
+            pub fn from_env(env: &BTreeMap<String, String>) -> Result<Self, ConfigError> {
+                let mut layer = Self::default();
+                for (name, value) in env {
+                    if !name.starts_with(ENV_PREFIX) || name == CONFIG_FILE_ENV {
+                        continue;
+                    }
+                    match name.as_str() {
+                        $( $env => {
+                            layer.$name = Some(value.parse::<$ty>().map_err(|e| ConfigError::Env {
+                                name: name.clone(),
+                                value: value.clone(),
+                                detail: e.to_string(),
+                            })?);
+                        } )*
+                        _ => {
+                            return Err(ConfigError::UnknownEnv {
+                                name: name.clone(),
+                                known: [$( $env ),*].join(", "),
+                            })
+                        }
+                    }
+                }
+                Ok(layer)
+            }
+        }
+
+        impl Config {
+            /// Overrides every field `layer` sets.
+            pub fn apply(&mut self, layer: ConfigLayer) {
+                $( if let Some(value) = layer.$name { self.$name = value; } )*
+            }
+        }
+
+        /// Every setting, for documentation.
+        pub const SETTINGS: &[Setting] = &[
+            $( Setting {
+                name: stringify!($name),
+                flag: concat!("--", $flag),
+                env: $env,
+                default: $default_text,
+                doc: concat!($($doc),+),
+            }, )*
+        ];
+    };
+}
+
+settings! {
+    /// Address the HTTP server listens on.
+    http_addr: SocketAddr = SocketAddr::from(([127, 0, 0, 1], 8080)), "127.0.0.1:8080", "http-addr", "PATROL_HTTP_ADDR";
+    /// Address reserved for the gRPC server (not served yet).
+    grpc_addr: SocketAddr = SocketAddr::from(([127, 0, 0, 1], 50051)), "127.0.0.1:50051", "grpc-addr", "PATROL_GRPC_ADDR";
+    /// Log filter, in `tracing` env-filter syntax (`info`, `patrol=debug,tower_http=info`).
+    log_level: String = "info".to_owned(), "info", "log-level", "PATROL_LOG_LEVEL";
+    /// Log line format: `text` or `json`.
+    log_format: LogFormat = LogFormat::Text, "text", "log-format", "PATROL_LOG_FORMAT";
+    /// Largest accepted request body, in bytes (larger: 413).
+    body_limit: usize = 1024 * 1024, "1048576", "body-limit", "PATROL_BODY_LIMIT";
+    /// Most waypoints in one finite plan, and most points in one bifurcation diagram.
+    max_count: u64 = 100_000, "100000", "max-count", "PATROL_MAX_COUNT";
+    /// Most contour samples per lap.
+    max_samples: u64 = 100_000, "100000", "max-samples", "PATROL_MAX_SAMPLES";
+    /// Most polygon vertices or spline points.
+    max_points: usize = 10_000, "10000", "max-points", "PATROL_MAX_POINTS";
+    /// Most map iterations one request may cost (analyses, and seeking to a `start_index`).
+    max_iterations: u64 = 10_000_000, "10000000", "max-iterations", "PATROL_MAX_ITERATIONS";
+    /// Time limit for producing a response's head, in milliseconds (streams run on after it).
+    request_timeout_ms: u64 = 30_000, "30000", "request-timeout-ms", "PATROL_REQUEST_TIMEOUT_MS";
+    /// Most requests served at once; beyond it requests are shed with 503.
+    concurrency_limit: usize = 64, "64", "concurrency-limit", "PATROL_CONCURRENCY_LIMIT";
+    /// Most waypoint streams open at once; beyond it new streams are shed with 503.
+    max_streams: usize = 64, "64", "max-streams", "PATROL_MAX_STREAMS";
+    /// Chunks of 64 waypoints buffered per stream ahead of a slow client.
+    stream_buffer: usize = 16, "16", "stream-buffer", "PATROL_STREAM_BUFFER";
+    /// On shutdown, time spent reporting not-ready while still serving, in milliseconds, so load balancers stop routing here first.
+    drain_delay_ms: u64 = 0, "0", "drain-delay-ms", "PATROL_DRAIN_DELAY_MS";
+}
+
+impl Config {
+    /// Loads the layers in order: defaults, then `file` (TOML, or JSON when
+    /// its name ends in `.json`), then `env`, then `flags`; and validates the
+    /// result.
+    ///
+    /// # Errors
+    /// Any [`ConfigError`].
+    pub fn load(
+        file: Option<&Path>,
+        env: &BTreeMap<String, String>,
+        flags: ConfigLayer,
+    ) -> Result<Self, ConfigError> {
+        let mut config = Self::default();
+        if let Some(path) = file {
+            config.apply(ConfigLayer::from_file(path)?);
+        }
+        config.apply(ConfigLayer::from_env(env)?);
+        config.apply(flags);
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Checks every setting's range.
+    ///
+    /// # Errors
+    /// [`ConfigError::Invalid`] naming the first setting out of range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        use patrol_core::contour::{MAX_POINTS, MAX_SAMPLES, MIN_SAMPLES};
+        let check = |name: &'static str, ok: bool, value: String, allowed: String| {
+            if ok {
+                Ok(())
+            } else {
+                Err(ConfigError::Invalid {
+                    name,
+                    value,
+                    allowed,
+                })
+            }
+        };
+        check(
+            "body_limit",
+            self.body_limit >= 1024,
+            self.body_limit.to_string(),
+            "at least 1024 bytes".into(),
+        )?;
+        check(
+            "max_count",
+            (1..=patrol_core::analysis::containment::MAX_WAYPOINTS).contains(&self.max_count),
+            self.max_count.to_string(),
+            format!("1 to {}", patrol_core::analysis::containment::MAX_WAYPOINTS),
+        )?;
+        check(
+            "max_samples",
+            (MIN_SAMPLES..=MAX_SAMPLES).contains(&self.max_samples),
+            self.max_samples.to_string(),
+            format!("{MIN_SAMPLES} to {MAX_SAMPLES}"),
+        )?;
+        check(
+            "max_points",
+            (3..=MAX_POINTS).contains(&self.max_points),
+            self.max_points.to_string(),
+            format!("3 to {MAX_POINTS}"),
+        )?;
+        check(
+            "max_iterations",
+            (1..=patrol_core::analysis::lyapunov::MAX_ITERATIONS).contains(&self.max_iterations),
+            self.max_iterations.to_string(),
+            format!("1 to {}", patrol_core::analysis::lyapunov::MAX_ITERATIONS),
+        )?;
+        check(
+            "request_timeout_ms",
+            self.request_timeout_ms >= 1,
+            self.request_timeout_ms.to_string(),
+            "at least 1".into(),
+        )?;
+        for (name, value) in [
+            ("concurrency_limit", self.concurrency_limit),
+            ("max_streams", self.max_streams),
+            ("stream_buffer", self.stream_buffer),
+        ] {
+            check(name, value >= 1, value.to_string(), "at least 1".into())?;
+        }
+        check(
+            "log_level",
+            tracing_subscriber::EnvFilter::try_new(&self.log_level).is_ok(),
+            self.log_level.clone(),
+            "a tracing env-filter directive such as `info` or `patrol=debug`".into(),
+        )?;
+        Ok(())
+    }
+
+    /// [`Config::request_timeout_ms`] as a duration.
+    pub fn request_timeout(&self) -> Duration {
+        Duration::from_millis(self.request_timeout_ms)
+    }
+
+    /// [`Config::drain_delay_ms`] as a duration.
+    pub fn drain_delay(&self) -> Duration {
+        Duration::from_millis(self.drain_delay_ms)
+    }
+}
+
+impl ConfigLayer {
+    /// The settings in a TOML file, or a JSON file when the name ends in
+    /// `.json`.
+    ///
+    /// # Errors
+    /// [`ConfigError::Read`] or [`ConfigError::File`].
+    pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: shown.clone(),
+            source,
+        })?;
+        let is_json = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+        if is_json {
+            serde_json::from_str(&text).map_err(|e| ConfigError::File {
+                path: shown,
+                detail: e.to_string(),
+            })
+        } else {
+            toml::from_str(&text).map_err(|e| ConfigError::File {
+                path: shown,
+                detail: e.to_string(),
+            })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn env(pairs: &[(&str, &str)]) -> BTreeMap<String, String> {
+        pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect()
+    }
+
+    #[test]
+    fn defaults_are_the_documented_ones() {
+        let c = Config::load(None, &BTreeMap::new(), ConfigLayer::default()).unwrap();
+        assert_eq!(c.http_addr.to_string(), "127.0.0.1:8080");
+        assert_eq!(c.grpc_addr.to_string(), "127.0.0.1:50051");
+        assert_eq!(c, Config::default());
+        for s in SETTINGS {
+            assert!(s.env.starts_with(ENV_PREFIX), "{}", s.env);
+            assert_eq!(s.env, format!("PATROL_{}", s.name.to_uppercase()));
+            assert_eq!(s.flag, format!("--{}", s.name.replace('_', "-")));
+        }
+    }
+
+    #[test]
+    fn layers_apply_in_order_file_env_flags() {
+        let dir = std::env::temp_dir().join(format!("patrol-config-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("patrol.toml");
+        std::fs::write(
+            &file,
+            "http_addr = \"0.0.0.0:9000\"\nmax_count = 7\nlog_format = \"json\"\n",
+        )
+        .unwrap();
+        let env = env(&[
+            ("PATROL_MAX_COUNT", "8"),
+            ("PATROL_BODY_LIMIT", "4096"),
+            ("PATROL_CONFIG", "ignored-here"),
+            ("HOME", "/root"),
+        ]);
+        let flags = ConfigLayer {
+            body_limit: Some(8192),
+            ..ConfigLayer::default()
+        };
+        let c = Config::load(Some(&file), &env, flags).unwrap();
+        assert_eq!(c.http_addr.to_string(), "0.0.0.0:9000"); // file
+        assert_eq!(c.log_format, LogFormat::Json); // file
+        assert_eq!(c.max_count, 8); // env over file
+        assert_eq!(c.body_limit, 8192); // flag over env
+        assert_eq!(c.max_samples, Config::default().max_samples); // default
+
+        let json = dir.join("patrol.json");
+        std::fs::write(&json, r#"{"max_streams": 3}"#).unwrap();
+        let c = Config::load(Some(&json), &BTreeMap::new(), ConfigLayer::default()).unwrap();
+        assert_eq!(c.max_streams, 3);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bad_environment_is_named() {
+        let err = ConfigLayer::from_env(&env(&[("PATROL_MAX_COUNT", "many")])).unwrap_err();
+        assert!(
+            matches!(err, ConfigError::Env { ref name, .. } if name == "PATROL_MAX_COUNT"),
+            "{err}"
+        );
+        let err = ConfigLayer::from_env(&env(&[("PATROL_MAX_CONUT", "1")])).unwrap_err();
+        assert!(matches!(err, ConfigError::UnknownEnv { .. }), "{err}");
+        let err = ConfigLayer::from_env(&env(&[("PATROL_LOG_FORMAT", "xml")])).unwrap_err();
+        assert!(
+            err.to_string().contains("expected `text` or `json`"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn out_of_range_settings_are_refused() {
+        let flags = ConfigLayer {
+            max_samples: Some(10_000_000),
+            ..ConfigLayer::default()
+        };
+        let err = Config::load(None, &BTreeMap::new(), flags).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                ConfigError::Invalid {
+                    name: "max_samples",
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        let flags = ConfigLayer {
+            stream_buffer: Some(0),
+            ..ConfigLayer::default()
+        };
+        assert!(Config::load(None, &BTreeMap::new(), flags).is_err());
+    }
+
+    #[test]
+    fn unknown_file_keys_are_refused() {
+        let dir = std::env::temp_dir().join(format!("patrol-config-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("patrol.toml");
+        std::fs::write(&file, "http_adr = \"0.0.0.0:9000\"\n").unwrap();
+        let err = ConfigLayer::from_file(&file).unwrap_err();
+        assert!(err.to_string().contains("http_adr"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,302 @@
+//! Validated analysis requests, and their results from the core.
+
+use patrol_core::analysis::bifurcation::BifurcationSpec;
+use patrol_core::analysis::{
+    AnalysisError, BifurcationColumn, FixedFrameEstimate, LyapunovSpectrum, bifurcation_composite,
+    bifurcation_map, fixed_frame_exponent, lyapunov_spectrum,
+};
+use patrol_core::contour::SampledContour;
+use patrol_core::{HenonParams, HenonState, Plan, Vicinity};
+
+use super::{
+    DEFAULT_SEED, Limits, Problems, chaos_parts, chaos_spec, geometry, pointer_from_field,
+};
+use crate::error::{FieldError, ServiceError};
+use crate::wire::analysis::{BifurcationRequest, LyapunovRequest};
+
+/// Maps an analysis error to the request member at fault; `seed_at` is the
+/// pointer of the map and seed (`/chaos` or `/seed`).
+fn analysis_error(e: &AnalysisError, seed_at: &str) -> ServiceError {
+    let pointer = match e {
+        AnalysisError::CountOutOfRange { field, .. } => format!("/{field}"),
+        AnalysisError::InvalidNumber { field, .. } => pointer_from_field(field),
+        AnalysisError::Escapes { .. } => seed_at.to_owned(),
+    };
+    ServiceError::Invalid(vec![FieldError::new(pointer, e.to_string())])
+}
+
+/// A Lyapunov request that cannot be invalid.
+#[derive(Debug, Clone)]
+pub struct LyapunovSpec {
+    /// The map.
+    pub params: HenonParams,
+    /// The seed.
+    pub seed: HenonState,
+    /// Steps discarded.
+    pub transient: u64,
+    /// Steps averaged over.
+    pub iterations: u64,
+    /// Convergence samples kept.
+    pub checkpoints: usize,
+    /// With a contour: the plan whose waypoints are measured.
+    pub plan: Option<Plan>,
+}
+
+/// The results of a Lyapunov request.
+#[derive(Debug, Clone)]
+pub struct LyapunovOutput {
+    /// The spectrum.
+    pub spectrum: LyapunovSpectrum,
+    /// Steps discarded.
+    pub transient: u64,
+    /// The map.
+    pub params: HenonParams,
+    /// The fixed-frame estimate, with a contour.
+    pub fixed_frame: Option<FixedFrameEstimate>,
+}
+
+impl LyapunovSpec {
+    /// Parses a request against the service limits.
+    ///
+    /// # Errors
+    /// [`ServiceError::Invalid`].
+    pub fn parse(req: &LyapunovRequest, limits: &Limits) -> Result<Self, ServiceError> {
+        let mut problems = Problems::default();
+        let transient = req.transient.unwrap_or(1000);
+        let iterations = req.iterations.unwrap_or(100_000);
+        let checkpoints = req.checkpoints.unwrap_or(20);
+        if iterations == 0 {
+            problems.push("/iterations", "iterations must be at least 1");
+        }
+        if transient.saturating_add(iterations) > limits.max_iterations {
+            problems.push(
+                if req.iterations.is_some() {
+                    "/iterations"
+                } else {
+                    "/transient"
+                },
+                format!(
+                    "transient + iterations = {} is more than the {} allowed here",
+                    transient.saturating_add(iterations),
+                    limits.max_iterations
+                ),
+            );
+        }
+        if checkpoints > 1000 {
+            problems.push(
+                "/checkpoints",
+                format!("checkpoints = {checkpoints} is out of range: expected 0 to 1000"),
+            );
+        }
+        for (pointer, given) in [
+            ("/samples", req.samples.is_some()),
+            ("/spacing", req.spacing.is_some()),
+            ("/vicinity", req.vicinity.is_some()),
+        ] {
+            if given && req.contour.is_none() {
+                problems.push(pointer, "only used with a `contour`");
+            }
+        }
+        let parts = problems.part("/chaos", chaos_parts(req.chaos.as_ref()));
+        let plan = match &req.contour {
+            None => None,
+            Some(contour) => {
+                let geometry = geometry(
+                    contour,
+                    req.samples,
+                    req.spacing,
+                    req.vicinity.as_ref(),
+                    limits,
+                    &mut problems,
+                );
+                let chaos = if parts.is_some() {
+                    problems.part("/chaos", chaos_spec(req.chaos.as_ref()))
+                } else {
+                    None
+                };
+                geometry
+                    .zip(chaos)
+                    .map(|((_, sampled, vicinity), chaos)| Plan::new(sampled, vicinity, chaos))
+            }
+        };
+        if !problems.is_empty() {
+            return problems.finish(None);
+        }
+        problems.finish(parts.map(|(params, seed)| Self {
+            params,
+            seed,
+            transient,
+            iterations,
+            checkpoints: checkpoints as usize,
+            plan,
+        }))
+    }
+
+    /// Runs the analyses. CPU-bound: call it off the async threads.
+    ///
+    /// # Errors
+    /// [`ServiceError::Invalid`] at `/chaos` when the orbit escapes.
+    pub fn compute(&self) -> Result<LyapunovOutput, ServiceError> {
+        let spectrum = lyapunov_spectrum(
+            self.params,
+            self.seed,
+            self.transient,
+            self.iterations,
+            self.checkpoints,
+        )
+        .map_err(|e| analysis_error(&e, "/chaos"))?;
+        let fixed_frame = match &self.plan {
+            None => None,
+            Some(plan) => Some(
+                fixed_frame_exponent(plan, self.transient, self.iterations)
+                    .map_err(|e| analysis_error(&e, "/chaos"))?,
+            ),
+        };
+        Ok(LyapunovOutput {
+            spectrum,
+            transient: self.transient,
+            params: self.params,
+            fixed_frame,
+        })
+    }
+}
+
+/// A bifurcation request that cannot be invalid.
+#[derive(Debug, Clone)]
+pub struct BifurcationDiagramSpec {
+    /// The core's settings.
+    pub spec: BifurcationSpec,
+    /// With a contour: the composite system's geometry.
+    pub composite: Option<(SampledContour, Vicinity)>,
+}
+
+impl BifurcationDiagramSpec {
+    /// Parses a request against the service limits.
+    ///
+    /// # Errors
+    /// [`ServiceError::Invalid`].
+    pub fn parse(req: &BifurcationRequest, limits: &Limits) -> Result<Self, ServiceError> {
+        let mut problems = Problems::default();
+        let seed = req
+            .seed
+            .map(|s| HenonState::new(s.x, s.y))
+            .unwrap_or(DEFAULT_SEED);
+        let spec = BifurcationSpec {
+            a_min: req.a_min.unwrap_or(1.0),
+            a_max: req.a_max.unwrap_or(1.4),
+            b: req.b.unwrap_or(0.3),
+            columns: req.columns.unwrap_or(200),
+            transient: req.transient.unwrap_or(1000),
+            points: req.points.unwrap_or(100),
+            seed,
+        };
+        let values = spec.columns.saturating_mul(spec.points);
+        if values > limits.max_count {
+            problems.push(
+                if req.points.is_some() {
+                    "/points"
+                } else {
+                    "/columns"
+                },
+                format!(
+                    "columns × points = {values} is more than the {} allowed here",
+                    limits.max_count
+                ),
+            );
+        }
+        let work = spec
+            .columns
+            .saturating_mul(spec.transient.saturating_add(spec.points));
+        if work > limits.max_iterations {
+            problems.push(
+                if req.transient.is_some() { "/transient" } else { "/columns" },
+                format!(
+                    "columns × (transient + points) = {work} iterations is more than the {} allowed here",
+                    limits.max_iterations
+                ),
+            );
+        }
+        for (pointer, given) in [
+            ("/samples", req.samples.is_some()),
+            ("/spacing", req.spacing.is_some()),
+            ("/vicinity", req.vicinity.is_some()),
+        ] {
+            if given && req.contour.is_none() {
+                problems.push(pointer, "only used with a `contour`");
+            }
+        }
+        let composite = match &req.contour {
+            None => None,
+            Some(contour) => geometry(
+                contour,
+                req.samples,
+                req.spacing,
+                req.vicinity.as_ref(),
+                limits,
+                &mut problems,
+            )
+            .map(|(_, sampled, vicinity)| (sampled, vicinity)),
+        };
+        if !problems.is_empty() {
+            return problems.finish(None);
+        }
+        let parsed = Self { spec, composite };
+        // The core's own range checks (a, b, seed, counts), without the work.
+        if let Err(e) = bifurcation_map(&BifurcationSpec {
+            columns: 1,
+            transient: 0,
+            points: 1,
+            ..parsed.spec
+        }) {
+            return Err(analysis_error(&e, "/seed"));
+        }
+        for (pointer, value) in [("/columns", spec.columns), ("/points", spec.points)] {
+            if value == 0 {
+                return Err(ServiceError::invalid(pointer, "must be at least 1"));
+            }
+        }
+        Ok(parsed)
+    }
+
+    /// Computes the diagram. CPU-bound: call it off the async threads.
+    ///
+    /// # Errors
+    /// [`ServiceError::Invalid`] for settings the core refuses.
+    pub fn compute(&self) -> Result<Vec<BifurcationColumn>, ServiceError> {
+        match &self.composite {
+            None => bifurcation_map(&self.spec),
+            Some((contour, vicinity)) => bifurcation_composite(&self.spec, contour, *vicinity),
+        }
+        .map_err(|e| analysis_error(&e, "/seed"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lyapunov_defaults_and_limits() {
+        let req: LyapunovRequest = serde_json::from_str(r#"{"iterations": 20000}"#).unwrap();
+        let out = LyapunovSpec::parse(&req, &Limits::default())
+            .unwrap()
+            .compute()
+            .unwrap();
+        assert!((out.spectrum.exponents[0] - 0.42).abs() < 0.02);
+        assert!(out.fixed_frame.is_none());
+        let req: LyapunovRequest = serde_json::from_str(r#"{"iterations": 100000000}"#).unwrap();
+        let err = LyapunovSpec::parse(&req, &Limits::default()).unwrap_err();
+        assert!(matches!(err, ServiceError::Invalid(ref e) if e[0].pointer == "/iterations"));
+    }
+
+    #[test]
+    fn bifurcation_checks_the_range_of_a() {
+        let req: BifurcationRequest =
+            serde_json::from_str(r#"{"a_min": 1.2, "a_max": 1.0}"#).unwrap();
+        let err = BifurcationDiagramSpec::parse(&req, &Limits::default()).unwrap_err();
+        assert!(
+            matches!(err, ServiceError::Invalid(ref e) if e[0].pointer == "/a_max"),
+            "{err:?}"
+        );
+    }
+}

@@ -1,0 +1,384 @@
+//! Validated domain specs, parsed from the wire types once, at the edge
+//! ("parse, don't validate"). Past this module a request cannot be invalid:
+//! every core error has been mapped to a JSON pointer into the request.
+//!
+//! Conversions of the parts that need no service limits are `TryFrom`
+//! impls whose errors point relative to the part (`/radius`); the request
+//! conversions add the part's prefix (`/contour/radius`) and check the
+//! configured limits.
+
+pub mod analysis;
+pub mod plan;
+
+use nalgebra::Point2;
+use patrol_core::contour::{
+    Boundary, Circle, Contour, Direction, Parametrization, Polygon, SampledContour, Sampling,
+    Spline, SplineSpacing,
+};
+use patrol_core::{
+    Adaptation, ChaosError, ChaosSpec, ContourError, HenonParams, HenonState, Orientation,
+    Vicinity, VicinityError, seed_from_key,
+};
+
+use crate::config::Config;
+use crate::error::{FieldError, ServiceError};
+use crate::wire::{
+    AdaptationWire, BoundaryWire, ChaosWire, ContourWire, DirectionWire, OrientationWire,
+    ParametrizationWire, PointWire, SeedWire, SplineSpacingWire, StateWire, VicinityWire,
+};
+
+/// The largest waypoint index a plan may reach: 2⁵³ − 1, so every index is
+/// exact in a JSON reader that holds numbers as binary64.
+pub const MAX_INDEX: u64 = (1 << 53) - 1;
+
+/// The default seed when a request gives none.
+pub const DEFAULT_SEED: HenonState = HenonState::new(0.1, 0.1);
+
+/// The service limits a request is checked against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// Most waypoints in a finite plan, most points in a diagram.
+    pub max_count: u64,
+    /// Most samples per lap.
+    pub max_samples: u64,
+    /// Most polygon vertices or spline points.
+    pub max_points: usize,
+    /// Most map iterations one request may cost.
+    pub max_iterations: u64,
+}
+
+impl From<&Config> for Limits {
+    fn from(c: &Config) -> Self {
+        Self {
+            max_count: c.max_count,
+            max_samples: c.max_samples,
+            max_points: c.max_points,
+            max_iterations: c.max_iterations,
+        }
+    }
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self::from(&Config::default())
+    }
+}
+
+/// Field errors found while converting a request; turned into one
+/// [`ServiceError::Invalid`] listing them all.
+#[derive(Debug, Default)]
+pub(crate) struct Problems(Vec<FieldError>);
+
+impl Problems {
+    pub(crate) fn push(&mut self, pointer: impl Into<String>, detail: impl Into<String>) {
+        self.0.push(FieldError::new(pointer, detail));
+    }
+
+    /// Records the errors of a part converted relative to `prefix`.
+    pub(crate) fn part<T>(&mut self, prefix: &str, r: Result<T, Vec<FieldError>>) -> Option<T> {
+        match r {
+            Ok(v) => Some(v),
+            Err(errors) => {
+                self.0.extend(
+                    errors
+                        .into_iter()
+                        .map(|e| FieldError::new(format!("{prefix}{}", e.pointer), e.detail)),
+                );
+                None
+            }
+        }
+    }
+
+    pub(crate) fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// `Ok(value)` if nothing was recorded.
+    pub(crate) fn finish<T>(self, value: Option<T>) -> Result<T, ServiceError> {
+        match value {
+            Some(v) if self.0.is_empty() => Ok(v),
+            _ if self.0.is_empty() => Err(ServiceError::Internal(
+                "a conversion failed without recording why".into(),
+            )),
+            _ => Err(ServiceError::Invalid(self.0)),
+        }
+    }
+}
+
+/// A core field name (`vertices[3][1]`, `seed.x`, `radius`) as a JSON
+/// pointer (`/vertices/3/1`, `/seed/x`, `/radius`).
+pub fn pointer_from_field(field: &str) -> String {
+    let mut pointer = String::with_capacity(field.len() + 2);
+    for part in field.split(['[', ']', '.']).filter(|p| !p.is_empty()) {
+        pointer.push('/');
+        // RFC 6901 escapes; core names never need them, but keys might.
+        pointer.push_str(&part.replace('~', "~0").replace('/', "~1"));
+    }
+    pointer
+}
+
+fn point(p: PointWire) -> Point2<f64> {
+    Point2::new(p[0], p[1])
+}
+
+/// Pointer (relative to the contour) of the input a contour error is about.
+fn contour_error(e: &ContourError) -> FieldError {
+    let pointer = match e {
+        ContourError::InvalidNumber { field, .. } => pointer_from_field(field),
+        ContourError::TooFewPoints { field, .. }
+        | ContourError::TooManyPoints { field, .. }
+        | ContourError::ZeroLength { field } => format!("/{field}"),
+        ContourError::CoincidentPoints { second, .. } => format!("/points/{second}"),
+        // Sampling errors belong to `samples`/`spacing`, outside the contour;
+        // callers map them with `sampling_error`. Pointing at the contour is
+        // still the honest fallback.
+        ContourError::SamplesOutOfRange { .. } => String::new(),
+    };
+    FieldError::new(pointer, e.to_string())
+}
+
+impl TryFrom<&ContourWire> for Contour {
+    type Error = Vec<FieldError>;
+
+    fn try_from(wire: &ContourWire) -> Result<Self, Self::Error> {
+        let built = match wire {
+            ContourWire::Circle(c) => Circle::new(
+                point(c.center),
+                c.radius,
+                c.theta0,
+                match c.direction {
+                    DirectionWire::Ccw => Direction::CounterClockwise,
+                    DirectionWire::Cw => Direction::Clockwise,
+                },
+            )
+            .map(Contour::Circle),
+            ContourWire::Polygon(p) => {
+                Polygon::new(p.vertices.iter().copied().map(point).collect()).map(Contour::Polygon)
+            }
+            ContourWire::Spline(s) => Spline::new(
+                s.points.iter().copied().map(point).collect(),
+                match s.boundary {
+                    BoundaryWire::Periodic => Boundary::Periodic,
+                    BoundaryWire::Natural => Boundary::Natural,
+                },
+                match s.parametrization {
+                    ParametrizationWire::Chordal => Parametrization::Chordal,
+                    ParametrizationWire::Uniform => Parametrization::Uniform,
+                    ParametrizationWire::Centripetal => Parametrization::Centripetal,
+                },
+                match s.spacing {
+                    SplineSpacingWire::ArcLength => SplineSpacing::ArcLength,
+                    SplineSpacingWire::Parameter => SplineSpacing::Parameter,
+                },
+            )
+            .map(Contour::Spline),
+        };
+        built.map_err(|e| vec![contour_error(&e)])
+    }
+}
+
+impl TryFrom<&VicinityWire> for Vicinity {
+    type Error = Vec<FieldError>;
+
+    fn try_from(wire: &VicinityWire) -> Result<Self, Self::Error> {
+        let orientation = match wire.orientation.unwrap_or_default() {
+            OrientationWire::Fixed => Orientation::Fixed,
+            OrientationWire::Tangent => Orientation::Tangent,
+        };
+        let adaptation = match (wire.adaptation, wire.diameter) {
+            (None | Some(AdaptationWire::Fit), Some(diameter)) => Adaptation::Fit { diameter },
+            (Some(AdaptationWire::Paper), Some(diameter)) => Adaptation::Paper { diameter },
+            (Some(AdaptationWire::None) | None, None) => Adaptation::None,
+            (Some(AdaptationWire::Fit | AdaptationWire::Paper), None) => {
+                return Err(vec![FieldError::new(
+                    "/diameter",
+                    "missing field `diameter`: adaptations `fit` and `paper` need the vicinity's diameter in metres",
+                )]);
+            }
+            (Some(AdaptationWire::None), Some(_)) => {
+                return Err(vec![FieldError::new(
+                    "/diameter",
+                    "adaptation `none` uses no diameter: drop it, or choose `fit` or `paper`",
+                )]);
+            }
+        };
+        Vicinity::new(adaptation, orientation).map_err(|e| match e {
+            VicinityError::InvalidDiameter { .. } => {
+                vec![FieldError::new("/diameter", e.to_string())]
+            }
+        })
+    }
+}
+
+/// Pointer (relative to the chaos object) of the input a chaos error is about.
+pub(crate) fn chaos_error(e: &ChaosError) -> FieldError {
+    let pointer = match e {
+        ChaosError::InvalidParameter { name, .. } => format!("/{name}"),
+        ChaosError::NonFiniteSeed { axis } => format!("/seed/{axis}"),
+        ChaosError::SeedOutsideTrappingRegion { .. } => "/seed".to_owned(),
+        ChaosError::InvalidSeedKey { .. } => "/seed/key".to_owned(),
+        // The combination of a, b and seed is at fault.
+        ChaosError::Escapes { .. }
+        | ChaosError::Periodic { .. }
+        | ChaosError::NotChaotic { .. } => String::new(),
+    };
+    FieldError::new(pointer, e.to_string())
+}
+
+/// The Hénon parameters and seed of a chaos object, checked only for range
+/// (not for boundedness or chaos): what an analysis of any orbit needs.
+pub(crate) fn chaos_parts(
+    wire: Option<&ChaosWire>,
+) -> Result<(HenonParams, HenonState), Vec<FieldError>> {
+    let a = wire.and_then(|w| w.a).unwrap_or(HenonParams::CLASSICAL.a);
+    let b = wire.and_then(|w| w.b).unwrap_or(HenonParams::CLASSICAL.b);
+    let params = HenonParams::new(a, b).map_err(|e| vec![chaos_error(&e)])?;
+    let seed = match wire.and_then(|w| w.seed.as_ref()) {
+        None => DEFAULT_SEED,
+        Some(SeedWire::State(StateWire { x, y })) => HenonState::new(*x, *y),
+        Some(SeedWire::Key(k)) => seed_from_key(&k.key).map_err(|e| vec![chaos_error(&e)])?,
+    };
+    Ok((params, seed))
+}
+
+/// A validated generator: the seed's orbit is bounded and chaotic.
+pub(crate) fn chaos_spec(wire: Option<&ChaosWire>) -> Result<ChaosSpec, Vec<FieldError>> {
+    let (params, seed) = chaos_parts(wire)?;
+    ChaosSpec::new(params, seed).map_err(|e| vec![chaos_error(&e)])
+}
+
+/// A contour, sampled, with its vicinity: the geometry shared by plans and
+/// analyses. Errors point at `/contour/...`, `/samples`, `/spacing` and
+/// `/vicinity/...`.
+pub(crate) fn geometry(
+    contour: &ContourWire,
+    samples: Option<u64>,
+    spacing: Option<f64>,
+    vicinity: Option<&VicinityWire>,
+    limits: &Limits,
+    problems: &mut Problems,
+) -> Option<(Contour, SampledContour, Vicinity)> {
+    let points = match contour {
+        ContourWire::Circle(_) => 0,
+        ContourWire::Polygon(p) => p.vertices.len(),
+        ContourWire::Spline(s) => s.points.len(),
+    };
+    let curve = if points > limits.max_points {
+        let field = match contour {
+            ContourWire::Spline(_) => "points",
+            _ => "vertices",
+        };
+        problems.push(
+            format!("/contour/{field}"),
+            format!(
+                "{field} accepts at most {} points here, got {points}",
+                limits.max_points
+            ),
+        );
+        None
+    } else {
+        problems.part("/contour", Contour::try_from(contour))
+    };
+    let vicinity = match vicinity {
+        Some(v) => problems.part("/vicinity", Vicinity::try_from(v)),
+        None => Some(Vicinity::NONE),
+    };
+    let sampling = match (samples, spacing) {
+        (Some(n), None) => Some((Sampling::Count(n), "/samples")),
+        (None, Some(s)) => Some((Sampling::Spacing(s), "/spacing")),
+        (Some(_), Some(_)) => {
+            problems.push("/spacing", "give either `samples` or `spacing`, not both");
+            None
+        }
+        (None, None) => {
+            problems.push(
+                "/samples",
+                "missing field `samples`: give the samples per lap, or a `spacing` in metres",
+            );
+            None
+        }
+    };
+    let (curve, (sampling, pointer)) = (curve?, sampling?);
+    let p = match sampling.resolve(curve.perimeter()) {
+        Ok(p) if p <= limits.max_samples => p,
+        Ok(p) => {
+            problems.push(
+                pointer,
+                format!(
+                    "{p} samples per lap is more than the {} allowed here",
+                    limits.max_samples
+                ),
+            );
+            return None;
+        }
+        Err(e) => {
+            problems.push(pointer, e.to_string());
+            return None;
+        }
+    };
+    let sampled = match curve.sample(Sampling::Count(p)) {
+        Ok(s) => s,
+        Err(e) => {
+            problems.push(pointer, e.to_string());
+            return None;
+        }
+    };
+    Some((curve, sampled, vicinity?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn core_fields_become_pointers() {
+        assert_eq!(pointer_from_field("vertices[3][1]"), "/vertices/3/1");
+        assert_eq!(pointer_from_field("center[0]"), "/center/0");
+        assert_eq!(pointer_from_field("seed.x"), "/seed/x");
+        assert_eq!(pointer_from_field("radius"), "/radius");
+        assert_eq!(pointer_from_field("a/b"), "/a~1b");
+    }
+
+    #[test]
+    fn contour_errors_point_at_the_member() {
+        let wire: ContourWire =
+            serde_json::from_str(r#"{"type":"polygon","vertices":[[0,0],[1,0],[2,0],[3,1e300]]}"#)
+                .unwrap();
+        let err = Contour::try_from(&wire).unwrap_err();
+        assert_eq!(err[0].pointer, "/vertices/3/1");
+        let wire: ContourWire =
+            serde_json::from_str(r#"{"type":"spline","points":[[0,0],[1,0],[1,0]]}"#).unwrap();
+        assert_eq!(
+            Contour::try_from(&wire).unwrap_err()[0].pointer,
+            "/points/2"
+        );
+        let wire: ContourWire = serde_json::from_str(r#"{"type":"circle","radius":0}"#).unwrap();
+        assert_eq!(Contour::try_from(&wire).unwrap_err()[0].pointer, "/radius");
+    }
+
+    #[test]
+    fn vicinity_defaults_to_fit_with_a_diameter() {
+        let v: VicinityWire = serde_json::from_str(r#"{"diameter":1.6}"#).unwrap();
+        let v = Vicinity::try_from(&v).unwrap();
+        assert_eq!(v.adaptation(), Adaptation::Fit { diameter: 1.6 });
+        let v: VicinityWire = serde_json::from_str(r#"{"adaptation":"paper"}"#).unwrap();
+        assert_eq!(Vicinity::try_from(&v).unwrap_err()[0].pointer, "/diameter");
+        let v: VicinityWire = serde_json::from_str(r#"{"diameter":0}"#).unwrap();
+        assert_eq!(Vicinity::try_from(&v).unwrap_err()[0].pointer, "/diameter");
+    }
+
+    #[test]
+    fn chaos_defaults_and_errors() {
+        let spec = chaos_spec(None).unwrap();
+        assert_eq!(spec.seed(), DEFAULT_SEED);
+        assert!(spec.params().is_classical());
+        let w: ChaosWire = serde_json::from_str(r#"{"seed":{"x":0,"y":2}}"#).unwrap();
+        assert_eq!(chaos_spec(Some(&w)).unwrap_err()[0].pointer, "/seed");
+        let w: ChaosWire = serde_json::from_str(r#"{"a":11}"#).unwrap();
+        assert_eq!(chaos_spec(Some(&w)).unwrap_err()[0].pointer, "/a");
+        let w: ChaosWire = serde_json::from_str(r#"{"seed":{"key":""}}"#).unwrap();
+        assert_eq!(chaos_spec(Some(&w)).unwrap_err()[0].pointer, "/seed/key");
+        let w: ChaosWire = serde_json::from_str(r#"{"a":1.0}"#).unwrap();
+        assert_eq!(chaos_spec(Some(&w)).unwrap_err()[0].pointer, "");
+    }
+}

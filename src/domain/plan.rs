@@ -1,0 +1,362 @@
+//! A validated plan request, and the finite plan computed from it.
+
+use patrol_core::analysis::{Containment, containment};
+use patrol_core::contour::Contour;
+use patrol_core::{HenonState, Plan, PlanState, Waypoint, trapping};
+
+use super::{Limits, MAX_INDEX, Problems, chaos_spec, geometry};
+use crate::error::ServiceError;
+use crate::wire::plan::PlanRequest;
+
+/// How many waypoints a plan yields.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Length {
+    /// Exactly this many (at least one).
+    Count(u64),
+    /// Until the client stops reading (streams only).
+    Endless,
+}
+
+/// A plan request that cannot be invalid.
+#[derive(Debug, Clone)]
+pub struct PlanSpec {
+    /// The contour curve (for containment and drawing).
+    pub curve: Contour,
+    /// The plan: sampled contour, vicinity, chaos.
+    pub plan: Plan,
+    /// Where the plan starts.
+    pub start: PlanState,
+    /// How many waypoints.
+    pub length: Length,
+}
+
+/// Whether a plan may be endless.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Finiteness {
+    /// A count or laps is required (`POST /v1/plans`).
+    Finite,
+    /// Without count or laps the plan never ends (`POST /v1/plans/stream`).
+    MayBeEndless,
+}
+
+impl PlanSpec {
+    /// Parses a request against the service limits, reporting every invalid
+    /// input with its JSON pointer.
+    ///
+    /// # Errors
+    /// [`ServiceError::Invalid`].
+    pub fn parse(
+        req: &PlanRequest,
+        limits: &Limits,
+        finiteness: Finiteness,
+    ) -> Result<Self, ServiceError> {
+        let mut problems = Problems::default();
+        let geometry = geometry(
+            &req.contour,
+            req.samples,
+            req.spacing,
+            req.vicinity.as_ref(),
+            limits,
+            &mut problems,
+        );
+        let chaos = problems.part("/chaos", chaos_spec(req.chaos.as_ref()));
+        let (curve, sampled, vicinity) = match geometry {
+            Some(g) => g,
+            None => return problems.finish(None),
+        };
+        let Some(chaos) = chaos else {
+            return problems.finish(None);
+        };
+        let p = sampled.len() as u64;
+        let plan = Plan::new(sampled, vicinity, chaos);
+
+        let length = match (req.count, req.laps) {
+            (Some(_), Some(_)) => {
+                problems.push("/laps", "give either `count` or `laps`, not both");
+                None
+            }
+            (Some(n), None) => check_count(n, "/count", "count", limits, &mut problems),
+            (None, Some(laps)) => match laps.checked_mul(p) {
+                Some(n) if laps > 0 => {
+                    check_count(n, "/laps", "laps × samples", limits, &mut problems)
+                }
+                _ => {
+                    problems.push(
+                        "/laps",
+                        format!(
+                            "laps = {laps} is out of range: expected 1 to {} laps of {p} samples",
+                            (limits.max_count / p).max(1)
+                        ),
+                    );
+                    None
+                }
+            },
+            (None, None) => match finiteness {
+                Finiteness::MayBeEndless => Some(Length::Endless),
+                Finiteness::Finite => {
+                    problems.push(
+                        "/count",
+                        "missing field `count`: give the number of waypoints, or `laps`",
+                    );
+                    None
+                }
+            },
+        };
+
+        let start = match (req.resume, req.start_index) {
+            (Some(_), Some(_)) => {
+                problems.push(
+                    "/start_index",
+                    "give either `resume` or `start_index`, not both",
+                );
+                None
+            }
+            (None, None) => Some(plan.initial_state()),
+            (None, Some(index)) => {
+                if index > limits.max_iterations {
+                    problems.push(
+                        "/start_index",
+                        format!(
+                            "start_index = {index} is beyond the {} reachable here by iterating from the seed; continue with `resume` instead",
+                            limits.max_iterations
+                        ),
+                    );
+                    None
+                } else {
+                    match plan.state_at(index) {
+                        Ok(state) => Some(state),
+                        Err(e) => {
+                            problems.push("/start_index", e.to_string());
+                            None
+                        }
+                    }
+                }
+            }
+            (Some(resume), None) => {
+                let state = HenonState::new(resume.state.x, resume.state.y);
+                let chaos = plan.chaos();
+                // The classical map's bound is proven for Ω, so the planner
+                // does not check iterates: a resumed state must be in Ω.
+                let inside = if chaos.bound_is_proven() {
+                    trapping::contains(state)
+                } else {
+                    chaos.bound().contains(state)
+                };
+                if resume.index > MAX_INDEX {
+                    problems.push(
+                        "/resume/index",
+                        format!(
+                            "index = {} is beyond the largest index {MAX_INDEX}",
+                            resume.index
+                        ),
+                    );
+                    None
+                } else if !inside {
+                    problems.push(
+                        "/resume/state",
+                        format!(
+                            "state ({}, {}) is not on a bounded orbit of this map: outside {}",
+                            state.x,
+                            state.y,
+                            if chaos.bound_is_proven() {
+                                "the trapping region Ω"
+                            } else {
+                                "the region the orbit was validated in"
+                            }
+                        ),
+                    );
+                    None
+                } else {
+                    Some(PlanState {
+                        next_index: resume.index,
+                        henon: state,
+                    })
+                }
+            }
+        };
+        if let (Some(Length::Count(n)), Some(start)) = (length, start) {
+            if start.next_index.saturating_add(n) > MAX_INDEX {
+                problems.push(
+                    "/count",
+                    format!("the plan would pass the largest index {MAX_INDEX}"),
+                );
+            }
+        }
+        if !problems.is_empty() {
+            return problems.finish(None);
+        }
+        problems.finish(start.zip(length).map(|(start, length)| Self {
+            curve,
+            plan,
+            start,
+            length,
+        }))
+    }
+
+    /// Computes a finite plan: its waypoints, containment figures and where
+    /// to continue. CPU-bound: call it off the async threads.
+    ///
+    /// # Errors
+    /// [`ServiceError::Invalid`] at `/chaos` if a non-classical orbit leaves
+    /// the region it was validated in (no waypoint outside the vicinity is
+    /// ever returned); [`ServiceError::Internal`] for an endless spec.
+    pub fn compute(&self) -> Result<PlanOutput, ServiceError> {
+        let Length::Count(count) = self.length else {
+            return Err(ServiceError::Internal(
+                "compute called on an endless plan".into(),
+            ));
+        };
+        let mut planner = self.plan.waypoints_from(self.start);
+        let mut waypoints = Vec::with_capacity(count as usize);
+        for w in planner.by_ref().take(count as usize) {
+            waypoints.push(w.map_err(|e| ServiceError::invalid("/chaos", e.to_string()))?);
+        }
+        let containment = containment(&self.plan, &self.curve, self.start, count)
+            .map_err(|e| ServiceError::Internal(format!("containment settings: {e}")))?
+            .map_err(|e| ServiceError::invalid("/chaos", e.to_string()))?;
+        Ok(PlanOutput {
+            waypoints,
+            containment,
+            next: planner.state(),
+        })
+    }
+}
+
+fn check_count(
+    n: u64,
+    pointer: &str,
+    what: &str,
+    limits: &Limits,
+    problems: &mut Problems,
+) -> Option<Length> {
+    if (1..=limits.max_count).contains(&n) {
+        Some(Length::Count(n))
+    } else {
+        problems.push(
+            pointer,
+            format!(
+                "{what} = {n} is out of range: expected 1 to {} waypoints (the service's max_count)",
+                limits.max_count
+            ),
+        );
+        None
+    }
+}
+
+/// A computed finite plan.
+#[derive(Debug, Clone)]
+pub struct PlanOutput {
+    /// The waypoints, in order.
+    pub waypoints: Vec<Waypoint>,
+    /// How well they keep to the vicinity.
+    pub containment: Containment,
+    /// Where to continue.
+    pub next: PlanState,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(json: &str, finiteness: Finiteness) -> Result<PlanSpec, ServiceError> {
+        let req: PlanRequest = serde_json::from_str(json).unwrap();
+        PlanSpec::parse(&req, &Limits::default(), finiteness)
+    }
+
+    fn pointers(e: ServiceError) -> Vec<String> {
+        match e {
+            ServiceError::Invalid(errors) => errors.into_iter().map(|e| e.pointer).collect(),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn every_invalid_input_is_reported() {
+        let e = parse(
+            r#"{"contour":{"type":"circle","radius":0},"samples":1,"chaos":{"seed":{"x":5,"y":5}},"count":0}"#,
+            Finiteness::Finite,
+        )
+        .unwrap_err();
+        let p = pointers(e);
+        assert!(p.contains(&"/contour/radius".to_owned()), "{p:?}");
+        assert!(p.contains(&"/chaos/seed".to_owned()), "{p:?}");
+    }
+
+    #[test]
+    fn finite_plans_need_a_length() {
+        let json = r#"{"contour":{"type":"circle","radius":5},"samples":40}"#;
+        assert_eq!(
+            pointers(parse(json, Finiteness::Finite).unwrap_err()),
+            ["/count"]
+        );
+        assert_eq!(
+            parse(json, Finiteness::MayBeEndless).unwrap().length,
+            Length::Endless
+        );
+        let laps = r#"{"contour":{"type":"circle","radius":5},"samples":40,"laps":3}"#;
+        assert_eq!(
+            parse(laps, Finiteness::Finite).unwrap().length,
+            Length::Count(120)
+        );
+    }
+
+    #[test]
+    fn resume_continues_bit_identically() {
+        let whole = parse(
+            r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]},"samples":25,"vicinity":{"diameter":0.5},"count":300}"#,
+            Finiteness::Finite,
+        )
+        .unwrap()
+        .compute()
+        .unwrap();
+        let first = parse(
+            r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]},"samples":25,"vicinity":{"diameter":0.5},"count":100}"#,
+            Finiteness::Finite,
+        )
+        .unwrap()
+        .compute()
+        .unwrap();
+        let resume = format!(
+            r#"{{"contour":{{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]}},"samples":25,"vicinity":{{"diameter":0.5}},"count":200,"resume":{{"index":{},"state":{{"x":{:?},"y":{:?}}}}}}}"#,
+            first.next.next_index, first.next.henon.x, first.next.henon.y
+        );
+        let rest = parse(&resume, Finiteness::Finite)
+            .unwrap()
+            .compute()
+            .unwrap();
+        let joined: Vec<_> = first.waypoints.iter().chain(&rest.waypoints).collect();
+        assert_eq!(joined.len(), whole.waypoints.len());
+        for (a, b) in joined.iter().zip(&whole.waypoints) {
+            assert_eq!(
+                (a.index, a.x.to_bits(), a.y.to_bits()),
+                (b.index, b.x.to_bits(), b.y.to_bits())
+            );
+        }
+    }
+
+    #[test]
+    fn resume_outside_omega_is_refused() {
+        let e = parse(
+            r#"{"contour":{"type":"circle","radius":5},"samples":40,"count":1,"resume":{"index":3,"state":{"x":3,"y":0}}}"#,
+            Finiteness::Finite,
+        )
+        .unwrap_err();
+        assert_eq!(pointers(e), ["/resume/state"]);
+    }
+
+    #[test]
+    fn counts_above_the_cap_are_refused() {
+        let e = parse(
+            r#"{"contour":{"type":"circle","radius":5},"samples":40,"count":100001}"#,
+            Finiteness::Finite,
+        )
+        .unwrap_err();
+        assert_eq!(pointers(e), ["/count"]);
+        let e = parse(
+            r#"{"contour":{"type":"circle","radius":5},"samples":40,"laps":18446744073709551615}"#,
+            Finiteness::Finite,
+        )
+        .unwrap_err();
+        assert_eq!(pointers(e), ["/laps"]);
+    }
+}

@@ -1,0 +1,306 @@
+//! The service's one error type, and its mapping to HTTP problem details
+//! (RFC 9457).
+//!
+//! The variants say what went wrong in terms of the service, not of a
+//! transport, so the gRPC mapping (to `tonic::Status`) can be added next to
+//! [`ServiceError::status`] as one more exhaustive `match`.
+
+use std::time::Duration;
+
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use utoipa::ToSchema;
+
+/// Media type of problem details.
+pub const PROBLEM_JSON: &str = "application/problem+json";
+
+/// One invalid input: where it is in the request and what is wrong with it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, ToSchema)]
+pub struct FieldError {
+    /// JSON pointer (RFC 6901) to the offending member, e.g.
+    /// `/contour/vertices/3/1`; the empty string is the whole body.
+    #[schema(example = "/contour/radius")]
+    pub pointer: String,
+    /// What is wrong with it.
+    #[schema(
+        example = "radius = 0 is not allowed: expected a positive number of metres up to 1e7"
+    )]
+    pub detail: String,
+}
+
+impl FieldError {
+    /// A field error.
+    pub fn new(pointer: impl Into<String>, detail: impl Into<String>) -> Self {
+        Self {
+            pointer: pointer.into(),
+            detail: detail.into(),
+        }
+    }
+}
+
+/// Everything a request can fail with.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ServiceError {
+    /// The body is not well-formed (not JSON, truncated, not UTF-8).
+    #[error("malformed request body: {detail}")]
+    Malformed {
+        /// What the parser said.
+        detail: String,
+        /// Where it stopped, when known.
+        pointer: Option<String>,
+    },
+    /// The body is well-formed but describes no valid request: wrong types,
+    /// missing or unknown fields, values out of range, a seed outside Ω …
+    #[error("invalid request: {}", summary(.0))]
+    Invalid(Vec<FieldError>),
+    /// The body is larger than the configured limit.
+    #[error("request body exceeds the limit of {limit} bytes")]
+    TooLarge {
+        /// The limit, in bytes.
+        limit: usize,
+    },
+    /// The body is declared in an encoding the service does not read.
+    #[error("unsupported body media type {}: send {expected}", .got.as_deref().map_or("(none given)".to_owned(), |g| format!("`{g}`")))]
+    UnsupportedEncoding {
+        /// What the request declared, if anything.
+        got: Option<String>,
+        /// What is accepted.
+        expected: &'static str,
+    },
+    /// None of the representations the client accepts is available.
+    #[error("none of the accepted formats ({accepted}) is available: offered are {}", .offered.join(", "))]
+    UnsupportedFormat {
+        /// What the client accepts.
+        accepted: String,
+        /// What the resource offers.
+        offered: &'static [&'static str],
+    },
+    /// No such resource.
+    #[error("no resource at {path}")]
+    NotFound {
+        /// The path asked for.
+        path: String,
+    },
+    /// The resource exists but does not support the operation.
+    #[error("{method} is not supported here")]
+    MethodNotAllowed {
+        /// The method used.
+        method: String,
+    },
+    /// The service is at capacity; try again shortly.
+    #[error("the service is at capacity ({limit} {what} at once); retry shortly")]
+    Overloaded {
+        /// What is limited ("requests", "streams").
+        what: &'static str,
+        /// The limit.
+        limit: usize,
+    },
+    /// The service is shutting down and takes no new work.
+    #[error("the service is shutting down")]
+    ShuttingDown,
+    /// The request took longer than the configured limit.
+    #[error("the request took longer than {}", humantime(*.after))]
+    Timeout {
+        /// The limit.
+        after: Duration,
+    },
+    /// A bug: an invariant did not hold. Logged in full, reported vaguely.
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+fn summary(errors: &[FieldError]) -> String {
+    errors
+        .iter()
+        .map(|e| format!("{}: {}", display_pointer(&e.pointer), e.detail))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+fn display_pointer(pointer: &str) -> &str {
+    if pointer.is_empty() {
+        "(body)"
+    } else {
+        pointer
+    }
+}
+
+fn humantime(d: Duration) -> String {
+    format!("{} ms", d.as_millis())
+}
+
+/// A problem details object (RFC 9457), with the field errors as the
+/// extension member `errors`.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[schema(example = json!({
+    "type": "urn:patrol:problem:invalid-request",
+    "title": "The request is not valid",
+    "status": 422,
+    "detail": "invalid request: /contour/radius: radius = 0 is not allowed: expected a positive number of metres up to 1e7",
+    "errors": [{"pointer": "/contour/radius", "detail": "radius = 0 is not allowed: expected a positive number of metres up to 1e7"}]
+}))]
+pub struct Problem {
+    /// A URI naming the kind of problem.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// A short summary of the kind of problem.
+    pub title: String,
+    /// The HTTP status code.
+    pub status: u16,
+    /// What happened in this occurrence.
+    pub detail: String,
+    /// The inputs at fault, each with a JSON pointer into the request body.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub errors: Vec<FieldError>,
+}
+
+impl ServiceError {
+    /// A single invalid field.
+    pub fn invalid(pointer: impl Into<String>, detail: impl Into<String>) -> Self {
+        Self::Invalid(vec![FieldError::new(pointer, detail)])
+    }
+
+    /// The HTTP status, problem type and title. Exhaustive on purpose: a new
+    /// variant must decide its status here (and its gRPC code beside it).
+    pub fn status(&self) -> (StatusCode, &'static str, &'static str) {
+        match self {
+            Self::Malformed { .. } => (
+                StatusCode::BAD_REQUEST,
+                "malformed-body",
+                "The request body is not well-formed JSON",
+            ),
+            Self::Invalid(_) => (
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "invalid-request",
+                "The request is not valid",
+            ),
+            Self::TooLarge { .. } => (
+                StatusCode::PAYLOAD_TOO_LARGE,
+                "body-too-large",
+                "The request body is too large",
+            ),
+            Self::UnsupportedEncoding { .. } => (
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "unsupported-media-type",
+                "The request body's media type is not supported",
+            ),
+            Self::UnsupportedFormat { .. } => (
+                StatusCode::NOT_ACCEPTABLE,
+                "not-acceptable",
+                "No acceptable representation is available",
+            ),
+            Self::NotFound { .. } => (StatusCode::NOT_FOUND, "not-found", "No such resource"),
+            Self::MethodNotAllowed { .. } => (
+                StatusCode::METHOD_NOT_ALLOWED,
+                "method-not-allowed",
+                "The method is not supported by this resource",
+            ),
+            Self::Overloaded { .. } => (
+                StatusCode::SERVICE_UNAVAILABLE,
+                "overloaded",
+                "The service is at capacity",
+            ),
+            Self::ShuttingDown => (
+                StatusCode::SERVICE_UNAVAILABLE,
+                "shutting-down",
+                "The service is shutting down",
+            ),
+            Self::Timeout { .. } => (
+                StatusCode::SERVICE_UNAVAILABLE,
+                "timeout",
+                "The request took too long",
+            ),
+            Self::Internal(_) => (
+                StatusCode::INTERNAL_SERVER_ERROR,
+                "internal",
+                "Internal error",
+            ),
+        }
+    }
+
+    /// The problem details for this error.
+    pub fn problem(&self) -> Problem {
+        let (status, kind, title) = self.status();
+        let errors = match self {
+            Self::Invalid(errors) => errors.clone(),
+            Self::Malformed {
+                detail,
+                pointer: Some(pointer),
+            } => vec![FieldError::new(pointer.clone(), detail.clone())],
+            _ => Vec::new(),
+        };
+        let detail = match self {
+            // Internal details go to the log, not to the client.
+            Self::Internal(_) => "an internal error occurred; it has been logged".to_owned(),
+            other => other.to_string(),
+        };
+        Problem {
+            kind: format!("urn:patrol:problem:{kind}"),
+            title: title.to_owned(),
+            status: status.as_u16(),
+            detail,
+            errors,
+        }
+    }
+}
+
+impl IntoResponse for ServiceError {
+    fn into_response(self) -> Response {
+        if let Self::Internal(ref why) = self {
+            tracing::error!(error = %why, "internal error");
+        }
+        let problem = self.problem();
+        let status =
+            StatusCode::from_u16(problem.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+        let body = serde_json::to_vec(&problem).unwrap_or_default();
+        let mut response = (status, body).into_response();
+        let headers = response.headers_mut();
+        headers.insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
+        if matches!(
+            self,
+            Self::Overloaded { .. } | Self::Timeout { .. } | Self::ShuttingDown
+        ) {
+            headers.insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+        }
+        response
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invalid_lists_its_fields() {
+        let e = ServiceError::Invalid(vec![
+            FieldError::new("/contour/radius", "must be positive"),
+            FieldError::new("/count", "too large"),
+        ]);
+        let p = e.problem();
+        assert_eq!(p.status, 422);
+        assert_eq!(p.kind, "urn:patrol:problem:invalid-request");
+        assert_eq!(p.errors.len(), 2);
+        assert_eq!(p.errors[0].pointer, "/contour/radius");
+        assert!(p.detail.contains("/count: too large"), "{}", p.detail);
+    }
+
+    #[test]
+    fn internal_details_stay_private() {
+        let p = ServiceError::Internal("secret invariant".into()).problem();
+        assert_eq!(p.status, 500);
+        assert!(!p.detail.contains("secret"));
+    }
+
+    #[test]
+    fn overload_asks_to_retry() {
+        let r = ServiceError::Overloaded {
+            what: "requests",
+            limit: 4,
+        }
+        .into_response();
+        assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE);
+        assert_eq!(r.headers()[header::RETRY_AFTER], "1");
+        assert_eq!(r.headers()[header::CONTENT_TYPE], PROBLEM_JSON);
+    }
+}

@@ -1,0 +1,267 @@
+//! The HTTP transport: one file per resource, the router, and the layers
+//! every request passes through.
+//!
+//! Outermost first: request id (from `x-request-id`, generated when
+//! missing), a tracing span per request, the id echoed on the response, a
+//! panic guard (500 problem details), metrics; then, on `/v1` routes only,
+//! load shedding, the request timeout and the body limit. The operational
+//! routes (`/healthz`, `/readyz`, `/metrics`, `/openapi.json`) are never shed,
+//! so probes answer under overload.
+
+pub mod bifurcation;
+pub mod extract;
+pub mod health;
+pub mod lyapunov;
+pub mod metrics;
+pub mod openapi;
+pub mod plans;
+pub mod stream;
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use axum::Router;
+use axum::extract::{DefaultBodyLimit, MatchedPath, Request, State};
+use axum::http::{HeaderName, Method, Uri};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use tokio::sync::Semaphore;
+use tower::ServiceBuilder;
+use tower_http::catch_panic::CatchPanicLayer;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::trace::{DefaultOnResponse, TraceLayer};
+use tracing::{Level, Span};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+use crate::config::Config;
+use crate::domain::Limits;
+use crate::error::ServiceError;
+use crate::metrics::Metrics;
+
+/// The request-id header.
+pub const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
+
+/// What every handler shares.
+#[derive(Debug, Clone)]
+pub struct AppState {
+    shared: Arc<Shared>,
+}
+
+#[derive(Debug)]
+struct Shared {
+    config: Config,
+    limits: Limits,
+    metrics: Arc<Metrics>,
+    draining: Arc<AtomicBool>,
+    requests: Arc<Semaphore>,
+    streams: Arc<Semaphore>,
+    openapi: String,
+}
+
+impl AppState {
+    fn new(config: &Config, openapi: String) -> Self {
+        Self {
+            shared: Arc::new(Shared {
+                limits: Limits::from(config),
+                metrics: Arc::new(Metrics::default()),
+                draining: Arc::new(AtomicBool::new(false)),
+                requests: Arc::new(Semaphore::new(config.concurrency_limit)),
+                streams: Arc::new(Semaphore::new(config.max_streams)),
+                config: config.clone(),
+                openapi,
+            }),
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &Config {
+        &self.shared.config
+    }
+
+    /// The request limits.
+    pub fn limits(&self) -> &Limits {
+        &self.shared.limits
+    }
+
+    /// The metrics.
+    pub fn metrics(&self) -> &Arc<Metrics> {
+        &self.shared.metrics
+    }
+
+    /// Whether the service is shutting down.
+    pub fn is_draining(&self) -> bool {
+        self.shared.draining.load(Ordering::Relaxed)
+    }
+
+    /// The flag streams watch to end early.
+    pub(crate) fn draining_flag(&self) -> Arc<AtomicBool> {
+        Arc::clone(&self.shared.draining)
+    }
+
+    /// Starts draining: readiness fails and streams end at their next chunk.
+    pub fn start_draining(&self) {
+        self.shared.draining.store(true, Ordering::Relaxed);
+    }
+
+    pub(crate) fn streams(&self) -> &Arc<Semaphore> {
+        &self.shared.streams
+    }
+}
+
+fn v1_routes() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(plans::create))
+        .routes(routes!(stream::create))
+        .routes(routes!(lyapunov::create))
+        .routes(routes!(bifurcation::create))
+}
+
+fn ops_routes() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(health::healthz))
+        .routes(routes!(health::readyz))
+        .routes(routes!(metrics::get))
+        .routes(routes!(openapi::get))
+}
+
+/// The OpenAPI document of every route, generated from the handlers and the
+/// wire types.
+pub fn openapi_document() -> utoipa::openapi::OpenApi {
+    let (_, doc) = split();
+    doc
+}
+
+fn split() -> (
+    (Router<AppState>, Router<AppState>),
+    utoipa::openapi::OpenApi,
+) {
+    let (v1, v1_doc) = v1_routes().split_for_parts();
+    let (ops, ops_doc) = ops_routes().split_for_parts();
+    let mut doc = openapi::base();
+    doc.merge(v1_doc);
+    doc.merge(ops_doc);
+    ((v1, ops), doc)
+}
+
+/// The service as a router, and its shared state.
+pub fn app(config: &Config) -> (Router, AppState) {
+    let ((v1, ops), doc) = split();
+    // The document is generated from static types: serialising it cannot fail.
+    let doc_json = doc.to_pretty_json().unwrap_or_else(|e| {
+        tracing::error!(error = %e, "serialising the OpenAPI document");
+        String::from("{}")
+    });
+    let state = AppState::new(config, doc_json);
+
+    let v1 = v1
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(DefaultBodyLimit::max(config.body_limit))
+        .layer(middleware::from_fn_with_state(state.clone(), guard));
+    let ops = ops.method_not_allowed_fallback(method_not_allowed);
+
+    let router = Router::new()
+        .merge(v1)
+        .merge(ops)
+        .fallback(not_found)
+        .layer(middleware::from_fn_with_state(
+            state.clone(),
+            record_metrics,
+        ))
+        .layer(
+            ServiceBuilder::new()
+                .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid))
+                .layer(
+                    TraceLayer::new_for_http()
+                        .make_span_with(|req: &Request| {
+                            let id = req
+                                .headers()
+                                .get(&REQUEST_ID)
+                                .and_then(|v| v.to_str().ok())
+                                .unwrap_or("");
+                            tracing::info_span!(
+                                "request",
+                                method = %req.method(),
+                                path = %req.uri().path(),
+                                request_id = %id,
+                            )
+                        })
+                        .on_response(DefaultOnResponse::new().level(Level::INFO)),
+                )
+                .layer(PropagateRequestIdLayer::new(REQUEST_ID))
+                .layer(CatchPanicLayer::custom(|_panic| {
+                    ServiceError::Internal("a handler panicked".into()).into_response()
+                })),
+        )
+        .with_state(state.clone());
+    (router, state)
+}
+
+/// Load shedding and the request timeout, for the `/v1` routes.
+async fn guard(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let Ok(_permit) = state.shared.requests.clone().try_acquire_owned() else {
+        return ServiceError::Overloaded {
+            what: "requests",
+            limit: state.config().concurrency_limit,
+        }
+        .into_response();
+    };
+    let limit = state.config().request_timeout();
+    match tokio::time::timeout(limit, next.run(req)).await {
+        Ok(response) => response,
+        Err(_) => ServiceError::Timeout { after: limit }.into_response(),
+    }
+}
+
+async fn record_metrics(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let started = Instant::now();
+    let route = req
+        .extensions()
+        .get::<MatchedPath>()
+        .map_or("unmatched", |p| p.as_str())
+        .to_owned();
+    let method = req.method().clone();
+    let response = next.run(req).await;
+    state.metrics().record_request(
+        &route,
+        method.as_str(),
+        response.status().as_u16(),
+        started.elapsed(),
+    );
+    response
+}
+
+async fn not_found(uri: Uri) -> ServiceError {
+    ServiceError::NotFound {
+        path: uri.path().chars().take(200).collect(),
+    }
+}
+
+async fn method_not_allowed(method: Method) -> ServiceError {
+    ServiceError::MethodNotAllowed {
+        method: method.to_string(),
+    }
+}
+
+/// Runs CPU-bound work on the blocking pool, inside the request's span.
+pub(crate) async fn blocking<T: Send + 'static>(
+    work: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
+) -> Result<T, ServiceError> {
+    let span = Span::current();
+    tokio::task::spawn_blocking(move || span.in_scope(work))
+        .await
+        .map_err(|e| ServiceError::Internal(format!("blocking task failed: {e}")))?
+}
+
+/// A rendered result as a response.
+pub(crate) fn respond(rendered: crate::render::Rendered) -> Response {
+    (
+        [(
+            axum::http::header::CONTENT_TYPE,
+            rendered.format.content_type(),
+        )],
+        rendered.body,
+    )
+        .into_response()
+}

@@ -1,0 +1,23 @@
+//! # patrol
+//!
+//! The service around [`patrol_core`]: plans chaotic patrol paths over HTTP
+//! (and, later, gRPC), with the same JSON on the command line.
+//!
+//! Data flows one way: wire request ([`wire`]) → validated spec
+//! ([`domain`], "parse, don't validate") → `patrol-core` → representation
+//! ([`render`]). Handlers ([`http`]) are thin; no numerics live here.
+
+pub mod cli;
+pub mod config;
+pub mod domain;
+pub mod error;
+pub mod http;
+pub mod metrics;
+pub mod render;
+pub mod startup;
+pub mod telemetry;
+pub mod wire;
+
+pub use config::Config;
+pub use error::ServiceError;
+pub use startup::Application;

@@ -1,0 +1,180 @@
+//! Service metrics in the Prometheus text format (version 0.0.4), kept by
+//! hand: a few counters, one gauge and one latency histogram family.
+//!
+//! Labels are bounded: routes are the router's path templates (or
+//! `unmatched`), methods and status codes come from small sets.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::sync::atomic::{AtomicI64, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+/// Upper bounds of the latency histogram buckets, seconds.
+pub const LATENCY_BUCKETS: [f64; 12] = [
+    0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 10.0,
+];
+
+#[derive(Debug, Default, Clone)]
+struct Histogram {
+    counts: [u64; LATENCY_BUCKETS.len()],
+    total: u64,
+    sum: f64,
+}
+
+/// The service's metrics. Cheap to update from any thread.
+#[derive(Debug, Default)]
+pub struct Metrics {
+    requests: Mutex<BTreeMap<(String, String, u16), u64>>,
+    latency: Mutex<BTreeMap<String, Histogram>>,
+    waypoints: AtomicU64,
+    streams_open: AtomicI64,
+}
+
+/// Decrements the open-streams gauge when dropped.
+#[derive(Debug)]
+pub struct OpenStream(Arc<Metrics>);
+
+impl Drop for OpenStream {
+    fn drop(&mut self) {
+        self.0.streams_open.fetch_sub(1, Ordering::Relaxed);
+    }
+}
+
+impl Metrics {
+    /// Records one finished request (its head sent).
+    pub fn record_request(&self, route: &str, method: &str, status: u16, elapsed: Duration) {
+        {
+            let mut requests = self.requests.lock().unwrap_or_else(|e| e.into_inner());
+            *requests
+                .entry((route.to_owned(), method.to_owned(), status))
+                .or_default() += 1;
+        }
+        let seconds = elapsed.as_secs_f64();
+        let mut latency = self.latency.lock().unwrap_or_else(|e| e.into_inner());
+        let h = latency.entry(route.to_owned()).or_default();
+        for (count, bound) in h.counts.iter_mut().zip(LATENCY_BUCKETS) {
+            if seconds <= bound {
+                *count += 1;
+            }
+        }
+        h.total += 1;
+        h.sum += seconds;
+    }
+
+    /// Counts waypoints produced (by plans and streams).
+    pub fn add_waypoints(&self, n: u64) {
+        self.waypoints.fetch_add(n, Ordering::Relaxed);
+    }
+
+    /// Waypoints produced so far.
+    pub fn waypoints(&self) -> u64 {
+        self.waypoints.load(Ordering::Relaxed)
+    }
+
+    /// Counts a stream as open until the guard is dropped.
+    pub fn open_stream(self: &Arc<Self>) -> OpenStream {
+        self.streams_open.fetch_add(1, Ordering::Relaxed);
+        OpenStream(Arc::clone(self))
+    }
+
+    /// Streams open now.
+    pub fn streams_open(&self) -> i64 {
+        self.streams_open.load(Ordering::Relaxed)
+    }
+
+    /// The Prometheus text exposition.
+    pub fn render(&self) -> String {
+        let mut out = String::new();
+        out.push_str(
+            "# HELP patrol_http_requests_total HTTP requests by route, method and status.\n",
+        );
+        out.push_str("# TYPE patrol_http_requests_total counter\n");
+        {
+            let requests = self.requests.lock().unwrap_or_else(|e| e.into_inner());
+            for ((route, method, status), n) in requests.iter() {
+                let _ = writeln!(
+                    out,
+                    "patrol_http_requests_total{{route=\"{}\",method=\"{}\",status=\"{status}\"}} {n}",
+                    escape(route),
+                    escape(method)
+                );
+            }
+        }
+        out.push_str(
+            "# HELP patrol_http_request_duration_seconds Time to the response head, by route.\n",
+        );
+        out.push_str("# TYPE patrol_http_request_duration_seconds histogram\n");
+        {
+            let latency = self.latency.lock().unwrap_or_else(|e| e.into_inner());
+            for (route, h) in latency.iter() {
+                let route = escape(route);
+                for (count, bound) in h.counts.iter().zip(LATENCY_BUCKETS) {
+                    let _ = writeln!(
+                        out,
+                        "patrol_http_request_duration_seconds_bucket{{route=\"{route}\",le=\"{bound}\"}} {count}"
+                    );
+                }
+                let _ = writeln!(
+                    out,
+                    "patrol_http_request_duration_seconds_bucket{{route=\"{route}\",le=\"+Inf\"}} {}",
+                    h.total
+                );
+                let _ = writeln!(
+                    out,
+                    "patrol_http_request_duration_seconds_sum{{route=\"{route}\"}} {}",
+                    h.sum
+                );
+                let _ = writeln!(
+                    out,
+                    "patrol_http_request_duration_seconds_count{{route=\"{route}\"}} {}",
+                    h.total
+                );
+            }
+        }
+        out.push_str(
+            "# HELP patrol_waypoints_produced_total Waypoints computed for plans and streams.\n",
+        );
+        out.push_str("# TYPE patrol_waypoints_produced_total counter\n");
+        let _ = writeln!(out, "patrol_waypoints_produced_total {}", self.waypoints());
+        out.push_str("# HELP patrol_streams_open Waypoint streams whose producer is running.\n");
+        out.push_str("# TYPE patrol_streams_open gauge\n");
+        let _ = writeln!(out, "patrol_streams_open {}", self.streams_open());
+        out
+    }
+}
+
+fn escape(label: &str) -> String {
+    label
+        .replace('\\', "\\\\")
+        .replace('"', "\\\"")
+        .replace('\n', "\\n")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exposition_has_every_family() {
+        let m = Arc::new(Metrics::default());
+        m.record_request("/v1/plans", "POST", 200, Duration::from_millis(3));
+        m.record_request("/v1/plans", "POST", 200, Duration::from_millis(30));
+        m.add_waypoints(400);
+        let guard = m.open_stream();
+        let text = m.render();
+        assert!(text.contains(
+            "patrol_http_requests_total{route=\"/v1/plans\",method=\"POST\",status=\"200\"} 2"
+        ));
+        assert!(text.contains(
+            "patrol_http_request_duration_seconds_bucket{route=\"/v1/plans\",le=\"0.005\"} 1"
+        ));
+        assert!(text.contains(
+            "patrol_http_request_duration_seconds_bucket{route=\"/v1/plans\",le=\"+Inf\"} 2"
+        ));
+        assert!(text.contains("patrol_waypoints_produced_total 400\n"));
+        assert!(text.contains("patrol_streams_open 1\n"));
+        drop(guard);
+        assert_eq!(m.streams_open(), 0);
+    }
+}

@@ -1,0 +1,117 @@
+//! Plans: `POST /v1/plans` and `POST /v1/plans/stream`.
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::{ChaosWire, ContourWire, PointWire, StateWire, VicinityWire};
+
+/// A plan request, the same on every transport.
+///
+/// Give the samples per lap as `samples` or as a `spacing` in metres, and the
+/// length as `count` waypoints or `laps` (a finite plan needs one of them; a
+/// stream without either is endless). To continue a plan, give `resume` (the
+/// `next` of the previous response, bit-identical continuation) or
+/// `start_index` (recomputed from the seed, costs one map step per index).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "contour": {"type": "circle", "center": [0, 0], "radius": 5, "theta0": 0},
+    "samples": 40,
+    "vicinity": {"diameter": 1.6, "adaptation": "fit", "orientation": "fixed"},
+    "chaos": {"a": 1.4, "b": 0.3, "seed": {"x": 0.1, "y": 0.1}},
+    "count": 400
+}))]
+pub struct PlanRequest {
+    /// The closed contour to patrol.
+    pub contour: ContourWire,
+    /// Samples per lap p, 2 to the configured `max_samples`.
+    pub samples: Option<u64>,
+    /// Target spacing of the samples along the contour, metres; p is the
+    /// perimeter over it, rounded.
+    pub spacing: Option<f64>,
+    /// The vicinity. Omitted: adaptation `none`.
+    pub vicinity: Option<VicinityWire>,
+    /// The chaotic generator. Omitted: a = 1.4, b = 0.3, seed (0.1, 0.1).
+    pub chaos: Option<ChaosWire>,
+    /// Number of waypoints, 1 to the configured `max_count`.
+    pub count: Option<u64>,
+    /// Number of laps: `laps × p` waypoints.
+    pub laps: Option<u64>,
+    /// Index of the first waypoint, reached by iterating from the seed.
+    pub start_index: Option<u64>,
+    /// Continue from a saved position: the `next` of an earlier plan.
+    pub resume: Option<ResumeWire>,
+}
+
+/// A position to continue a plan from.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({"index": 400, "state": {"x": 0.6313544770895048, "y": 0.18940634312685144}}))]
+pub struct ResumeWire {
+    /// Index n of the next waypoint.
+    pub index: u64,
+    /// Hénon state h_n; the next waypoint uses H(h_n).
+    pub state: StateWire,
+}
+
+/// One waypoint W_n in the world frame.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, ToSchema)]
+#[schema(example = json!({"index": 0, "x": 5.6486, "y": 0.4106}))]
+pub struct WaypointWire {
+    /// n, from 0 at the plan's first waypoint.
+    pub index: u64,
+    /// Abscissa, metres.
+    pub x: f64,
+    /// Ordinate, metres.
+    pub y: f64,
+}
+
+/// The sampled contour C[0..p).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SampledContourWire {
+    /// p, the samples per lap.
+    pub samples: u64,
+    /// Length of one lap of the curve, metres.
+    pub perimeter: f64,
+    /// The samples `[x, y]`, metres, in order.
+    #[schema(value_type = Vec<[f64; 2]>)]
+    pub points: Vec<PointWire>,
+}
+
+/// How well the plan keeps to its vicinity.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+pub struct ContainmentWire {
+    /// Waypoints measured (all of the plan's).
+    pub waypoints: u64,
+    /// Largest distance from a waypoint to its contour sample, metres; at
+    /// most d/2 with adaptation `fit`.
+    pub max_offset_from_sample: f64,
+    /// Largest distance from a waypoint to the contour curve, metres.
+    pub max_distance_to_curve: f64,
+    /// Mean distance from a waypoint to the contour curve, metres.
+    pub mean_distance_to_curve: f64,
+}
+
+/// What is needed to continue the plan: send it back as `resume`.
+// A sealed, opaque `cursor` (bound to a robot, hiding the state) joins this
+// object with the gRPC sessions; `index` and `state` stay for allies.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+pub struct NextWire {
+    /// Index of the next waypoint.
+    pub index: u64,
+    /// Hénon state h_index.
+    pub state: StateWire,
+}
+
+/// A finite plan.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct PlanResponse {
+    /// The waypoints, in order.
+    pub waypoints: Vec<WaypointWire>,
+    /// The sampled contour.
+    pub contour: SampledContourWire,
+    /// Containment figures for these waypoints.
+    pub containment: ContainmentWire,
+    /// Where to continue.
+    pub next: NextWire,
+}
