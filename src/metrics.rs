@@ -29,6 +29,17 @@ pub struct Metrics {
     latency: Mutex<BTreeMap<String, Histogram>>,
     waypoints: AtomicU64,
     streams_open: AtomicI64,
+    in_flight: AtomicI64,
+}
+
+/// Decrements the in-flight gauge when dropped.
+#[derive(Debug)]
+pub struct InFlight(Arc<Metrics>);
+
+impl Drop for InFlight {
+    fn drop(&mut self) {
+        self.0.in_flight.fetch_sub(1, Ordering::Relaxed);
+    }
 }
 
 /// Decrements the open-streams gauge when dropped.
@@ -76,6 +87,17 @@ impl Metrics {
     pub fn open_stream(self: &Arc<Self>) -> OpenStream {
         self.streams_open.fetch_add(1, Ordering::Relaxed);
         OpenStream(Arc::clone(self))
+    }
+
+    /// Counts an admitted `/v1` request as in flight until the guard is dropped.
+    pub fn begin_request(self: &Arc<Self>) -> InFlight {
+        self.in_flight.fetch_add(1, Ordering::Relaxed);
+        InFlight(Arc::clone(self))
+    }
+
+    /// Admitted `/v1` requests whose response head is not yet sent.
+    pub fn in_flight(&self) -> i64 {
+        self.in_flight.load(Ordering::Relaxed)
     }
 
     /// Streams open now.
@@ -140,6 +162,9 @@ impl Metrics {
         out.push_str("# HELP patrol_streams_open Waypoint streams whose producer is running.\n");
         out.push_str("# TYPE patrol_streams_open gauge\n");
         let _ = writeln!(out, "patrol_streams_open {}", self.streams_open());
+        out.push_str("# HELP patrol_http_requests_in_flight Admitted /v1 requests whose response head is not yet sent.\n");
+        out.push_str("# TYPE patrol_http_requests_in_flight gauge\n");
+        let _ = writeln!(out, "patrol_http_requests_in_flight {}", self.in_flight());
         out
     }
 }

@@ -207,6 +207,7 @@ async fn guard(State(state): State<AppState>, req: Request, next: Next) -> Respo
         }
         .into_response();
     };
+    let _in_flight = state.metrics().begin_request();
     let limit = state.config().request_timeout();
     match tokio::time::timeout(limit, next.run(req)).await {
         Ok(response) => response,

@@ -35,14 +35,16 @@ pub enum ContourWire {
 #[schema(example = json!({"type": "circle", "center": [0, 0], "radius": 5, "theta0": 0, "direction": "ccw"}))]
 pub struct CircleWire {
     /// Centre `[x, y]`, metres. Default `[0, 0]`.
-    #[schema(value_type = [f64; 2], example = json!([0.0, 0.0]))]
+    #[schema(value_type = [f64; 2], min_items = 2, max_items = 2, required = false, example = json!([0.0, 0.0]))]
     pub center: PointWire,
     /// Radius, metres, in `(0, 1e7]`.
     #[schema(example = 5.0)]
     pub radius: f64,
     /// Angle of sample 0, radians, within ±1e6. Default 0.
+    #[schema(required = false, default = 0.0)]
     pub theta0: f64,
     /// Sense of travel. Default `ccw`.
+    #[schema(required = false)]
     pub direction: DirectionWire,
 }
 
@@ -51,7 +53,7 @@ pub struct CircleWire {
 #[schema(example = json!({"type": "polygon", "vertices": [[-4, -4], [-2, 4], [4, 4], [2, 2], [4, 0]]}))]
 pub struct PolygonWire {
     /// At least two vertices `[x, y]`, metres.
-    #[schema(value_type = Vec<[f64; 2]>)]
+    #[schema(value_type = Vec<[f64; 2]>, min_items = 2)]
     pub vertices: Vec<PointWire>,
 }
 
@@ -60,13 +62,16 @@ pub struct PolygonWire {
 #[schema(example = json!({"type": "spline", "points": [[1, 1], [2, 1], [5, 2], [3, 5], [1, 5], [2, 3]], "boundary": "natural"}))]
 pub struct SplineWire {
     /// At least three points `[x, y]`, metres; consecutive points must differ.
-    #[schema(value_type = Vec<[f64; 2]>)]
+    #[schema(value_type = Vec<[f64; 2]>, min_items = 3)]
     pub points: Vec<PointWire>,
     /// End conditions. Default `periodic`.
+    #[schema(required = false)]
     pub boundary: BoundaryWire,
     /// Knot spacing. Default `chordal`.
+    #[schema(required = false)]
     pub parametrization: ParametrizationWire,
     /// Where the samples fall. Default `arc_length`.
+    #[schema(required = false)]
     pub spacing: SplineSpacingWire,
 }
 
