@@ -2,10 +2,12 @@
 //!
 //! [`Application::build`] binds the listener (port 0 picks a free one) and
 //! reports the real address; [`Application::run_until`] serves until the
-//! given future resolves, then drains: readiness fails, streams end at their
-//! next chunk with a resume point, the service waits `drain_delay_ms` for
-//! load balancers to notice, stops accepting, lets in-flight requests
-//! finish, and gives up on connections still open after `request_timeout_ms`.
+//! given future resolves, then drains in two phases. First readiness fails
+//! while everything is still served, for `drain_delay_ms`, so that load
+//! balancers stop routing here before anything is refused. Then the listener
+//! closes, in-flight requests finish, and open streams end at their next
+//! chunk with a resume point (an endless stream would never finish by
+//! itself); connections still open `request_timeout_ms` later are dropped.
 
 use std::future::Future;
 use std::net::SocketAddr;
@@ -84,6 +86,8 @@ impl Application {
             );
             state.start_draining();
             tokio::time::sleep(drain_delay).await;
+            tracing::info!("closing the listener; ending open streams");
+            state.start_closing();
             let _ = stopped_accepting.send(());
         };
         let server = axum::serve(listener, router).with_graceful_shutdown(signal);

@@ -153,9 +153,30 @@ async fn shutdown_drains_streams_cleanly_and_fails_readiness() {
         tokio::time::sleep(std::time::Duration::from_millis(5)).await;
     }
     assert!(not_ready, "readiness still passed while draining");
-
-    // The stream ends by itself, its last line a resume point.
+    // During the drain delay everything is still served: the stream flows,
+    // and new streams are accepted (load balancers may still route here).
     let mut rest = first.to_vec();
+    rest.extend_from_slice(&stream.next().await.unwrap().unwrap());
+    let late = app.post("/v1/plans/stream", &request()).await;
+    assert_eq!(late.status(), 200);
+    drop(late);
+
+    // Stop reading until the listener has closed (the second phase): the
+    // producer waits on backpressure meanwhile.
+    let fresh = reqwest::Client::builder()
+        .pool_max_idle_per_host(0)
+        .build()
+        .unwrap();
+    let mut closed = false;
+    for _ in 0..1000 {
+        if fresh.get(app.url("/healthz")).send().await.is_err() {
+            closed = true;
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+    }
+    assert!(closed, "the listener never closed");
+    // Then the stream ends by itself, its last line a resume point.
     while let Some(chunk) = stream.next().await {
         rest.extend_from_slice(&chunk.expect("a clean end, not a reset"));
     }

@@ -55,6 +55,7 @@ struct Shared {
     limits: Limits,
     metrics: Arc<Metrics>,
     draining: Arc<AtomicBool>,
+    closing: Arc<AtomicBool>,
     requests: Arc<Semaphore>,
     streams: Arc<Semaphore>,
     openapi: String,
@@ -67,6 +68,7 @@ impl AppState {
                 limits: Limits::from(config),
                 metrics: Arc::new(Metrics::default()),
                 draining: Arc::new(AtomicBool::new(false)),
+                closing: Arc::new(AtomicBool::new(false)),
                 requests: Arc::new(Semaphore::new(config.concurrency_limit)),
                 streams: Arc::new(Semaphore::new(config.max_streams)),
                 config: config.clone(),
@@ -90,19 +92,32 @@ impl AppState {
         &self.shared.metrics
     }
 
-    /// Whether the service is shutting down.
+    /// Whether the service is shutting down (readiness fails).
     pub fn is_draining(&self) -> bool {
         self.shared.draining.load(Ordering::Relaxed)
     }
 
-    /// The flag streams watch to end early.
-    pub(crate) fn draining_flag(&self) -> Arc<AtomicBool> {
-        Arc::clone(&self.shared.draining)
+    /// Whether the listeners are closing (streams end, new ones are refused).
+    pub fn is_closing(&self) -> bool {
+        self.shared.closing.load(Ordering::Relaxed)
     }
 
-    /// Starts draining: readiness fails and streams end at their next chunk.
+    /// The flag streams watch to end early.
+    pub(crate) fn closing_flag(&self) -> Arc<AtomicBool> {
+        Arc::clone(&self.shared.closing)
+    }
+
+    /// First phase of a shutdown: readiness fails; everything is still
+    /// served, so requests routed here before load balancers notice succeed.
     pub fn start_draining(&self) {
         self.shared.draining.store(true, Ordering::Relaxed);
+    }
+
+    /// Second phase: open streams end at their next chunk with a resume
+    /// point, and new streams are refused.
+    pub fn start_closing(&self) {
+        self.shared.draining.store(true, Ordering::Relaxed);
+        self.shared.closing.store(true, Ordering::Relaxed);
     }
 
     pub(crate) fn streams(&self) -> &Arc<Semaphore> {

@@ -47,7 +47,7 @@ struct StreamEnd {
 ///
 /// Without `count` or `laps` the stream never ends; the client stops it by
 /// closing the connection. If the stream stops early (the service shuts
-/// down, or a non-classical orbit leaves its validated region), its last
+/// down, after its drain delay, or a non-classical orbit leaves its validated region), its last
 /// line is a problem details object, with `next` to resume elsewhere when
 /// the plan can go on.
 #[utoipa::path(
@@ -73,7 +73,7 @@ pub async fn create(
     ApiJson(request): ApiJson<PlanRequest>,
 ) -> Result<Response, ServiceError> {
     let spec = PlanSpec::parse(&request, state.limits(), Finiteness::MayBeEndless)?;
-    if state.is_draining() {
+    if state.is_closing() {
         return Err(ServiceError::ShuttingDown);
     }
     let permit = Arc::clone(state.streams())
@@ -84,14 +84,14 @@ pub async fn create(
         })?;
     let (tx, rx) = mpsc::channel::<Bytes>(state.config().stream_buffer);
     let metrics = Arc::clone(state.metrics());
-    let draining = state.draining_flag();
+    let closing = state.closing_flag();
     let span = Span::current();
     // Counted as open from here until the producer returns.
     let open = metrics.open_stream();
     tokio::task::spawn_blocking(move || {
         let _permit = permit;
         let _open = open;
-        span.in_scope(|| produce(&spec, &tx, &draining, &metrics));
+        span.in_scope(|| produce(&spec, &tx, &closing, &metrics));
     });
     let body = Body::from_stream(ReceiverStream::new(rx).map(Ok::<_, Infallible>));
     Ok((
@@ -112,7 +112,7 @@ pub enum Stopped {
     /// The client went away.
     ClientGone,
     /// The service is shutting down; the stream ended with a resume point.
-    Draining,
+    Closing,
     /// The orbit left its validated region; the stream ended with a problem.
     OrbitLeft,
     /// The largest index was reached.
@@ -120,11 +120,11 @@ pub enum Stopped {
 }
 
 /// Produces the stream's chunks into `tx` until done, the receiver is gone,
-/// or `draining` is set.
+/// or `closing` is set.
 pub fn produce(
     spec: &PlanSpec,
     tx: &mpsc::Sender<Bytes>,
-    draining: &AtomicBool,
+    closing: &AtomicBool,
     metrics: &Metrics,
 ) -> Stopped {
     let mut planner = spec.plan.waypoints_from(spec.start);
@@ -134,7 +134,7 @@ pub fn produce(
     };
     let mut chunk = Vec::with_capacity(CHUNK * 64);
     loop {
-        if draining.load(Ordering::Relaxed) {
+        if closing.load(Ordering::Relaxed) {
             let end = StreamEnd {
                 problem: ServiceError::ShuttingDown.problem(),
                 next: Some(NextWire::from(planner.state())),
@@ -142,9 +142,9 @@ pub fn produce(
             send_line(tx, &end);
             tracing::info!(
                 next_index = planner.state().next_index,
-                "stream ended: draining"
+                "stream ended: shutting down"
             );
-            return Stopped::Draining;
+            return Stopped::Closing;
         }
         chunk.clear();
         let mut produced = 0u64;
@@ -247,13 +247,13 @@ mod tests {
     }
 
     #[test]
-    fn draining_ends_with_a_resume_point() {
+    fn closing_ends_with_a_resume_point() {
         let spec = spec(r#"{"contour":{"type":"circle","radius":5},"samples":40}"#);
         let (tx, mut rx) = mpsc::channel(4);
         let metrics = Metrics::default();
         assert_eq!(
             produce(&spec, &tx, &AtomicBool::new(true), &metrics),
-            Stopped::Draining
+            Stopped::Closing
         );
         let line = rx.try_recv().unwrap();
         let end: serde_json::Value = serde_json::from_slice(&line).unwrap();
