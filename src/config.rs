@@ -116,7 +116,7 @@ pub struct Setting {
     pub env: &'static str,
     /// The default, as text.
     pub default: &'static str,
-    /// What it does.
+    /// What it does (the doc comment, with its leading space).
     pub doc: &'static str,
 }
 
@@ -454,6 +454,23 @@ mod tests {
             ..ConfigLayer::default()
         };
         assert!(Config::load(None, &BTreeMap::new(), flags).is_err());
+    }
+
+    /// The README's configuration table lists every setting as declared.
+    #[test]
+    fn readme_documents_every_setting() {
+        let readme = include_str!("../README.md");
+        for s in SETTINGS {
+            let row = format!(
+                "| `{}` | `{}` | `{}` | `{}` | {} |",
+                s.name,
+                s.env,
+                s.flag,
+                s.default,
+                s.doc.trim()
+            );
+            assert!(readme.contains(&row), "README lacks the row\n{row}");
+        }
     }
 
     #[test]

@@ -26,7 +26,7 @@ use crate::wire::plan::{PlanRequest, PlanResponse};
         (status = 200, description = "The plan", content(
             (PlanResponse = "application/json"),
             (serde_json::Value = "application/geo+json", example = json!({"type": "FeatureCollection", "features": []})),
-            (String = "text/csv", example = "index,x,y\n0,5.6486,0.4106\n"),
+            (String = "text/csv", example = "index,x,y\n0,5.654887492200856,-0.14796495584556443\n"),
             (String = "image/svg+xml"),
         )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),

@@ -57,7 +57,7 @@ struct StreamEnd {
     request_body(content = PlanRequest, content_type = "application/json"),
     responses(
         (status = 200, description = "Waypoints, one JSON object per line", content(
-            (WaypointWire = "application/x-ndjson", example = json!({"index": 0, "x": 5.6486, "y": 0.4106})),
+            (WaypointWire = "application/x-ndjson", example = json!({"index": 0, "x": 5.654887492200856, "y": -0.14796495584556443})),
         )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 406, description = "No acceptable representation", body = Problem, content_type = "application/problem+json"),

@@ -178,6 +178,18 @@ enum Mark {
     },
 }
 
+impl Mark {
+    /// The data points of a mark, if it has any.
+    fn points(&self) -> Option<&[[f64; 2]]> {
+        match self {
+            Self::Line { points, .. }
+            | Self::Band { points, .. }
+            | Self::Scatter { points, .. } => Some(points),
+            Self::HLine { .. } => None,
+        }
+    }
+}
+
 #[derive(Debug, Clone)]
 enum Swatch {
     Line(Stroke),
@@ -466,7 +478,7 @@ impl Plot {
         }
         s.push_str("</g>");
 
-        // Legend, top right inside the frame.
+        // Legend, inside the frame, in the corner that hides the fewest marks.
         if !self.legend.is_empty() {
             let longest = self
                 .legend
@@ -475,7 +487,27 @@ impl Plot {
                 .max()
                 .unwrap_or(0) as f64;
             let (w, h) = (40.0 + 6.6 * longest, 8.0 + 18.0 * self.legend.len() as f64);
-            let (lx, ly) = (LEFT + pw - w - 8.0, top + 8.0);
+            let corners = [
+                (LEFT + pw - w - 8.0, top + 8.0),
+                (LEFT + 8.0, top + 8.0),
+                (LEFT + pw - w - 8.0, top + ph - h - 8.0),
+                (LEFT + 8.0, top + ph - h - 8.0),
+            ];
+            let mut hidden = [0usize; 4];
+            for points in self.marks.iter().filter_map(Mark::points) {
+                // A sample of each mark's points is enough to rank corners.
+                let stride = (points.len() / 4096).max(1);
+                for p in points.iter().step_by(stride) {
+                    let (x, y) = (px(p[0]), py(p[1]));
+                    for (count, (cx, cy)) in hidden.iter_mut().zip(corners) {
+                        if (cx..=cx + w).contains(&x) && (cy..=cy + h).contains(&y) {
+                            *count += 1;
+                        }
+                    }
+                }
+            }
+            let best = (0..4).min_by_key(|&i| hidden[i]).unwrap_or(0);
+            let (lx, ly) = corners[best];
             let _ = write!(
                 s,
                 r##"<g class="legend"><rect x="{lx:.1}" y="{ly:.1}" width="{w:.1}" height="{h:.1}" fill="white" fill-opacity="0.9" stroke="#999"/>"##

@@ -46,7 +46,7 @@ pub struct PlanRequest {
 /// A position to continue a plan from.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
-#[schema(example = json!({"index": 400, "state": {"x": 0.6313544770895048, "y": 0.18940634312685144}}))]
+#[schema(example = json!({"index": 400, "state": {"x": 0.5705973358092667, "y": 0.10649044529015318}}))]
 pub struct ResumeWire {
     /// Index n of the next waypoint.
     pub index: u64,
@@ -56,7 +56,7 @@ pub struct ResumeWire {
 
 /// One waypoint W_n in the world frame.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, ToSchema)]
-#[schema(example = json!({"index": 0, "x": 5.6486, "y": 0.4106}))]
+#[schema(example = json!({"index": 0, "x": 5.654887492200856, "y": -0.14796495584556443}))]
 pub struct WaypointWire {
     /// n, from 0 at the plan's first waypoint.
     pub index: u64,
