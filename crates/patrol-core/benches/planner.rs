@@ -1,1 +1,135 @@
-fn main() {}
+//! Planner and Lyapunov throughput, each beside the bare Hénon recurrence
+//! written as a plain loop, in the same run.
+//!
+//! `cargo bench -p patrol-core --bench planner`
+
+use std::hint::black_box;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use nalgebra::Point2;
+use patrol_core::analysis::lyapunov_spectrum;
+use patrol_core::contour::{
+    Boundary, Circle, Contour, Direction, Parametrization, Polygon, Sampling, Spline, SplineSpacing,
+};
+use patrol_core::{Adaptation, ChaosSpec, HenonParams, HenonState, Orientation, Plan, Vicinity};
+
+const STEPS: u64 = 1_000_000;
+
+/// Eq. (1) as a plain loop: the floor every other figure is compared with.
+fn bare_recurrence(steps: u64) -> f64 {
+    let (a, b) = black_box((1.4f64, 0.3f64));
+    let (mut x, mut y) = black_box((0.1f64, 0.1f64));
+    let mut sum = 0.0;
+    for _ in 0..steps {
+        let nx = (y + 1.0) - (a * x) * x;
+        y = b * x;
+        x = nx;
+        sum += x;
+    }
+    sum + y
+}
+
+fn plan_for(contour: Contour, samples: u64, orientation: Orientation) -> Plan {
+    Plan::new(
+        contour.sample(Sampling::Count(samples)).unwrap(),
+        Vicinity::new(Adaptation::Fit { diameter: 1.6 }, orientation).unwrap(),
+        ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+    )
+}
+
+fn drain(plan: &Plan, steps: u64) -> f64 {
+    let mut sum = 0.0;
+    for w in plan.waypoints().take(steps as usize) {
+        let w = w.unwrap();
+        sum += w.x + w.y;
+    }
+    sum
+}
+
+fn planner(c: &mut Criterion) {
+    let circle = Contour::Circle(
+        Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap(),
+    );
+    let polygon = Contour::Polygon(
+        Polygon::new(
+            [
+                (-4.0, -4.0),
+                (-2.0, 4.0),
+                (4.0, 4.0),
+                (2.0, 2.0),
+                (4.0, 0.0),
+            ]
+            .map(|(x, y)| Point2::new(x, y))
+            .to_vec(),
+        )
+        .unwrap(),
+    );
+    let spline = Contour::Spline(
+        Spline::new(
+            [
+                (1.0, 1.0),
+                (2.0, 1.0),
+                (5.0, 2.0),
+                (3.0, 5.0),
+                (1.0, 5.0),
+                (2.0, 3.0),
+            ]
+            .map(|(x, y)| Point2::new(x, y))
+            .to_vec(),
+            Boundary::Natural,
+            Parametrization::Chordal,
+            SplineSpacing::ArcLength,
+        )
+        .unwrap(),
+    );
+    let plans = [
+        (
+            "circle_fit_fixed",
+            plan_for(circle.clone(), 40, Orientation::Fixed),
+        ),
+        (
+            "circle_fit_tangent",
+            plan_for(circle, 40, Orientation::Tangent),
+        ),
+        (
+            "polygon_fit_fixed",
+            plan_for(polygon, 100, Orientation::Fixed),
+        ),
+        (
+            "spline_fit_fixed",
+            plan_for(spline, 220, Orientation::Fixed),
+        ),
+    ];
+
+    let mut group = c.benchmark_group("planner");
+    group.throughput(Throughput::Elements(STEPS));
+    group.bench_function("bare_recurrence", |b| {
+        b.iter(|| bare_recurrence(black_box(STEPS)))
+    });
+    for (name, plan) in &plans {
+        group.bench_function(*name, |b| b.iter(|| drain(plan, black_box(STEPS))));
+    }
+    group.finish();
+
+    let mut group = c.benchmark_group("lyapunov");
+    group.throughput(Throughput::Elements(STEPS));
+    group.bench_function("bare_recurrence", |b| {
+        b.iter(|| bare_recurrence(black_box(STEPS)))
+    });
+    group.bench_function("qr_spectrum", |b| {
+        b.iter(|| {
+            lyapunov_spectrum(
+                HenonParams::CLASSICAL,
+                black_box(HenonState::new(0.1, 0.1)),
+                0,
+                STEPS,
+                0,
+            )
+            .unwrap()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, planner);
+criterion_main!(benches);
