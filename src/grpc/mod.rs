@@ -1,0 +1,3 @@
+//! The gRPC transport (`patrol.v1.PatrolPlanner`).
+
+pub mod pb;

@@ -1,0 +1,4 @@
+//! The patrol service: HTTP and gRPC transports over `patrol-core`.
+
+pub mod cursor;
+pub mod grpc;
