@@ -112,9 +112,9 @@ impl Contour {
         Ok(SampledContour::from_samples(samples, self.perimeter()))
     }
 
-    /// A polyline that follows the curve: exact for polygons, a fine
-    /// approximation for circles and splines (see [`Circle::polyline`] and
-    /// [`Spline::polyline`]). Closed: the last point joins the first.
+    /// A polyline that follows the curve: exact for polygons; for circles the
+    /// inscribed regular 4096-gon, for splines 32 points per segment at equal
+    /// parameter steps. Closed: the last point joins the first.
     pub fn polyline(&self) -> Vec<Point2<f64>> {
         match self {
             Self::Circle(c) => c.polyline(),
@@ -124,11 +124,14 @@ impl Contour {
     }
 
     /// Euclidean distance from `point` to the curve: exact for circles and
-    /// polygons, to the polyline of [`Spline::polyline`] for splines.
+    /// polygons, to the polyline of [`Contour::polyline`] for splines (built
+    /// on each call). For many queries, [`crate::geometry::CurveIndex`]
+    /// answers each in about constant time.
     pub fn distance_to_curve(&self, point: Point2<f64>) -> f64 {
         match self {
             Self::Circle(c) => c.distance_to_curve(point),
-            _ => crate::geometry::distance_to_closed_polyline(point, &self.polyline()),
+            Self::Polygon(p) => crate::geometry::distance_to_closed_polyline(point, p.vertices()),
+            Self::Spline(s) => crate::geometry::distance_to_closed_polyline(point, &s.polyline()),
         }
     }
 }
