@@ -1,0 +1,315 @@
+//! Per-robot patrol sessions, transport-neutral.
+//!
+//! A session follows one robot along a plan: it hands out waypoints in
+//! batches, never more than `window` ahead of the last waypoint the robot
+//! reported reaching, and seals after every batch a cursor from which any
+//! replica holding the key continues the plan bit for bit. The server keeps
+//! nothing between connections: everything needed to continue is in the
+//! cursor.
+
+use std::time::SystemTime;
+
+use patrol_core::{HenonState, Plan, PlanError, PlanState, Waypoint};
+use thiserror::Error;
+
+use crate::cursor::{CursorError, KeyRing};
+
+/// Most waypoints a session may keep unacknowledged ahead of its robot.
+pub const MAX_WINDOW: u32 = 65_536;
+
+/// Layout version of a session cursor's payload.
+const PAYLOAD_VERSION: u8 = 1;
+/// version, next index, h.x, h.y, remaining (`u64::MAX` for endless).
+const PAYLOAD_HEADER_LEN: usize = 1 + 8 + 8 + 8 + 8;
+
+/// What a sealed session cursor holds: where the plan continues, how much of
+/// it is left, and the plan itself in the service's canonical encoding.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionCursor {
+    /// The state after the last waypoint handed out.
+    pub state: PlanState,
+    /// Waypoints left before the session ends; `None` for endless.
+    pub remaining: Option<u64>,
+    /// The plan request, canonically encoded by the transport layer.
+    pub plan: Vec<u8>,
+}
+
+impl SessionCursor {
+    /// The payload bytes: a fixed header (big-endian integers, IEEE bit
+    /// patterns for the state), then the plan bytes.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut bytes = Vec::with_capacity(PAYLOAD_HEADER_LEN + self.plan.len());
+        bytes.push(PAYLOAD_VERSION);
+        bytes.extend_from_slice(&self.state.next_index.to_be_bytes());
+        bytes.extend_from_slice(&self.state.henon.x.to_bits().to_be_bytes());
+        bytes.extend_from_slice(&self.state.henon.y.to_bits().to_be_bytes());
+        bytes.extend_from_slice(&self.remaining.unwrap_or(u64::MAX).to_be_bytes());
+        bytes.extend_from_slice(&self.plan);
+        bytes
+    }
+
+    /// Reads payload bytes written by [`SessionCursor::encode`].
+    pub fn decode(bytes: &[u8]) -> Result<Self, CursorError> {
+        if bytes.len() < PAYLOAD_HEADER_LEN {
+            return Err(CursorError::Malformed("payload too short"));
+        }
+        if bytes[0] != PAYLOAD_VERSION {
+            return Err(CursorError::Malformed("unknown payload version"));
+        }
+        let word =
+            |i: usize| u64::from_be_bytes(bytes[1 + 8 * i..9 + 8 * i].try_into().expect("8 bytes"));
+        let remaining = match word(3) {
+            u64::MAX => None,
+            n => Some(n),
+        };
+        Ok(Self {
+            state: PlanState {
+                next_index: word(0),
+                henon: HenonState::new(f64::from_bits(word(1)), f64::from_bits(word(2))),
+            },
+            remaining,
+            plan: bytes[PAYLOAD_HEADER_LEN..].to_vec(),
+        })
+    }
+
+    /// Seals the cursor for `robot_id`.
+    pub fn seal(
+        &self,
+        keys: &KeyRing,
+        robot_id: &str,
+        now: SystemTime,
+    ) -> Result<String, CursorError> {
+        keys.seal(robot_id, &self.encode(), now)
+    }
+
+    /// Opens a cursor sealed for `robot_id`.
+    pub fn open(
+        keys: &KeyRing,
+        robot_id: &str,
+        cursor: &str,
+        now: SystemTime,
+    ) -> Result<Self, CursorError> {
+        Self::decode(&keys.open(robot_id, cursor, now)?)
+    }
+}
+
+/// Why a robot's progress report was refused.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum ProgressError {
+    /// The robot reports a waypoint it was never sent.
+    #[error(
+        "reached_index {reached} has not been sent yet: the last waypoint sent is {last_sent:?}"
+    )]
+    NotYetSent {
+        /// The index reported.
+        reached: u64,
+        /// The last index sent, if any.
+        last_sent: Option<u64>,
+    },
+}
+
+/// One robot's session.
+#[derive(Debug)]
+pub struct Session {
+    plan_bytes: Vec<u8>,
+    planner: patrol_core::Planner,
+    window: u64,
+    /// Index of the first waypoint the robot has not yet reported reaching.
+    acknowledged: u64,
+    /// Waypoints left to hand out; `None` for endless.
+    remaining: Option<u64>,
+}
+
+impl Session {
+    /// A session on `plan` from `cursor.state` (the plan's own state for a
+    /// new session), keeping at most `window` waypoints ahead of the robot.
+    ///
+    /// `plan` must be the plan that `cursor.plan` encodes.
+    pub fn new(plan: &Plan, cursor: SessionCursor, window: u32) -> Self {
+        let start = cursor.state;
+        Self {
+            plan_bytes: cursor.plan,
+            planner: plan.waypoints_from(start),
+            window: u64::from(window.clamp(1, MAX_WINDOW)),
+            acknowledged: start.next_index,
+            remaining: cursor.remaining,
+        }
+    }
+
+    /// Index of the next waypoint to hand out.
+    pub fn next_index(&self) -> u64 {
+        self.planner.state().next_index
+    }
+
+    /// Whether every waypoint of a finite session has been handed out.
+    pub fn is_finished(&self) -> bool {
+        self.remaining == Some(0)
+    }
+
+    /// How many waypoints may be handed out now without running more than
+    /// `window` ahead of the robot.
+    pub fn allowance(&self) -> u64 {
+        let in_flight = self.next_index() - self.acknowledged;
+        let room = self.window.saturating_sub(in_flight);
+        match self.remaining {
+            Some(left) => room.min(left),
+            None => room,
+        }
+    }
+
+    /// Records that the robot reached waypoint `reached`. Reports older than
+    /// an earlier one change nothing.
+    pub fn reached(&mut self, reached: u64) -> Result<(), ProgressError> {
+        let next = self.next_index();
+        if reached >= next {
+            return Err(ProgressError::NotYetSent {
+                reached,
+                last_sent: next.checked_sub(1),
+            });
+        }
+        self.acknowledged = self.acknowledged.max(reached + 1);
+        Ok(())
+    }
+
+    /// Hands out up to `max` waypoints within the allowance, and the cursor
+    /// (unsealed) continuing after them.
+    pub fn next_batch(&mut self, max: u64) -> Result<(Vec<Waypoint>, SessionCursor), PlanError> {
+        let n = self.allowance().min(max);
+        let mut batch = Vec::with_capacity(n as usize);
+        for waypoint in self.planner.by_ref().take(n as usize) {
+            batch.push(waypoint?);
+        }
+        if let Some(left) = self.remaining.as_mut() {
+            *left -= batch.len() as u64;
+        }
+        Ok((batch, self.cursor()))
+    }
+
+    /// The cursor continuing after the last waypoint handed out.
+    pub fn cursor(&self) -> SessionCursor {
+        SessionCursor {
+            state: self.planner.state(),
+            remaining: self.remaining,
+            plan: self.plan_bytes.clone(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Point2;
+    use patrol_core::contour::{Circle, Contour, Direction, Sampling};
+    use patrol_core::{ChaosSpec, HenonParams, Vicinity};
+    use std::time::{Duration, UNIX_EPOCH};
+
+    fn plan() -> Plan {
+        let circle =
+            Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap();
+        Plan::new(
+            Contour::Circle(circle).sample(Sampling::Count(40)).unwrap(),
+            Vicinity::NONE,
+            ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+        )
+    }
+
+    fn fresh(plan: &Plan, remaining: Option<u64>) -> SessionCursor {
+        SessionCursor {
+            state: plan.initial_state(),
+            remaining,
+            plan: b"plan".to_vec(),
+        }
+    }
+
+    #[test]
+    fn payload_round_trips_bit_for_bit() {
+        let c = SessionCursor {
+            state: PlanState {
+                next_index: 123_456_789,
+                henon: HenonState::new(-0.0, f64::from_bits(0x3fb9_9999_9999_999a)),
+            },
+            remaining: Some(7),
+            plan: vec![1, 2, 3],
+        };
+        let back = SessionCursor::decode(&c.encode()).unwrap();
+        assert_eq!(back.state.henon.x.to_bits(), (-0.0f64).to_bits());
+        assert_eq!(back, c);
+        let endless = SessionCursor {
+            remaining: None,
+            ..c
+        };
+        assert_eq!(SessionCursor::decode(&endless.encode()).unwrap(), endless);
+        assert!(SessionCursor::decode(&[1, 2]).is_err());
+    }
+
+    #[test]
+    fn never_runs_more_than_the_window_ahead() {
+        let plan = plan();
+        let mut s = Session::new(&plan, fresh(&plan, None), 10);
+        let (batch, _) = s.next_batch(64).unwrap();
+        assert_eq!(batch.len(), 10);
+        assert_eq!(s.allowance(), 0);
+        assert!(s.next_batch(64).unwrap().0.is_empty());
+        s.reached(3).unwrap();
+        assert_eq!(s.allowance(), 4);
+        let (batch, _) = s.next_batch(64).unwrap();
+        assert_eq!(batch.first().unwrap().index, 10);
+        assert_eq!(batch.len(), 4);
+        // Stale reports change nothing; unsent ones are refused.
+        s.reached(1).unwrap();
+        assert_eq!(s.allowance(), 0);
+        assert_eq!(
+            s.reached(14),
+            Err(ProgressError::NotYetSent {
+                reached: 14,
+                last_sent: Some(13)
+            })
+        );
+    }
+
+    #[test]
+    fn finite_sessions_end() {
+        let plan = plan();
+        let mut s = Session::new(&plan, fresh(&plan, Some(5)), 100);
+        let (batch, cursor) = s.next_batch(64).unwrap();
+        assert_eq!(batch.len(), 5);
+        assert!(s.is_finished());
+        assert_eq!(cursor.remaining, Some(0));
+    }
+
+    #[test]
+    fn resumed_session_continues_bit_identically() {
+        let plan = plan();
+        let keys = KeyRing::new(vec![(1, [9; 32])], None).unwrap();
+        let now = UNIX_EPOCH + Duration::from_secs(1_000);
+        let uninterrupted: Vec<Waypoint> = plan.waypoints().take(50).map(Result::unwrap).collect();
+
+        let mut first = Session::new(&plan, fresh(&plan, Some(50)), 8);
+        let mut received = Vec::new();
+        let mut sealed = String::new();
+        while received.len() < 20 {
+            let (batch, cursor) = first.next_batch(3).unwrap();
+            if let Some(last) = batch.last() {
+                first.reached(last.index).unwrap();
+            }
+            received.extend(batch);
+            sealed = cursor.seal(&keys, "robot-1", now).unwrap();
+        }
+        let opened = SessionCursor::open(&keys, "robot-1", &sealed, now).unwrap();
+        assert_eq!(opened.plan, b"plan");
+        let mut second = Session::new(&plan, opened, 8);
+        while !second.is_finished() {
+            let (batch, _) = second.next_batch(5).unwrap();
+            second.reached(batch.last().unwrap().index).unwrap();
+            received.extend(batch);
+        }
+        assert_eq!(received.len(), 50);
+        for (a, b) in uninterrupted.iter().zip(&received) {
+            assert_eq!(
+                (a.index, a.x.to_bits(), a.y.to_bits()),
+                (b.index, b.x.to_bits(), b.y.to_bits())
+            );
+        }
+        assert!(SessionCursor::open(&keys, "robot-2", &sealed, now).is_err());
+    }
+}
