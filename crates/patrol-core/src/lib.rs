@@ -10,7 +10,9 @@
 //! diameter d ([`vicinity`], eq. 10), is added to the contour sample
 //! ([`plan`], eqs. 3 and 13). The waypoints are deterministic for whoever
 //! knows the seed, stay within the vicinity, and keep the map's positive
-//! Lyapunov exponent ([`analysis`], eqs. 4–7).
+//! Lyapunov exponent ([`analysis`], eqs. 4–7). A differential-drive robot
+//! follows them under the Lee et al. control law ([`robot`], §5, eqs.
+//! 11–12).
 //!
 //! Pure and synchronous: no I/O, no global state, no async.
 //!
@@ -38,6 +40,7 @@ pub mod error;
 pub mod geometry;
 pub mod henon;
 pub mod plan;
+pub mod robot;
 pub mod trapping;
 pub mod vicinity;
 
@@ -45,4 +48,5 @@ pub use chaos::{BoundingCircle, ChaosSpec, seed_from_key};
 pub use error::{ChaosError, ContourError, PlanError, VicinityError};
 pub use henon::{HenonParams, HenonState, Orbit};
 pub use plan::{Plan, PlanState, Planner, Waypoint};
+pub use robot::{RobotConfig, RobotParams, SimulationError, SweepError};
 pub use vicinity::{Adaptation, Orientation, Vicinity};
