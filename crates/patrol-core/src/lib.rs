@@ -12,7 +12,7 @@
 //! knows the seed, stay within the vicinity, and keep the map's positive
 //! Lyapunov exponent ([`analysis`], eqs. 4–7). A differential-drive robot
 //! follows them under the Lee et al. control law ([`robot`], §5, eqs.
-//! 11–12).
+//! 11–12), with lap and surveillance metrics.
 //!
 //! Pure and synchronous: no I/O, no global state, no async.
 //!
@@ -48,5 +48,5 @@ pub use chaos::{BoundingCircle, ChaosSpec, seed_from_key};
 pub use error::{ChaosError, ContourError, PlanError, VicinityError};
 pub use henon::{HenonParams, HenonState, Orbit};
 pub use plan::{Plan, PlanState, Planner, Waypoint};
-pub use robot::{RobotConfig, RobotParams, SimulationError, SweepError};
+pub use robot::{RobotConfig, RobotParams, Simulation, SimulationError, SweepError};
 pub use vicinity::{Adaptation, Orientation, Vicinity};

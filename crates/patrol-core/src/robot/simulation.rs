@@ -1,0 +1,760 @@
+//! The robot following a plan, as a stream of sampled states (the paper's
+//! §5: Figs. 6, 9 and 12).
+//!
+//! [`Simulation`] owns everything it needs (a clone of the [`Plan`], whose
+//! contour is shared, the contour's distance index and the optional
+//! surveillance monitor), so it is `Send + 'static` and can be driven from a
+//! worker thread feeding a stream. It holds O(1) state whatever the length
+//! of the run (the boundary monitor is sized by the boundary; at most
+//! [`super::MAX_LAP_RECORDS`] laps are kept individually).
+//!
+//! # One step
+//!
+//! At `t_n = n·dt`, with the robot in state `s_n`:
+//!
+//! 1. **Switch.** If `ρ < switch_radius` the target advances to the next
+//!    waypoint (at most one per step); a lap completes when the target index
+//!    reaches a multiple of p ([`super::laps`]).
+//! 2. **End.** The run ends here if its [`EndCondition`] is met; otherwise it
+//!    fails if the robot has chased its target for longer than the stall
+//!    timeout, or if `max_steps` steps have been taken.
+//! 3. **Command.** `u_n`: the law of eq. (12) at `s_n`, through the
+//!    [`super::Limits`] (the robot starts at rest: `u_{−1} = 0`).
+//! 4. **Sample.** Every `output_interval` (and at the end) the state is
+//!    emitted: `(t_n, s_n, u_n, target index)`.
+//! 5. **Integrate.** One RK4 step of the closed loop, the law evaluated at
+//!    every stage ([`super::Unicycle::step`]); path length, distance to the
+//!    contour and surveillance are updated at `s_{n+1}`.
+//!
+//! Everything is plain binary64 arithmetic in a fixed order with `libm`
+//! trigonometry: the same inputs give bit-identical samples on every
+//! platform.
+
+use nalgebra::Point2;
+
+use super::control::{Command, Tracking, wrap_angle};
+use super::error::SimulationError;
+use super::laps::{LapMetrics, LapSummary, LapTracker};
+use super::limits::Limits;
+use super::params::{InitialPose, RobotParams};
+use super::surveillance::{SurveillanceConfig, SurveillanceMonitor, SurveillanceReport};
+use super::unicycle::{Pose, Unicycle};
+use super::wheels::WheelSpeeds;
+use crate::contour::Contour;
+use crate::geometry::CurveIndex;
+use crate::plan::{Plan, Planner, Waypoint};
+
+/// Most RK4 steps of one simulation (and of one sweep, all runs together):
+/// about 10 to 20 s of one core. With the default `dt` it is 11.6 days of
+/// simulated time.
+pub const MAX_STEPS: u64 = 100_000_000;
+
+/// Default output interval, seconds.
+pub const DEFAULT_OUTPUT_INTERVAL: f64 = 0.1;
+
+/// Largest accepted output interval, seconds.
+pub const MAX_OUTPUT_INTERVAL: f64 = 1e9;
+
+/// When a simulation ends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EndCondition {
+    /// When this many waypoints have been reached (the target index reaches
+    /// it); at least 1.
+    Waypoints(u64),
+    /// When this many laps are complete, i.e. `laps·p` waypoints reached; at
+    /// least 1.
+    Laps(u64),
+    /// At the first step end at or after this time, seconds; positive, at
+    /// most `max_steps·dt`.
+    Duration(f64),
+}
+
+/// How to run a simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunConfig {
+    /// When to stop.
+    pub end: EndCondition,
+    /// Time between emitted samples, seconds, in `[dt, MAX_OUTPUT_INTERVAL]`;
+    /// rounded to a whole number of steps. Default
+    /// [`DEFAULT_OUTPUT_INTERVAL`].
+    pub output_interval: f64,
+    /// Step budget, in `[1, MAX_STEPS]`; default [`MAX_STEPS`]. A run that
+    /// has not met its end condition by then fails with
+    /// [`SimulationError::StepLimit`].
+    pub max_steps: u64,
+    /// Watch the boundary with this sensor; none by default.
+    pub surveillance: Option<SurveillanceConfig>,
+}
+
+impl RunConfig {
+    /// The defaults with the given end.
+    pub fn new(end: EndCondition) -> Self {
+        Self {
+            end,
+            output_interval: DEFAULT_OUTPUT_INTERVAL,
+            max_steps: MAX_STEPS,
+            surveillance: None,
+        }
+    }
+}
+
+/// One sampled state of the robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotSample {
+    /// Time, seconds (`n·dt`).
+    pub t: f64,
+    /// Abscissa, metres.
+    pub x: f64,
+    /// Ordinate, metres.
+    pub y: f64,
+    /// Heading, radians, in (−π, π].
+    pub theta: f64,
+    /// Linear speed commanded at `t`, m/s (negative when reversing).
+    pub v: f64,
+    /// Turn rate commanded at `t`, rad/s.
+    pub omega: f64,
+    /// Index of the waypoint being tracked from `t` on, which is also the
+    /// number of waypoints reached so far.
+    pub target_index: u64,
+    /// Wheel speeds realising `(v, ω)`, when the wheel geometry is given.
+    pub wheels: Option<WheelSpeeds>,
+}
+
+/// Where a run stands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimulationReport {
+    /// RK4 steps taken.
+    pub steps: u64,
+    /// Simulated time, seconds.
+    pub time: f64,
+    /// Waypoints reached.
+    pub waypoints_reached: u64,
+    /// Total path length, metres.
+    pub path_length: f64,
+    /// The robot's pose now.
+    pub pose: Pose,
+    /// Figures over the completed laps, if any.
+    pub laps: Option<LapSummary>,
+    /// Surveillance figures, when the boundary is watched.
+    pub surveillance: Option<SurveillanceReport>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stop {
+    Waypoints(u64),
+    Steps(u64),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    /// The switch/end checks for the current step are due.
+    Arrive,
+    /// Checks done (and perhaps a sample emitted): integrate next.
+    Integrate,
+    /// Ended or failed.
+    Done,
+}
+
+/// A robot following a plan: an iterator of sampled states.
+///
+/// Items are `Ok` samples until the end condition, the last one at the end;
+/// an `Err` item reports a stall, the step budget or a plan error, and ends
+/// the stream. Lap metrics and surveillance figures are available at any
+/// time, during or after iteration.
+///
+/// # Examples
+/// ```
+/// use nalgebra::Point2;
+/// use patrol_core::contour::{Circle, Contour, Direction, Sampling};
+/// use patrol_core::robot::{EndCondition, RobotParams, RunConfig, Simulation};
+/// use patrol_core::{ChaosSpec, Plan, Vicinity};
+///
+/// let circle = Contour::Circle(Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise)?);
+/// let plan = Plan::new(circle.sample(Sampling::Count(40))?, Vicinity::NONE, ChaosSpec::from_key("north")?);
+/// let mut sim = Simulation::new(plan, &circle, RobotParams::default(), RunConfig::new(EndCondition::Laps(2)))?;
+/// let mut samples = 0;
+/// for sample in sim.by_ref() {
+///     let s = sample?;
+///     assert!(s.x.hypot(s.y) < 5.0 + 2.5);
+///     samples += 1;
+/// }
+/// assert!(samples > 10);
+/// assert_eq!(sim.laps().len(), 2);
+/// assert!(sim.laps()[1].length > 0.0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    planner: Planner,
+    samples_per_lap: u64,
+    params: RobotParams,
+    limits: Limits,
+    dt: f64,
+    switch_radius2: f64,
+    curve: CurveIndex,
+    monitor: Option<SurveillanceMonitor>,
+    stop: Stop,
+    max_steps: u64,
+    output_every: u64,
+
+    robot: Unicycle,
+    /// `u_n`, the command in effect at the current step.
+    velocity: Command,
+    step: u64,
+    target: Point2<f64>,
+    target_index: u64,
+    target_since: u64,
+    closest2: f64,
+    path_length: f64,
+    laps: LapTracker,
+    /// Distance to the contour at the last exact query, and the path length
+    /// travelled since: their sum bounds the distance now.
+    anchor_distance: f64,
+    travelled: f64,
+    phase: Phase,
+    failure: Option<SimulationError>,
+}
+
+impl Simulation {
+    /// A simulation of `robot` following `plan`.
+    ///
+    /// `contour` must be the curve the plan was sampled from: distances to it
+    /// and the surveillance boundary are measured on it.
+    ///
+    /// # Errors
+    /// [`SimulationError::CountOutOfRange`] for `max_steps`, `end.waypoints`
+    /// or `end.laps` out of range; [`SimulationError::InvalidParameter`] for
+    /// `output_interval`, `end.duration` or the surveillance settings;
+    /// [`SimulationError::Plan`] if the plan cannot give its first waypoint.
+    pub fn new(
+        plan: Plan,
+        contour: &Contour,
+        robot: RobotParams,
+        run: RunConfig,
+    ) -> Result<Self, SimulationError> {
+        let dt = robot.dt();
+        if !(1..=MAX_STEPS).contains(&run.max_steps) {
+            return Err(SimulationError::CountOutOfRange {
+                field: "max_steps",
+                got: run.max_steps,
+                min: 1,
+                max: MAX_STEPS,
+            });
+        }
+        let interval = run.output_interval;
+        if !(interval.is_finite() && interval >= dt && interval <= MAX_OUTPUT_INTERVAL) {
+            return Err(SimulationError::InvalidParameter {
+                field: "output_interval",
+                value: interval,
+                allowed: format!("a number of seconds in [dt = {dt}, {MAX_OUTPUT_INTERVAL:e}]"),
+            });
+        }
+        let output_every = ((interval / dt).round() as u64).max(1);
+        let samples_per_lap = plan.contour().len() as u64;
+        let stop = match run.end {
+            EndCondition::Waypoints(n) => {
+                if !(1..=run.max_steps).contains(&n) {
+                    return Err(SimulationError::CountOutOfRange {
+                        field: "end.waypoints",
+                        got: n,
+                        min: 1,
+                        max: run.max_steps,
+                    });
+                }
+                Stop::Waypoints(n)
+            }
+            EndCondition::Laps(laps) => {
+                let max = run.max_steps / samples_per_lap;
+                if !(1..=max).contains(&laps) {
+                    return Err(SimulationError::CountOutOfRange {
+                        field: "end.laps",
+                        got: laps,
+                        min: 1,
+                        max,
+                    });
+                }
+                Stop::Waypoints(laps * samples_per_lap)
+            }
+            EndCondition::Duration(duration) => {
+                let steps = (duration / dt).ceil();
+                if !(duration.is_finite() && duration > 0.0 && steps <= run.max_steps as f64) {
+                    return Err(SimulationError::InvalidParameter {
+                        field: "end.duration",
+                        value: duration,
+                        allowed: format!(
+                            "a positive number of seconds up to max_steps·dt = {} s",
+                            run.max_steps as f64 * dt
+                        ),
+                    });
+                }
+                Stop::Steps(steps as u64)
+            }
+        };
+        let monitor = run
+            .surveillance
+            .map(|config| SurveillanceMonitor::new(contour, config))
+            .transpose()?;
+        let pose = match robot.initial_pose() {
+            InitialPose::ContourStart => {
+                let c0 = plan.contour().samples()[0];
+                Pose::new(
+                    c0.point.x,
+                    c0.point.y,
+                    wrap_angle(libm::atan2(c0.tangent.y, c0.tangent.x)),
+                )
+            }
+            InitialPose::At(pose) => pose,
+        };
+        let mut planner = plan.waypoints();
+        let first = next_waypoint(&mut planner)?;
+        let mut sim = Self {
+            planner,
+            samples_per_lap,
+            params: robot,
+            limits: robot.limits(),
+            dt,
+            switch_radius2: robot.switch_radius() * robot.switch_radius(),
+            curve: CurveIndex::new(contour),
+            monitor,
+            stop,
+            max_steps: run.max_steps,
+            output_every,
+            robot: Unicycle::new(pose),
+            velocity: Command::STOP,
+            step: 0,
+            target: Point2::new(first.x, first.y),
+            target_index: first.index,
+            target_since: 0,
+            closest2: f64::INFINITY,
+            path_length: 0.0,
+            laps: LapTracker::new(),
+            anchor_distance: 0.0,
+            travelled: 0.0,
+            phase: Phase::Arrive,
+            failure: None,
+        };
+        sim.measure_distance();
+        if let Some(m) = &mut sim.monitor {
+            m.observe(0.0, Point2::new(pose.x, pose.y));
+        }
+        Ok(sim)
+    }
+
+    /// Runs to the end without building samples, and reports.
+    ///
+    /// # Errors
+    /// The error that ended the run (again, if iteration already met it).
+    pub fn run_to_end(&mut self) -> Result<SimulationReport, SimulationError> {
+        while let Some(event) = self.next_event(false) {
+            event?;
+        }
+        match &self.failure {
+            Some(e) => Err(e.clone()),
+            None => Ok(self.report()),
+        }
+    }
+
+    /// The completed laps, in order (the first [`super::MAX_LAP_RECORDS`]).
+    pub fn laps(&self) -> &[LapMetrics] {
+        self.laps.records()
+    }
+
+    /// How many laps are complete (possibly more than [`Simulation::laps`]
+    /// keeps).
+    pub fn laps_completed(&self) -> u64 {
+        self.laps.completed()
+    }
+
+    /// Figures over every completed lap, if any.
+    pub fn lap_summary(&self) -> Option<LapSummary> {
+        self.laps.summary()
+    }
+
+    /// The lap in progress, up to now.
+    pub fn current_lap(&self) -> LapMetrics {
+        self.laps
+            .current(self.time(), self.monitor.as_ref().map(|m| m.lap_coverage()))
+    }
+
+    /// Surveillance figures up to now, when the boundary is watched (O(M)).
+    pub fn surveillance(&self) -> Option<SurveillanceReport> {
+        self.monitor.as_ref().map(|m| m.report(self.time()))
+    }
+
+    /// Where the run stands.
+    pub fn report(&self) -> SimulationReport {
+        SimulationReport {
+            steps: self.step,
+            time: self.time(),
+            waypoints_reached: self.target_index,
+            path_length: self.path_length,
+            pose: self.robot.pose(),
+            laps: self.laps.summary(),
+            surveillance: self.surveillance(),
+        }
+    }
+
+    /// Simulated time, seconds.
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+
+    /// The robot's pose.
+    pub fn pose(&self) -> Pose {
+        self.robot.pose()
+    }
+
+    /// Index of the waypoint being tracked.
+    pub fn target_index(&self) -> u64 {
+        self.target_index
+    }
+
+    /// The robot parameters.
+    pub fn params(&self) -> &RobotParams {
+        &self.params
+    }
+
+    /// The plan being followed.
+    pub fn plan(&self) -> &Plan {
+        self.planner.plan()
+    }
+
+    /// The output interval actually used, seconds: a whole number of steps.
+    pub fn output_interval(&self) -> f64 {
+        self.output_every as f64 * self.dt
+    }
+
+    /// Whether the run has ended (normally or not).
+    pub fn is_done(&self) -> bool {
+        self.phase == Phase::Done
+    }
+
+    /// Advances to the next sample that is due (every one if `sampling`, only
+    /// the final one otherwise): `Some(Ok(()))` with the state to sample in
+    /// `self`, `Some(Err(_))` on failure, `None` once done.
+    fn next_event(&mut self, sampling: bool) -> Option<Result<(), SimulationError>> {
+        loop {
+            match self.phase {
+                Phase::Done => return None,
+                Phase::Integrate => {
+                    self.integrate();
+                    self.phase = Phase::Arrive;
+                }
+                Phase::Arrive => match self.arrive() {
+                    Err(e) => {
+                        self.phase = Phase::Done;
+                        self.failure = Some(e.clone());
+                        return Some(Err(e));
+                    }
+                    Ok(true) => {
+                        self.phase = Phase::Done;
+                        return Some(Ok(()));
+                    }
+                    Ok(false) => {
+                        self.phase = Phase::Integrate;
+                        if sampling && self.step % self.output_every == 0 {
+                            return Some(Ok(()));
+                        }
+                    }
+                },
+            }
+        }
+    }
+
+    /// Steps 1–3 at the current step; `Ok(true)` when the run ends here.
+    #[inline]
+    fn arrive(&mut self) -> Result<bool, SimulationError> {
+        let mut tracking = Tracking::new(&self.robot, self.target);
+        let mut finished = false;
+        if tracking.rho2 < self.switch_radius2 {
+            self.target_index += 1;
+            if self.target_index % self.samples_per_lap == 0 {
+                let coverage = self.monitor.as_mut().map(|m| m.end_lap());
+                self.laps.complete(self.time(), coverage);
+                // The position at the boundary belongs to the new lap too.
+                self.measure_distance();
+            }
+            if let Stop::Waypoints(n) = self.stop {
+                finished = self.target_index >= n;
+            }
+            let next = next_waypoint(&mut self.planner)?;
+            self.target = Point2::new(next.x, next.y);
+            self.target_since = self.step;
+            self.closest2 = f64::INFINITY;
+            tracking = Tracking::new(&self.robot, self.target);
+        }
+        if tracking.rho2 < self.closest2 {
+            self.closest2 = tracking.rho2;
+        }
+        if let Stop::Steps(n) = self.stop {
+            finished |= self.step >= n;
+        }
+        if !finished {
+            let chasing = (self.step - self.target_since) as f64 * self.dt;
+            if chasing > self.params.stall_timeout() {
+                return Err(SimulationError::Stalled {
+                    target_index: self.target_index,
+                    time: self.time(),
+                    stall_timeout: self.params.stall_timeout(),
+                    closest_approach: self.closest2.sqrt(),
+                    switch_radius: self.params.switch_radius(),
+                });
+            }
+            if self.step >= self.max_steps {
+                return Err(SimulationError::StepLimit {
+                    max_steps: self.max_steps,
+                });
+            }
+        }
+        let (start, elapsed) = if self.step == 0 {
+            (Command::STOP, 0.0)
+        } else {
+            (self.velocity, self.dt)
+        };
+        let command = self.params.gains().command_from(&tracking);
+        self.velocity = self.limits.apply(command, start, elapsed);
+        Ok(finished)
+    }
+
+    /// Step 5.
+    #[inline]
+    fn integrate(&mut self) {
+        let gains = self.params.gains();
+        let limits = self.limits;
+        let target = self.target;
+        let start = self.velocity;
+        let step = self.robot.step(start, self.dt, |stage, elapsed| {
+            limits.apply(gains.command(stage, target), start, elapsed)
+        });
+        self.robot = step.unicycle;
+        self.step += 1;
+        self.path_length += step.path_length;
+        self.laps.add_length(step.path_length);
+        // The distance to the curve is 1-Lipschitz in position and the
+        // displacement never exceeds the path length, so it cannot exceed
+        // the lap's maximum before `anchor + travelled` does.
+        self.travelled += step.path_length;
+        if (self.anchor_distance + self.travelled) * (1.0 + 1e-9)
+            >= self.laps.current_max_distance()
+        {
+            self.measure_distance();
+        }
+        if let Some(m) = &mut self.monitor {
+            m.observe(self.step as f64 * self.dt, self.robot.position());
+        }
+    }
+
+    fn measure_distance(&mut self) {
+        let q = self.robot.position();
+        let sample = self
+            .planner
+            .plan()
+            .contour()
+            .sample_for_index(self.target_index);
+        let hint = (q - sample.point).norm();
+        let distance = self.curve.distance(q, hint).min(hint);
+        self.laps.note_distance(distance);
+        self.anchor_distance = distance;
+        self.travelled = 0.0;
+    }
+
+    fn sample(&self) -> RobotSample {
+        let pose = self.robot.pose();
+        RobotSample {
+            t: self.time(),
+            x: pose.x,
+            y: pose.y,
+            theta: pose.theta,
+            v: self.velocity.v,
+            omega: self.velocity.omega,
+            target_index: self.target_index,
+            wheels: self.params.wheels().map(|g| g.wheel_speeds(self.velocity)),
+        }
+    }
+}
+
+fn next_waypoint(planner: &mut Planner) -> Result<Waypoint, SimulationError> {
+    // The planner is endless: it yields waypoints until it yields an error,
+    // and the simulation stops at the first error.
+    planner
+        .next()
+        .expect("a planner yields until its first error")
+        .map_err(SimulationError::from)
+}
+
+impl Iterator for Simulation {
+    type Item = Result<RobotSample, SimulationError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        self.next_event(true)
+            .map(|event| event.map(|()| self.sample()))
+    }
+}
+
+impl std::iter::FusedIterator for Simulation {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contour::{Circle, Direction, Sampling};
+    use crate::{ChaosSpec, HenonParams, HenonState, Vicinity};
+
+    fn circle_case() -> (Plan, Contour) {
+        let circle = Contour::Circle(
+            Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap(),
+        );
+        let plan = Plan::new(
+            circle.sample(Sampling::Count(40)).unwrap(),
+            Vicinity::NONE,
+            ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+        );
+        (plan, circle)
+    }
+
+    #[test]
+    fn waypoint_end_emits_the_final_state_once() {
+        let (plan, circle) = circle_case();
+        let mut sim = Simulation::new(
+            plan,
+            &circle,
+            RobotParams::default(),
+            RunConfig::new(EndCondition::Waypoints(5)),
+        )
+        .unwrap();
+        let samples: Vec<RobotSample> = sim.by_ref().map(Result::unwrap).collect();
+        let last = samples.last().unwrap();
+        assert_eq!(last.target_index, 5);
+        assert_eq!(samples[0].t, 0.0);
+        assert_eq!(samples[0].target_index, 0);
+        // Samples every 10 steps, then the end.
+        assert_eq!(samples[1].t, 0.1);
+        assert!(samples.windows(2).all(|w| w[0].t < w[1].t));
+        assert!(sim.next().is_none());
+        assert!(sim.is_done());
+        assert_eq!(sim.report().waypoints_reached, 5);
+        assert!(sim.lap_summary().is_none());
+    }
+
+    #[test]
+    fn duration_end_stops_on_the_step_at_or_after_it() {
+        let (plan, circle) = circle_case();
+        let mut run = RunConfig::new(EndCondition::Duration(1.234));
+        run.output_interval = 0.5;
+        let mut sim = Simulation::new(plan, &circle, RobotParams::default(), run).unwrap();
+        let times: Vec<f64> = sim.by_ref().map(|s| s.unwrap().t).collect();
+        assert_eq!(times, [0.0, 0.5, 1.0, 124.0 * 0.01]);
+        assert_eq!(sim.output_interval(), 0.5);
+    }
+
+    #[test]
+    fn run_to_end_agrees_with_iteration() {
+        let (plan, circle) = circle_case();
+        let run = RunConfig::new(EndCondition::Laps(2));
+        let mut a = Simulation::new(plan.clone(), &circle, RobotParams::default(), run).unwrap();
+        let mut b = Simulation::new(plan, &circle, RobotParams::default(), run).unwrap();
+        let last = a.by_ref().last().unwrap().unwrap();
+        let report = b.run_to_end().unwrap();
+        assert_eq!(report, a.report());
+        assert_eq!((last.x, last.y), (report.pose.x, report.pose.y));
+        assert_eq!(a.laps(), b.laps());
+        assert_eq!(report.laps.unwrap().laps, 2);
+    }
+
+    #[test]
+    fn step_budget_is_reported() {
+        let (plan, circle) = circle_case();
+        let mut run = RunConfig::new(EndCondition::Waypoints(1000));
+        run.max_steps = 1000;
+        let mut sim = Simulation::new(plan, &circle, RobotParams::default(), run).unwrap();
+        assert_eq!(
+            sim.run_to_end(),
+            Err(SimulationError::StepLimit { max_steps: 1000 })
+        );
+        assert_eq!(sim.report().steps, 1000);
+        assert!(sim.next().is_none());
+    }
+
+    #[test]
+    fn bad_run_settings_name_their_field() {
+        let (plan, circle) = circle_case();
+        let robot = RobotParams::default();
+        let field = |run: RunConfig| match Simulation::new(plan.clone(), &circle, robot, run) {
+            Err(SimulationError::InvalidParameter { field, .. })
+            | Err(SimulationError::CountOutOfRange { field, .. }) => field,
+            other => panic!("{other:?}"),
+        };
+        let base = RunConfig::new(EndCondition::Laps(1));
+        assert_eq!(
+            field(RunConfig {
+                output_interval: 0.001,
+                ..base
+            }),
+            "output_interval"
+        );
+        assert_eq!(
+            field(RunConfig {
+                output_interval: f64::NAN,
+                ..base
+            }),
+            "output_interval"
+        );
+        assert_eq!(
+            field(RunConfig {
+                max_steps: 0,
+                ..base
+            }),
+            "max_steps"
+        );
+        assert_eq!(
+            field(RunConfig {
+                end: EndCondition::Laps(0),
+                ..base
+            }),
+            "end.laps"
+        );
+        assert_eq!(
+            field(RunConfig {
+                end: EndCondition::Laps(MAX_STEPS),
+                ..base
+            }),
+            "end.laps"
+        );
+        assert_eq!(
+            field(RunConfig {
+                end: EndCondition::Waypoints(0),
+                ..base
+            }),
+            "end.waypoints"
+        );
+        assert_eq!(
+            field(RunConfig {
+                end: EndCondition::Duration(-1.0),
+                ..base
+            }),
+            "end.duration"
+        );
+        assert_eq!(
+            field(RunConfig {
+                end: EndCondition::Duration(1e9),
+                ..base
+            }),
+            "end.duration"
+        );
+        assert_eq!(
+            field(RunConfig {
+                surveillance: Some(SurveillanceConfig {
+                    sensor_range: -1.0,
+                    spacing: None
+                }),
+                ..base
+            }),
+            "surveillance.sensor_range"
+        );
+    }
+
+    #[test]
+    fn simulation_is_send_and_static() {
+        fn check<T: Send + 'static>() {}
+        check::<Simulation>();
+    }
+}
