@@ -12,7 +12,7 @@
 //! knows the seed, stay within the vicinity, and keep the map's positive
 //! Lyapunov exponent ([`analysis`], eqs. 4–7). A differential-drive robot
 //! follows them under the Lee et al. control law ([`robot`], §5, eqs.
-//! 11–12), with lap and surveillance metrics.
+//! 11–12), with lap and surveillance metrics and vicinity sweeps (Fig. 11).
 //!
 //! Pure and synchronous: no I/O, no global state, no async.
 //!

@@ -6,6 +6,8 @@
 //! ([`limits`]) and wheel speeds ([`wheels`]). [`Simulation`] streams its
 //! sampled states and keeps per-lap figures ([`laps`]) and, for a given
 //! sensor range, how well the boundary is watched ([`surveillance`]).
+//! [`sweep`] runs it across vicinity diameters (Fig. 11) and finds the
+//! diameter that gives a wanted lap time (§5.3).
 //!
 //! Pure and synchronous, like the rest of the core.
 //!
@@ -54,6 +56,7 @@ pub mod limits;
 pub mod params;
 pub mod simulation;
 pub mod surveillance;
+pub mod sweep;
 pub mod unicycle;
 pub mod wheels;
 
@@ -66,5 +69,8 @@ pub use simulation::{
     EndCondition, MAX_STEPS, RobotSample, RunConfig, Simulation, SimulationReport,
 };
 pub use surveillance::{SurveillanceConfig, SurveillanceMonitor, SurveillanceReport};
+pub use sweep::{
+    DiameterAdaptation, LapTimeTarget, Recommendation, SweepConfig, SweepPoint, VicinitySweep,
+};
 pub use unicycle::{Pose, Rk4Step, Unicycle};
 pub use wheels::{WheelGeometry, WheelSpeeds};
