@@ -216,7 +216,8 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// A simulation of `robot` following `plan`.
+    /// A simulation of `robot` following `plan` from its first waypoint
+    /// (index 0), starting at rest at the robot's initial pose.
     ///
     /// `contour` must be the curve the plan was sampled from: distances to it
     /// and the surveillance boundary are measured on it.
