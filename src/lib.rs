@@ -1,7 +1,7 @@
 //! # patrol
 //!
 //! The service around [`patrol_core`]: plans chaotic patrol paths over HTTP
-//! (and, later, gRPC), with the same JSON on the command line.
+//! and gRPC, with the same JSON on the command line.
 //!
 //! Data flows one way: wire request ([`wire`]) → validated spec
 //! ([`domain`], "parse, don't validate") → `patrol-core` → representation
@@ -9,11 +9,14 @@
 
 pub mod cli;
 pub mod config;
+pub mod cursor;
 pub mod domain;
 pub mod error;
+pub mod grpc;
 pub mod http;
 pub mod metrics;
 pub mod render;
+pub mod session;
 pub mod startup;
 pub mod telemetry;
 pub mod wire;
