@@ -12,8 +12,8 @@ pub mod plan;
 
 use nalgebra::Point2;
 use patrol_core::contour::{
-    Boundary, Circle, Contour, Direction, Parametrization, Polygon, SampledContour, Sampling,
-    Spline, SplineSpacing,
+    Boundary, Circle, Contour, Direction, MIN_SAMPLES, Parametrization, Polygon, SampledContour,
+    Sampling, Spline, SplineSpacing,
 };
 use patrol_core::{
     Adaptation, ChaosError, ChaosSpec, ContourError, HenonParams, HenonState, Orientation,
@@ -299,13 +299,21 @@ pub(crate) fn geometry(
         }
     };
     let (curve, (sampling, pointer)) = (curve?, sampling?);
-    let p = match sampling.resolve(curve.perimeter()) {
+    let perimeter = curve.perimeter();
+    let p = match sampling.resolve(perimeter) {
         Ok(p) if p <= limits.max_samples => p,
-        Ok(p) => {
+        Ok(_) | Err(ContourError::SamplesOutOfRange { .. }) => {
+            let asked = match sampling {
+                Sampling::Count(n) => format!("samples = {n}"),
+                Sampling::Spacing(s) => format!(
+                    "spacing = {s} m gives {} samples per lap of {perimeter} m, which",
+                    (perimeter / s).round()
+                ),
+            };
             problems.push(
                 pointer,
                 format!(
-                    "{p} samples per lap is more than the {} allowed here",
+                    "{asked} is out of range: expected {MIN_SAMPLES} to {} samples per lap",
                     limits.max_samples
                 ),
             );

@@ -1,0 +1,123 @@
+//! The offline commands write the same bytes as the service.
+
+mod common;
+
+use std::io::Write as _;
+use std::process::{Command, Stdio};
+
+use common::TestApp;
+use serde_json::{Value, json};
+
+fn patrol(args: &[&str], stdin: &[u8]) -> (i32, Vec<u8>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_patrol"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the patrol binary");
+    child.stdin.take().unwrap().write_all(stdin).unwrap();
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        out.stdout,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn plan_request() -> Value {
+    json!({
+        "contour": {"type": "spline", "points": [[1, 1], [2, 1], [5, 2], [3, 5], [1, 5], [2, 3]], "boundary": "natural"},
+        "samples": 220,
+        "vicinity": {"diameter": 0.6},
+        "chaos": {"seed": {"key": "fig-12"}},
+        "laps": 2
+    })
+}
+
+#[tokio::test]
+async fn offline_plans_are_byte_for_byte_the_service_responses() {
+    let app = TestApp::spawn().await;
+    let body = plan_request().to_string();
+    for (format, accept) in [
+        ("json", "application/json"),
+        ("geojson", "application/geo+json"),
+        ("csv", "text/csv"),
+        ("svg", "image/svg+xml"),
+    ] {
+        let (code, stdout, stderr) = patrol(&["plan", "-", "--format", format], body.as_bytes());
+        assert_eq!(code, 0, "{stderr}");
+        let served = app
+            .post_accept("/v1/plans", &plan_request(), accept)
+            .await
+            .bytes()
+            .await
+            .unwrap();
+        assert_eq!(stdout, served.to_vec(), "format {format}");
+    }
+}
+
+#[tokio::test]
+async fn offline_analyses_match_the_service() {
+    let app = TestApp::spawn().await;
+    let bifurcation = json!({"a_min": 1.0, "a_max": 1.4, "columns": 30, "points": 10});
+    let (code, stdout, stderr) = patrol(
+        &["analyze", "bifurcation", "-", "--format", "csv"],
+        bifurcation.to_string().as_bytes(),
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let served = app
+        .post_accept("/v1/analysis/bifurcation", &bifurcation, "text/csv")
+        .await
+        .bytes()
+        .await
+        .unwrap();
+    assert_eq!(stdout, served.to_vec());
+
+    let lyapunov = json!({"iterations": 20000, "checkpoints": 4});
+    let (code, stdout, _) = patrol(
+        &["analyze", "lyapunov", "-"],
+        lyapunov.to_string().as_bytes(),
+    );
+    assert_eq!(code, 0);
+    let served = app
+        .post("/v1/analysis/lyapunov", &lyapunov)
+        .await
+        .bytes()
+        .await
+        .unwrap();
+    assert_eq!(stdout, served.to_vec());
+
+    let (code, stdout, _) = patrol(&["openapi"], b"");
+    assert_eq!(code, 0);
+    let printed: Value = serde_json::from_slice(&stdout).unwrap();
+    let served: Value = app
+        .client
+        .get(app.url("/openapi.json"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(printed, served);
+}
+
+#[test]
+fn offline_errors_are_problem_details_and_a_failure_code() {
+    let (code, stdout, stderr) = patrol(
+        &["plan", "-"],
+        br#"{"contour": {"type": "polygon", "vertices": [[1, 1]]}, "samples": 40, "count": 1}"#,
+    );
+    assert_ne!(code, 0);
+    assert!(stdout.is_empty());
+    // The problem details first, then the exit message.
+    let (details, message) = stderr.split_once("\nError: ").expect("an exit message");
+    let problem: Value = serde_json::from_str(details).unwrap();
+    assert!(
+        message.contains("vertices needs at least 2 points"),
+        "{message}"
+    );
+    assert_eq!(problem["status"], 422);
+    assert_eq!(problem["errors"][0]["pointer"], "/contour/vertices");
+}
