@@ -2,7 +2,7 @@
 
 use patrol_core::analysis::{Containment, containment};
 use patrol_core::contour::Contour;
-use patrol_core::{HenonState, Plan, PlanState, Waypoint, trapping};
+use patrol_core::{ChaosSpec, HenonState, Plan, PlanState, Waypoint, trapping};
 
 use super::{Limits, MAX_INDEX, Problems, chaos_spec, geometry};
 use crate::error::ServiceError;
@@ -60,137 +60,44 @@ impl PlanSpec {
             &mut problems,
         );
         let chaos = problems.part("/chaos", chaos_spec(req.chaos.as_ref()));
-        let (curve, sampled, vicinity) = match geometry {
-            Some(g) => g,
-            None => return problems.finish(None),
-        };
-        let Some(chaos) = chaos else {
-            return problems.finish(None);
-        };
-        let p = sampled.len() as u64;
-        let plan = Plan::new(sampled, vicinity, chaos);
-
-        let length = match (req.count, req.laps) {
-            (Some(_), Some(_)) => {
-                problems.push("/laps", "give either `count` or `laps`, not both");
-                None
-            }
-            (Some(n), None) => check_count(n, "/count", "count", limits, &mut problems),
-            (None, Some(laps)) => match laps.checked_mul(p) {
-                Some(n) if laps > 0 => {
-                    check_count(n, "/laps", "laps × samples", limits, &mut problems)
-                }
-                _ => {
-                    problems.push(
-                        "/laps",
-                        format!(
-                            "laps = {laps} is out of range: expected 1 to {} laps of {p} samples",
-                            (limits.max_count / p).max(1)
-                        ),
-                    );
-                    None
-                }
-            },
-            (None, None) => match finiteness {
-                Finiteness::MayBeEndless => Some(Length::Endless),
-                Finiteness::Finite => {
-                    problems.push(
-                        "/count",
-                        "missing field `count`: give the number of waypoints, or `laps`",
-                    );
-                    None
-                }
-            },
-        };
-
-        let start = match (req.resume, req.start_index) {
-            (Some(_), Some(_)) => {
-                problems.push(
-                    "/start_index",
-                    "give either `resume` or `start_index`, not both",
-                );
-                None
-            }
-            (None, None) => Some(plan.initial_state()),
-            (None, Some(index)) => {
-                if index > limits.max_iterations {
-                    problems.push(
-                        "/start_index",
-                        format!(
-                            "start_index = {index} is beyond the {} reachable here by iterating from the seed; continue with `resume` instead",
-                            limits.max_iterations
-                        ),
-                    );
-                    None
-                } else {
-                    match plan.state_at(index) {
-                        Ok(state) => Some(state),
-                        Err(e) => {
-                            problems.push("/start_index", e.to_string());
-                            None
-                        }
-                    }
-                }
-            }
-            (Some(resume), None) => {
-                let state = HenonState::new(resume.state.x, resume.state.y);
-                let chaos = plan.chaos();
-                // The classical map's bound is proven for Ω, so the planner
-                // does not check iterates: a resumed state must be in Ω.
-                let inside = if chaos.bound_is_proven() {
-                    trapping::contains(state)
-                } else {
-                    chaos.bound().contains(state)
-                };
-                if resume.index > MAX_INDEX {
-                    problems.push(
-                        "/resume/index",
-                        format!(
-                            "index = {} is beyond the largest index {MAX_INDEX}",
-                            resume.index
-                        ),
-                    );
-                    None
-                } else if !inside {
-                    problems.push(
-                        "/resume/state",
-                        format!(
-                            "state ({}, {}) is not on a bounded orbit of this map: outside {}",
-                            state.x,
-                            state.y,
-                            if chaos.bound_is_proven() {
-                                "the trapping region Ω"
-                            } else {
-                                "the region the orbit was validated in"
-                            }
-                        ),
-                    );
-                    None
-                } else {
-                    Some(PlanState {
-                        next_index: resume.index,
-                        henon: state,
-                    })
-                }
-            }
-        };
-        if let (Some(Length::Count(n)), Some(start)) = (length, start) {
-            if start.next_index.saturating_add(n) > MAX_INDEX {
+        // Each member is checked as far as the others allow, so one answer
+        // lists every invalid member.
+        let p = geometry
+            .as_ref()
+            .map(|(_, sampled, _)| sampled.len() as u64);
+        let length = parse_length(req, p, limits, finiteness, &mut problems);
+        let start = parse_start(req, chaos.as_ref(), limits, &mut problems);
+        if let (Some(Length::Count(n)), Some(Start::Resume(state))) = (length, start) {
+            if state.next_index.saturating_add(n) > MAX_INDEX {
                 problems.push(
                     "/count",
                     format!("the plan would pass the largest index {MAX_INDEX}"),
                 );
             }
         }
+        let (Some((curve, sampled, vicinity)), Some(chaos), Some(length), Some(start)) =
+            (geometry, chaos, length, start)
+        else {
+            return problems.finish(None);
+        };
         if !problems.is_empty() {
             return problems.finish(None);
         }
-        problems.finish(start.zip(length).map(|(start, length)| Self {
+        let plan = Plan::new(sampled, vicinity, chaos);
+        let start = match start {
+            Start::Resume(state) => state,
+            // Within `max_iterations`, checked above; the core's own limit
+            // is larger.
+            Start::Index(index) => plan
+                .state_at(index)
+                .map_err(|e| ServiceError::invalid("/start_index", e.to_string()))?,
+        };
+        Ok(Self {
             curve,
             plan,
             start,
             length,
-        }))
+        })
     }
 
     /// Computes a finite plan: its waypoints, containment figures and where
@@ -219,6 +126,138 @@ impl PlanSpec {
             containment,
             next: planner.state(),
         })
+    }
+}
+
+/// Where a plan starts, before the plan is built.
+#[derive(Debug, Clone, Copy)]
+enum Start {
+    /// A state to continue from (the seed, or a `resume`).
+    Resume(PlanState),
+    /// An index to seek to from the seed.
+    Index(u64),
+}
+
+/// `count` or `laps` (`p` is the samples per lap, when the contour is valid).
+fn parse_length(
+    req: &PlanRequest,
+    p: Option<u64>,
+    limits: &Limits,
+    finiteness: Finiteness,
+    problems: &mut Problems,
+) -> Option<Length> {
+    match (req.count, req.laps) {
+        (Some(_), Some(_)) => {
+            problems.push("/laps", "give either `count` or `laps`, not both");
+            None
+        }
+        (Some(n), None) => check_count(n, "/count", "count", limits, problems),
+        (None, Some(0)) => {
+            problems.push("/laps", "laps must be at least 1");
+            None
+        }
+        (None, Some(laps)) => {
+            let p = p?;
+            match laps.checked_mul(p) {
+                Some(n) => check_count(n, "/laps", "laps × samples", limits, problems),
+                None => {
+                    problems.push(
+                        "/laps",
+                        format!(
+                            "laps = {laps} is out of range: expected 1 to {} laps of {p} samples",
+                            (limits.max_count / p).max(1)
+                        ),
+                    );
+                    None
+                }
+            }
+        }
+        (None, None) => match finiteness {
+            Finiteness::MayBeEndless => Some(Length::Endless),
+            Finiteness::Finite => {
+                problems.push(
+                    "/count",
+                    "missing field `count`: give the number of waypoints, or `laps`",
+                );
+                None
+            }
+        },
+    }
+}
+
+/// `resume` or `start_index` (`chaos` is the generator, when valid).
+fn parse_start(
+    req: &PlanRequest,
+    chaos: Option<&ChaosSpec>,
+    limits: &Limits,
+    problems: &mut Problems,
+) -> Option<Start> {
+    match (req.resume, req.start_index) {
+        (Some(_), Some(_)) => {
+            problems.push(
+                "/start_index",
+                "give either `resume` or `start_index`, not both",
+            );
+            None
+        }
+        (None, None) => chaos.map(|c| {
+            Start::Resume(PlanState {
+                next_index: 0,
+                henon: c.seed(),
+            })
+        }),
+        (None, Some(index)) if index > limits.max_iterations => {
+            problems.push(
+                "/start_index",
+                format!(
+                    "start_index = {index} is beyond the {} reachable here by iterating from the seed; continue with `resume` instead",
+                    limits.max_iterations
+                ),
+            );
+            None
+        }
+        (None, Some(index)) => Some(Start::Index(index)),
+        (Some(resume), None) => {
+            if resume.index > MAX_INDEX {
+                problems.push(
+                    "/resume/index",
+                    format!(
+                        "index = {} is beyond the largest index {MAX_INDEX}",
+                        resume.index
+                    ),
+                );
+                return None;
+            }
+            let state = HenonState::new(resume.state.x, resume.state.y);
+            let chaos = chaos?;
+            // The classical map's bound is proven for Ω, so the planner does
+            // not check iterates: a resumed state must be in Ω.
+            let inside = if chaos.bound_is_proven() {
+                trapping::contains(state)
+            } else {
+                chaos.bound().contains(state)
+            };
+            if !inside {
+                problems.push(
+                    "/resume/state",
+                    format!(
+                        "state ({}, {}) is not on a bounded orbit of this map: outside {}",
+                        state.x,
+                        state.y,
+                        if chaos.bound_is_proven() {
+                            "the trapping region Ω"
+                        } else {
+                            "the region the orbit was validated in"
+                        }
+                    ),
+                );
+                return None;
+            }
+            Some(Start::Resume(PlanState {
+                next_index: resume.index,
+                henon: state,
+            }))
+        }
     }
 }
 
@@ -278,8 +317,7 @@ mod tests {
         )
         .unwrap_err();
         let p = pointers(e);
-        assert!(p.contains(&"/contour/radius".to_owned()), "{p:?}");
-        assert!(p.contains(&"/chaos/seed".to_owned()), "{p:?}");
+        assert_eq!(p, ["/contour/radius", "/chaos/seed", "/count"]);
     }
 
     #[test]
