@@ -125,6 +125,10 @@ impl AppState {
     }
 }
 
+/// The `/v1` resources. Each is one file with its handler and its OpenAPI
+/// annotation; `/v1/simulations` and `/v1/analysis/vicinity` join here the
+/// same way (wire types in `wire/`, specs in `domain/`, renderings in
+/// `render/`).
 fn v1_routes() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(plans::create))
