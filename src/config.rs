@@ -215,6 +215,8 @@ settings! {
     max_points: usize = 10_000, "10000", "max-points", "PATROL_MAX_POINTS";
     /// Most map iterations one request may cost (analyses, and seeking to a `start_index`).
     max_iterations: u64 = 10_000_000, "10000000", "max-iterations", "PATROL_MAX_ITERATIONS";
+    /// Time limit for a client to send a request's headers, in milliseconds; slower connections are closed.
+    header_timeout_ms: u64 = 10_000, "10000", "header-timeout-ms", "PATROL_HEADER_TIMEOUT_MS";
     /// Time limit for producing a response's head, in milliseconds (streams run on after it).
     request_timeout_ms: u64 = 30_000, "30000", "request-timeout-ms", "PATROL_REQUEST_TIMEOUT_MS";
     /// Most requests served at once; beyond it requests are shed with 503.
@@ -296,12 +298,12 @@ impl Config {
             self.max_iterations.to_string(),
             format!("1 to {}", patrol_core::analysis::lyapunov::MAX_ITERATIONS),
         )?;
-        check(
-            "request_timeout_ms",
-            self.request_timeout_ms >= 1,
-            self.request_timeout_ms.to_string(),
-            "at least 1".into(),
-        )?;
+        for (name, value) in [
+            ("header_timeout_ms", self.header_timeout_ms),
+            ("request_timeout_ms", self.request_timeout_ms),
+        ] {
+            check(name, value >= 1, value.to_string(), "at least 1".into())?;
+        }
         for (name, value) in [
             ("concurrency_limit", self.concurrency_limit),
             ("max_streams", self.max_streams),
@@ -321,6 +323,11 @@ impl Config {
     /// [`Config::request_timeout_ms`] as a duration.
     pub fn request_timeout(&self) -> Duration {
         Duration::from_millis(self.request_timeout_ms)
+    }
+
+    /// [`Config::header_timeout_ms`] as a duration.
+    pub fn header_timeout(&self) -> Duration {
+        Duration::from_millis(self.header_timeout_ms)
     }
 
     /// [`Config::drain_delay_ms`] as a duration.

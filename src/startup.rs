@@ -8,14 +8,19 @@
 //! closes, in-flight requests finish, and open streams end at their next
 //! chunk with a resume point (an endless stream would never finish by
 //! itself); connections still open `request_timeout_ms` later are dropped.
+//! A client that takes longer than `header_timeout_ms` to send its headers
+//! is disconnected.
 
 use std::future::Future;
 use std::net::SocketAddr;
+use std::time::Duration;
 
 use anyhow::Context as _;
 use axum::Router;
+use hyper_util::rt::{TokioIo, TokioTimer};
+use hyper_util::server::graceful::GracefulShutdown;
+use hyper_util::service::TowerToHyperService;
 use tokio::net::TcpListener;
-use tokio::sync::oneshot;
 
 use crate::config::Config;
 use crate::http::{self, AppState};
@@ -63,7 +68,7 @@ impl Application {
     /// Serves until `shutdown` resolves, then drains gracefully.
     ///
     /// # Errors
-    /// When the server fails.
+    /// None in practice: failed accepts are logged and retried.
     pub async fn run_until(
         self,
         shutdown: impl Future<Output = ()> + Send + 'static,
@@ -76,9 +81,8 @@ impl Application {
             config,
         } = self;
         tracing::info!(%local_addr, "serving HTTP");
-        let (stopped_accepting, accepting_ended) = oneshot::channel::<()>();
         let drain_delay = config.drain_delay();
-        let signal = async move {
+        let drained = async move {
             shutdown.await;
             tracing::info!(
                 drain_delay_ms = drain_delay.as_millis() as u64,
@@ -88,19 +92,45 @@ impl Application {
             tokio::time::sleep(drain_delay).await;
             tracing::info!("closing the listener; ending open streams");
             state.start_closing();
-            let _ = stopped_accepting.send(());
         };
-        let server = axum::serve(listener, router).with_graceful_shutdown(signal);
+        tokio::pin!(drained);
+
+        // HTTP/1.1 with a timer, so that a client that never finishes its
+        // headers is disconnected (axum::serve sets none).
+        let mut http1 = hyper::server::conn::http1::Builder::new();
+        http1
+            .timer(TokioTimer::new())
+            .header_read_timeout(config.header_timeout());
+        let graceful = GracefulShutdown::new();
+        loop {
+            tokio::select! {
+                () = &mut drained => break,
+                accepted = listener.accept() => match accepted {
+                    Ok((stream, peer)) => {
+                        // Small NDJSON chunks go out at once.
+                        let _ = stream.set_nodelay(true);
+                        let service = TowerToHyperService::new(router.clone());
+                        let connection = graceful.watch(http1.serve_connection(TokioIo::new(stream), service));
+                        tokio::spawn(async move {
+                            if let Err(e) = connection.await {
+                                tracing::debug!(error = %e, %peer, "connection ended with an error");
+                            }
+                        });
+                    }
+                    Err(e) => {
+                        // Out of file descriptors, most likely: back off
+                        // rather than spin.
+                        tracing::warn!(error = %e, "accepting a connection failed");
+                        tokio::time::sleep(Duration::from_millis(50)).await;
+                    }
+                },
+            }
+        }
+        drop(listener);
         let grace = config.request_timeout();
         tokio::select! {
-            served = server => served.context("serving HTTP")?,
-            () = async {
-                if accepting_ended.await.is_ok() {
-                    tokio::time::sleep(grace).await;
-                } else {
-                    std::future::pending::<()>().await;
-                }
-            } => {
+            () = graceful.shutdown() => {}
+            () = tokio::time::sleep(grace) => {
                 tracing::warn!(grace_ms = grace.as_millis() as u64, "connections still open after the grace period; closing them");
             }
         }

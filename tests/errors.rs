@@ -386,3 +386,38 @@ async fn slow_requests_time_out_with_503() {
     assert_eq!(status, 503);
     assert_eq!(p["type"], "urn:patrol:problem:timeout");
 }
+
+#[tokio::test]
+async fn clients_that_never_finish_their_headers_are_disconnected() {
+    use tokio::io::{AsyncReadExt as _, AsyncWriteExt as _};
+    let app = TestApp::spawn_with(|c| c.header_timeout_ms = 50).await;
+    let mut socket = tokio::net::TcpStream::connect(app.addr).await.unwrap();
+    socket
+        .write_all(b"POST /v1/plans HTTP/1.1\r\nhost: patrol\r\ncontent-type: appl")
+        .await
+        .unwrap();
+    // The server closes the connection; the bound only keeps a broken
+    // server from hanging the test.
+    let mut received = Vec::new();
+    let read = tokio::time::timeout(
+        std::time::Duration::from_secs(30),
+        socket.read_to_end(&mut received),
+    )
+    .await;
+    assert!(read.is_ok(), "the connection was left open");
+    let text = String::from_utf8_lossy(&received);
+    assert!(
+        received.is_empty() || text.starts_with("HTTP/1.1 408"),
+        "{text}"
+    );
+    // Well-behaved clients are still served.
+    assert_eq!(
+        app.client
+            .get(app.url("/healthz"))
+            .send()
+            .await
+            .unwrap()
+            .status(),
+        200
+    );
+}
