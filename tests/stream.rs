@@ -77,10 +77,12 @@ async fn endless_stream_stops_producing_when_the_client_disconnects() {
     assert_eq!(app.metric("patrol_streams_open").await, 0.0);
     let response = app.post("/v1/plans/stream", &request()).await;
     assert_eq!(response.status(), 200);
+    // Counted from before the head was sent; an endless stream cannot have
+    // ended yet.
+    assert_eq!(app.metric("patrol_streams_open").await, 1.0);
     let (lines, ended) = read_lines(response, |l| l.len() >= 5000).await;
     assert!(!ended, "an endless stream does not end by itself");
     assert_eq!(lines[4999]["index"], 4999);
-    assert!(app.metric("patrol_streams_open").await >= 1.0);
     // `read_lines` dropped the response: the connection is gone. The
     // producer must notice and stop; wait for it, boundedly.
     let mut stopped = false;
@@ -132,7 +134,7 @@ async fn stream_accepts_only_ndjson() {
 
 #[tokio::test]
 async fn shutdown_drains_streams_cleanly_and_fails_readiness() {
-    let mut app = TestApp::spawn_with(|c| c.drain_delay_ms = 1000).await;
+    let mut app = TestApp::spawn_with(|c| c.drain_delay_ms = 2000).await;
     let ready = app.client.get(app.url("/readyz")).send().await.unwrap();
     assert_eq!(ready.status(), 200);
     let response = app.post("/v1/plans/stream", &request()).await;
