@@ -191,6 +191,34 @@ async fn openapi_operations_document_bodies_errors_and_examples() {
     }
 }
 
+#[tokio::test]
+async fn openapi_response_examples_are_real_responses() {
+    let app = TestApp::spawn().await;
+    let (raw, _) = document(&app).await;
+    let schemas = &raw["components"]["schemas"];
+    for (schema, path, request) in [
+        (
+            "PlanResponse",
+            "/v1/plans",
+            serde_json::json!({"contour": {"type": "polygon", "vertices": [[0, 0], [4, 0], [4, 3]]},
+                               "samples": 4, "vicinity": {"diameter": 1}, "count": 3}),
+        ),
+        (
+            "LyapunovResponse",
+            "/v1/analysis/lyapunov",
+            serde_json::json!({"iterations": 1000, "checkpoints": 2}),
+        ),
+        (
+            "BifurcationResponse",
+            "/v1/analysis/bifurcation",
+            serde_json::json!({"a_min": 1.0, "a_max": 1.4, "columns": 2, "transient": 100, "points": 3}),
+        ),
+    ] {
+        let served: Value = app.post(path, &request).await.json().await.unwrap();
+        assert_eq!(schemas[schema]["example"], served, "the {schema} example");
+    }
+}
+
 fn collect_refs(value: &Value, out: &mut Vec<String>) {
     match value {
         Value::Object(map) => {

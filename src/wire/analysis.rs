@@ -60,6 +60,19 @@ pub struct FixedFrameWire {
 
 /// Lyapunov exponents.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+// The response to {"iterations": 1000, "checkpoints": 2}; a test keeps it so.
+#[schema(example = json!({
+    "exponents": [0.43028899654492125, -1.6342618008708574],
+    "sum": -1.2039728043259361,
+    "ln_abs_b": -1.2039728043259361,
+    "transient": 1000,
+    "iterations": 1000,
+    "convergence": [
+        {"n": 32, "lambda1": 0.32170724810135853, "lambda2": -1.5256800524272947},
+        {"n": 1000, "lambda1": 0.43028899654492125, "lambda2": -1.6342618008708574}
+    ],
+    "fixed_frame": null
+}))]
 pub struct LyapunovResponse {
     /// `[λ1, λ2]` per step (natural log), largest first.
     pub exponents: [f64; 2],
@@ -125,6 +138,16 @@ pub struct BifurcationColumnWire {
 
 /// A bifurcation diagram.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+// The response to {"a_min": 1.0, "a_max": 1.4, "columns": 2, "transient": 100,
+// "points": 3}; a test keeps it so.
+#[schema(example = json!({
+    "b": 0.3,
+    "composite": false,
+    "columns": [
+        {"a": 1.0, "values": [0.951694860165471, -0.1026286917598872, 1.2749758096772954], "escaped": false},
+        {"a": 1.4, "values": [0.4033407049297195, 0.9932486195761343, -0.260157736926939], "escaped": false}
+    ]
+}))]
 pub struct BifurcationResponse {
     /// The fixed b.
     pub b: f64,

@@ -105,6 +105,19 @@ pub struct NextWire {
 
 /// A finite plan.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+// The response to {"contour": {"type": "polygon", "vertices": [[0, 0], [4, 0],
+// [4, 3]]}, "samples": 4, "vicinity": {"diameter": 1}, "count": 3}; a test
+// keeps it so.
+#[schema(example = json!({
+    "waypoints": [
+        {"index": 0, "x": 0.40930468262553454, "y": -0.09247809740347776},
+        {"index": 1, "x": 2.7688406222361808, "y": 0.01849561948069558},
+        {"index": 2, "x": 4.29661799972253, "y": 1.8263564013638895}
+    ],
+    "contour": {"samples": 4, "perimeter": 12.0, "points": [[0.0, 0.0], [3.0, 0.0], [4.0, 2.0], [2.4, 1.7999999999999998]]},
+    "containment": {"waypoints": 3, "max_offset_from_sample": 0.4196218794564419, "max_distance_to_curve": 0.29661799972253, "mean_distance_to_curve": 0.1358639055355678},
+    "next": {"index": 3, "state": {"x": 0.7856340959048961, "y": -0.18634631999999998}}
+}))]
 pub struct PlanResponse {
     /// The waypoints, in order.
     pub waypoints: Vec<WaypointWire>,
