@@ -120,6 +120,38 @@ pub struct Setting {
     pub doc: &'static str,
 }
 
+/// A secret setting: kept out of `Debug` output and serialisation, so it
+/// never reaches a log line.
+#[derive(Clone, Default, PartialEq, Eq, Deserialize)]
+#[serde(transparent)]
+pub struct Secret(String);
+
+impl Secret {
+    /// The secret text.
+    pub fn expose(&self) -> &str {
+        &self.0
+    }
+}
+
+impl std::fmt::Debug for Secret {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_empty() { "(unset)" } else { "(secret)" })
+    }
+}
+
+impl Serialize for Secret {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(if self.0.is_empty() { "" } else { "(secret)" })
+    }
+}
+
+impl std::str::FromStr for Secret {
+    type Err = std::convert::Infallible;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(Self(s.to_owned()))
+    }
+}
+
 macro_rules! settings {
     ($( $(#[doc = $doc:literal])+ $name:ident : $ty:ty = $default:expr, $default_text:literal, $flag:literal, $env:literal; )*) => {
         /// The service's configuration. See the module documentation for
@@ -199,8 +231,26 @@ macro_rules! settings {
 settings! {
     /// Address the HTTP server listens on.
     http_addr: SocketAddr = SocketAddr::from(([127, 0, 0, 1], 8080)), "127.0.0.1:8080", "http-addr", "PATROL_HTTP_ADDR";
-    /// Address reserved for the gRPC server (not served yet).
+    /// Address the gRPC server listens on.
     grpc_addr: SocketAddr = SocketAddr::from(([127, 0, 0, 1], 50051)), "127.0.0.1:50051", "grpc-addr", "PATROL_GRPC_ADDR";
+    /// Whether the gRPC server offers server reflection (`grpc.reflection.v1`).
+    grpc_reflection: bool = true, "true", "grpc-reflection", "PATROL_GRPC_REFLECTION";
+    /// Largest gRPC message accepted or sent, in bytes.
+    grpc_max_message_bytes: usize = 4 * 1024 * 1024, "4194304", "grpc-max-message-bytes", "PATROL_GRPC_MAX_MESSAGE_BYTES";
+    /// Most concurrent HTTP/2 streams (calls) per gRPC connection.
+    grpc_max_concurrent_streams: u32 = 1024, "1024", "grpc-max-concurrent-streams", "PATROL_GRPC_MAX_CONCURRENT_STREAMS";
+    /// Most gRPC requests served at once on one connection; further ones wait.
+    grpc_concurrency_per_connection: usize = 1024, "1024", "grpc-concurrency-per-connection", "PATROL_GRPC_CONCURRENCY_PER_CONNECTION";
+    /// Interval of HTTP/2 keepalive pings on gRPC connections, in milliseconds.
+    grpc_keepalive_interval_ms: u64 = 30_000, "30000", "grpc-keepalive-interval-ms", "PATROL_GRPC_KEEPALIVE_INTERVAL_MS";
+    /// Time to wait for a keepalive ping's answer before closing the connection, in milliseconds.
+    grpc_keepalive_timeout_ms: u64 = 10_000, "10000", "grpc-keepalive-timeout-ms", "PATROL_GRPC_KEEPALIVE_TIMEOUT_MS";
+    /// Most patrol sessions (bidirectional `Patrol` calls) open at once; beyond it new ones get RESOURCE_EXHAUSTED.
+    max_sessions: usize = 20_000, "20000", "max-sessions", "PATROL_MAX_SESSIONS";
+    /// Cursor keys, comma-separated `ID:KEY` with KEY 32 bytes in base64; the largest ID seals, all open. Empty: a random key per process (cursors then survive neither a restart nor another replica).
+    cursor_keys: Secret = Secret::default(), "", "cursor-keys", "PATROL_CURSOR_KEYS";
+    /// Lifetime of sealed cursors, in seconds; 0 means they never expire.
+    cursor_ttl_seconds: u64 = 0, "0", "cursor-ttl-seconds", "PATROL_CURSOR_TTL_SECONDS";
     /// Log filter, in `tracing` env-filter syntax (`info`, `patrol=debug,tower_http=info`).
     log_level: String = "info".to_owned(), "info", "log-level", "PATROL_LOG_LEVEL";
     /// Log line format: `text` or `json`.
@@ -308,8 +358,30 @@ impl Config {
             ("concurrency_limit", self.concurrency_limit),
             ("max_streams", self.max_streams),
             ("stream_buffer", self.stream_buffer),
+            ("max_sessions", self.max_sessions),
+            ("grpc_concurrency_per_connection", self.grpc_concurrency_per_connection),
+            ("grpc_max_concurrent_streams", self.grpc_max_concurrent_streams as usize),
         ] {
             check(name, value >= 1, value.to_string(), "at least 1".into())?;
+        }
+        check(
+            "grpc_max_message_bytes",
+            self.grpc_max_message_bytes >= 1024,
+            self.grpc_max_message_bytes.to_string(),
+            "at least 1024 bytes".into(),
+        )?;
+        for (name, value) in [
+            ("grpc_keepalive_interval_ms", self.grpc_keepalive_interval_ms),
+            ("grpc_keepalive_timeout_ms", self.grpc_keepalive_timeout_ms),
+        ] {
+            check(name, value >= 1, value.to_string(), "at least 1".into())?;
+        }
+        if let Err(e) = self.cursor_key_ring() {
+            return Err(ConfigError::Invalid {
+                name: "cursor_keys",
+                value: "(secret)".into(),
+                allowed: e.to_string(),
+            });
         }
         check(
             "log_level",
@@ -318,6 +390,31 @@ impl Config {
             "a tracing env-filter directive such as `info` or `patrol=debug`".into(),
         )?;
         Ok(())
+    }
+
+    /// The cursor key ring from [`Config::cursor_keys`] and
+    /// [`Config::cursor_ttl_seconds`]; `Ok(None)` when no key is configured.
+    ///
+    /// # Errors
+    /// A malformed key list.
+    pub fn cursor_key_ring(&self) -> Result<Option<crate::cursor::KeyRing>, crate::cursor::KeyRingError> {
+        let entries: Vec<String> = self
+            .cursor_keys
+            .expose()
+            .split(',')
+            .map(str::trim)
+            .filter(|e| !e.is_empty())
+            .map(str::to_owned)
+            .collect();
+        if entries.is_empty() {
+            return Ok(None);
+        }
+        crate::cursor::KeyRing::parse(&entries, self.cursor_ttl()).map(Some)
+    }
+
+    /// [`Config::cursor_ttl_seconds`], `None` for no expiry.
+    pub fn cursor_ttl(&self) -> Option<u64> {
+        (self.cursor_ttl_seconds > 0).then_some(self.cursor_ttl_seconds)
     }
 
     /// [`Config::request_timeout_ms`] as a duration.

@@ -12,6 +12,8 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use utoipa::ToSchema;
 
+use crate::cursor::CursorError;
+
 /// Media type of problem details.
 pub const PROBLEM_JSON: &str = "application/problem+json";
 
@@ -105,6 +107,21 @@ pub enum ServiceError {
         /// The limit.
         after: Duration,
     },
+    /// A sealed cursor was refused: malformed, altered, sealed for another
+    /// robot, expired, or sealed with a key this replica does not hold.
+    #[error("{pointer}: {reason}")]
+    Cursor {
+        /// Where the cursor is in the request.
+        pointer: &'static str,
+        /// Why it was refused.
+        reason: crate::cursor::CursorError,
+    },
+    /// A robot in a patrol session reported progress it cannot have made.
+    #[error("{0}")]
+    ProgressOutOfRange(String),
+    /// A patrol session's messages came in an order the protocol forbids.
+    #[error("{0}")]
+    SessionProtocol(String),
     /// A bug: an invariant did not hold. Logged in full, reported vaguely.
     #[error("internal error: {0}")]
     Internal(String),
@@ -211,6 +228,36 @@ impl ServiceError {
                 "timeout",
                 "The request took too long",
             ),
+            Self::Cursor { reason, .. } => match reason {
+                CursorError::Forged => (
+                    StatusCode::FORBIDDEN,
+                    "cursor-forged",
+                    "The cursor was altered or belongs to another robot",
+                ),
+                CursorError::Expired { .. } => {
+                    (StatusCode::GONE, "cursor-expired", "The cursor has expired")
+                }
+                CursorError::UnknownKey(_) => (
+                    StatusCode::UNPROCESSABLE_ENTITY,
+                    "cursor-unknown-key",
+                    "The cursor was sealed with a key this service does not hold",
+                ),
+                CursorError::Malformed(_) | CursorError::InvalidRobotId(_) => (
+                    StatusCode::UNPROCESSABLE_ENTITY,
+                    "cursor-malformed",
+                    "The cursor or robot id is malformed",
+                ),
+            },
+            Self::ProgressOutOfRange(_) => (
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "progress-out-of-range",
+                "The reported progress is out of range",
+            ),
+            Self::SessionProtocol(_) => (
+                StatusCode::CONFLICT,
+                "session-protocol",
+                "The session's messages are out of order",
+            ),
             Self::Internal(_) => (
                 StatusCode::INTERNAL_SERVER_ERROR,
                 "internal",
@@ -219,11 +266,63 @@ impl ServiceError {
         }
     }
 
+    /// The gRPC status code. Exhaustive on purpose, beside [`Self::status`]:
+    /// a new variant must decide both.
+    pub fn grpc_code(&self) -> tonic::Code {
+        use tonic::Code;
+        match self {
+            Self::Malformed { .. } | Self::Invalid(_) => Code::InvalidArgument,
+            Self::TooLarge { .. } => Code::ResourceExhausted,
+            Self::UnsupportedEncoding { .. } | Self::UnsupportedFormat { .. } => {
+                Code::InvalidArgument
+            }
+            Self::NotFound { .. } => Code::NotFound,
+            Self::MethodNotAllowed { .. } => Code::Unimplemented,
+            Self::Overloaded { .. } => Code::ResourceExhausted,
+            Self::ShuttingDown => Code::Unavailable,
+            Self::Timeout { .. } => Code::DeadlineExceeded,
+            Self::Cursor { reason, .. } => match reason {
+                CursorError::Forged => Code::PermissionDenied,
+                CursorError::Expired { .. } | CursorError::UnknownKey(_) => {
+                    Code::FailedPrecondition
+                }
+                CursorError::Malformed(_) | CursorError::InvalidRobotId(_) => {
+                    Code::InvalidArgument
+                }
+            },
+            Self::ProgressOutOfRange(_) => Code::OutOfRange,
+            Self::SessionProtocol(_) => Code::FailedPrecondition,
+            Self::Internal(_) => Code::Internal,
+        }
+    }
+
+    /// The `tonic::Status` for this error: the code of [`Self::grpc_code`],
+    /// the same message as the problem's `detail`, and for invalid inputs a
+    /// `google.rpc.BadRequest` detail with one field violation per input
+    /// (the field named by its JSON pointer).
+    pub fn to_grpc_status(&self) -> tonic::Status {
+        use tonic_types::{ErrorDetails, StatusExt as _};
+        if let Self::Internal(why) = self {
+            tracing::error!(error = %why, "internal error");
+        }
+        let problem = self.problem();
+        let code = self.grpc_code();
+        if problem.errors.is_empty() {
+            return tonic::Status::new(code, problem.detail);
+        }
+        let mut details = ErrorDetails::new();
+        for e in &problem.errors {
+            details.add_bad_request_violation(e.pointer.clone(), e.detail.clone());
+        }
+        tonic::Status::with_error_details(code, problem.detail, details)
+    }
+
     /// The problem details for this error.
     pub fn problem(&self) -> Problem {
         let (status, kind, title) = self.status();
         let errors = match self {
             Self::Invalid(errors) => errors.clone(),
+            Self::Cursor { pointer, reason } => vec![FieldError::new(*pointer, reason.to_string())],
             Self::Malformed {
                 detail,
                 pointer: Some(pointer),

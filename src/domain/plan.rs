@@ -125,6 +125,7 @@ impl PlanSpec {
             waypoints,
             containment,
             next: planner.state(),
+            cursor: None,
         })
     }
 }
@@ -291,6 +292,9 @@ pub struct PlanOutput {
     pub containment: Containment,
     /// Where to continue.
     pub next: PlanState,
+    /// `next`, sealed for the requesting robot; set by the transport, which
+    /// holds the keys.
+    pub cursor: Option<String>,
 }
 
 #[cfg(test)]

@@ -36,6 +36,7 @@ impl From<PlanState> for NextWire {
                 x: s.henon.x,
                 y: s.henon.y,
             },
+            cursor: None,
         }
     }
 }
@@ -60,7 +61,10 @@ pub fn response(spec: &PlanSpec, out: &PlanOutput) -> PlanResponse {
             max_distance_to_curve: out.containment.max_distance_to_curve,
             mean_distance_to_curve: out.containment.mean_distance_to_curve,
         },
-        next: NextWire::from(out.next),
+        next: NextWire {
+            cursor: out.cursor.clone(),
+            ..NextWire::from(out.next)
+        },
     }
 }
 
@@ -118,7 +122,7 @@ pub fn geojson(spec: &PlanSpec, out: &PlanOutput) -> serde_json::Value {
             "properties": {
                 "role": "path",
                 "first_index": out.waypoints.first().map(|w| w.index),
-                "next": NextWire::from(out.next),
+                "next": NextWire { cursor: out.cursor.clone(), ..NextWire::from(out.next) },
             }
         }),
     ];

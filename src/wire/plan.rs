@@ -41,6 +41,27 @@ pub struct PlanRequest {
     pub start_index: Option<u64>,
     /// Continue from a saved position: the `next` of an earlier plan.
     pub resume: Option<ResumeWire>,
+    /// The robot the response's sealed `next.cursor` is bound to (1 to 128
+    /// bytes). Default `anonymous`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_id: Option<String>,
+}
+
+/// Continues a plan from a sealed cursor: the body of `POST /v1/plans` when
+/// it has a `cursor` member. The cursor holds the plan and where it stopped.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({"cursor": "AQAAAAEAAAAAAAAAAA…", "robot_id": "anonymous", "count": 400}))]
+pub struct ContinueRequest {
+    /// A `next.cursor` returned earlier (or a gRPC batch's cursor).
+    pub cursor: String,
+    /// The robot the cursor was sealed for. Default `anonymous`.
+    #[serde(default)]
+    pub robot_id: Option<String>,
+    /// Number of waypoints, 1 to the configured `max_count`.
+    pub count: Option<u64>,
+    /// Number of laps: `laps × p` waypoints.
+    pub laps: Option<u64>,
 }
 
 /// A position to continue a plan from.
@@ -95,12 +116,17 @@ pub struct ContainmentWire {
 /// What is needed to continue the plan: send it back as `resume`.
 // A sealed, opaque `cursor` (bound to a robot, hiding the state) joins this
 // object with the gRPC sessions; `index` and `state` stay for allies.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct NextWire {
     /// Index of the next waypoint.
     pub index: u64,
     /// Hénon state h_index.
     pub state: StateWire,
+    /// The same position, sealed: opaque, bound to `robot_id`, and
+    /// continued bit for bit by any replica holding the cursor key. Send it
+    /// back as `{"cursor": …, "robot_id": …, "count": …}`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cursor: Option<String>,
 }
 
 /// A finite plan.

@@ -1,0 +1,291 @@
+//! Protobuf messages to the JSON wire types and back.
+//!
+//! Requests are translated into the same wire types the HTTP transport
+//! parses, so both transports validate through one path
+//! ([`crate::domain`]) and name invalid fields with the same JSON pointers.
+//! Proto3 leaves unset scalars at zero, so members that have a default are
+//! `optional` in the proto and stay unset here; enums map their
+//! `*_UNSPECIFIED` value to the JSON default.
+
+use patrol_core::Waypoint;
+
+use super::pb;
+use crate::error::ServiceError;
+use crate::wire::analysis::{
+    BifurcationRequest, BifurcationResponse, LyapunovRequest, LyapunovResponse,
+};
+use crate::wire::plan::{PlanRequest, ResumeWire};
+use crate::wire::{
+    AdaptationWire, BoundaryWire, ChaosWire, CircleWire, ContourWire, DirectionWire, KeyWire,
+    OrientationWire, ParametrizationWire, PointWire, PolygonWire, SeedWire, SplineSpacingWire,
+    SplineWire, StateWire, VicinityWire,
+};
+
+/// Where a plan request starts, beyond what the JSON `PlanRequest` holds: a
+/// sealed cursor is opened by the caller.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ResumeFrom {
+    /// From the seed, a state or an index: already in the wire request.
+    Plain,
+    /// From a sealed cursor.
+    Cursor(String),
+}
+
+fn point(p: Option<&pb::Point>) -> PointWire {
+    p.map_or([0.0, 0.0], |p| [p.x, p.y])
+}
+
+fn points(ps: &[pb::Point]) -> Vec<PointWire> {
+    ps.iter().map(|p| [p.x, p.y]).collect()
+}
+
+/// The contour, or the error a missing one gets on HTTP.
+pub fn contour(c: Option<&pb::Contour>, pointer: &str) -> Result<ContourWire, ServiceError> {
+    use pb::contour::Shape;
+    let missing = || {
+        ServiceError::invalid(
+            pointer,
+            "missing field `contour`: set one of `circle`, `polygon`, `spline`",
+        )
+    };
+    let shape = c.and_then(|c| c.shape.as_ref()).ok_or_else(missing)?;
+    Ok(match shape {
+        Shape::Circle(c) => ContourWire::Circle(CircleWire {
+            center: point(c.center.as_ref()),
+            radius: c.radius,
+            theta0: c.theta0,
+            direction: match c.direction() {
+                pb::Direction::Unspecified | pb::Direction::CounterClockwise => DirectionWire::Ccw,
+                pb::Direction::Clockwise => DirectionWire::Cw,
+            },
+        }),
+        Shape::Polygon(p) => ContourWire::Polygon(PolygonWire {
+            vertices: points(&p.vertices),
+        }),
+        Shape::Spline(s) => ContourWire::Spline(SplineWire {
+            points: points(&s.points),
+            boundary: match s.boundary() {
+                pb::SplineBoundary::Unspecified | pb::SplineBoundary::Periodic => {
+                    BoundaryWire::Periodic
+                }
+                pb::SplineBoundary::Natural => BoundaryWire::Natural,
+            },
+            parametrization: match s.parametrization() {
+                pb::SplineParametrization::Unspecified | pb::SplineParametrization::Chordal => {
+                    ParametrizationWire::Chordal
+                }
+                pb::SplineParametrization::Uniform => ParametrizationWire::Uniform,
+                pb::SplineParametrization::Centripetal => ParametrizationWire::Centripetal,
+            },
+            spacing: match s.spacing() {
+                pb::SplineSpacing::Unspecified | pb::SplineSpacing::ArcLength => {
+                    SplineSpacingWire::ArcLength
+                }
+                pb::SplineSpacing::Parameter => SplineSpacingWire::Parameter,
+            },
+        }),
+    })
+}
+
+fn vicinity(v: Option<&pb::Vicinity>) -> Option<VicinityWire> {
+    v.map(|v| VicinityWire {
+        diameter: v.diameter,
+        adaptation: match v.adaptation() {
+            pb::Adaptation::Unspecified => None,
+            pb::Adaptation::None => Some(AdaptationWire::None),
+            pb::Adaptation::Paper => Some(AdaptationWire::Paper),
+            pb::Adaptation::Fit => Some(AdaptationWire::Fit),
+        },
+        orientation: match v.orientation() {
+            pb::Orientation::Unspecified => None,
+            pb::Orientation::Fixed => Some(OrientationWire::Fixed),
+            pb::Orientation::Tangent => Some(OrientationWire::Tangent),
+        },
+    })
+}
+
+fn chaos(c: Option<&pb::Chaos>) -> Option<ChaosWire> {
+    use pb::seed::Source;
+    c.map(|c| ChaosWire {
+        a: c.a,
+        b: c.b,
+        seed: c
+            .seed
+            .as_ref()
+            .and_then(|s| s.source.as_ref())
+            .map(|source| match source {
+                Source::State(h) => SeedWire::State(StateWire { x: h.x, y: h.y }),
+                Source::Key(key) => SeedWire::Key(KeyWire { key: key.clone() }),
+            }),
+    })
+}
+
+fn sampling_plan(s: Option<&pb::plan_request::Sampling>) -> (Option<u64>, Option<f64>) {
+    use pb::plan_request::Sampling;
+    match s {
+        Some(Sampling::Samples(n)) => (Some(*n), None),
+        Some(Sampling::Spacing(d)) => (None, Some(*d)),
+        None => (None, None),
+    }
+}
+
+/// A plan request, and whether it resumes from a cursor.
+///
+/// # Errors
+/// [`ServiceError::Invalid`] for a missing contour.
+pub fn plan_request(req: &pb::PlanRequest) -> Result<(PlanRequest, ResumeFrom), ServiceError> {
+    use pb::plan_request::Extent;
+    use pb::resume::From;
+    let (samples, spacing) = sampling_plan(req.sampling.as_ref());
+    let (count, laps) = match req.extent {
+        Some(Extent::Count(n)) => (Some(n), None),
+        Some(Extent::Laps(n)) => (None, Some(n)),
+        None => (None, None),
+    };
+    let mut resume_from = ResumeFrom::Plain;
+    let (mut start_index, mut resume) = (None, None);
+    match req.resume.as_ref().and_then(|r| r.from.as_ref()) {
+        None => {}
+        Some(From::StartIndex(i)) => start_index = Some(*i),
+        Some(From::State(s)) => {
+            let h = s.state.unwrap_or_default();
+            resume = Some(ResumeWire {
+                index: s.index,
+                state: StateWire { x: h.x, y: h.y },
+            });
+        }
+        Some(From::Cursor(c)) => resume_from = ResumeFrom::Cursor(c.clone()),
+    }
+    let wire = PlanRequest {
+        contour: contour(req.contour.as_ref(), "/contour")?,
+        samples,
+        spacing,
+        vicinity: vicinity(req.vicinity.as_ref()),
+        chaos: chaos(req.chaos.as_ref()),
+        count,
+        laps,
+        start_index,
+        resume,
+    };
+    Ok((wire, resume_from))
+}
+
+/// A Lyapunov request.
+///
+/// # Errors
+/// None today; fallible like its siblings so a new required member can be
+/// added without changing callers.
+pub fn lyapunov_request(req: &pb::LyapunovRequest) -> Result<LyapunovRequest, ServiceError> {
+    use pb::lyapunov_request::Sampling;
+    let (samples, spacing) = match req.sampling {
+        Some(Sampling::Samples(n)) => (Some(n), None),
+        Some(Sampling::Spacing(d)) => (None, Some(d)),
+        None => (None, None),
+    };
+    Ok(LyapunovRequest {
+        chaos: chaos(req.chaos.as_ref()),
+        contour: match req.contour {
+            Some(ref c) => Some(contour(Some(c), "/contour")?),
+            None => None,
+        },
+        samples,
+        spacing,
+        vicinity: vicinity(req.vicinity.as_ref()),
+        transient: req.transient,
+        iterations: req.iterations,
+        checkpoints: req.checkpoints,
+    })
+}
+
+/// A bifurcation request.
+///
+/// # Errors
+/// [`ServiceError::Invalid`] for a contour without a shape.
+pub fn bifurcation_request(
+    req: &pb::BifurcationRequest,
+) -> Result<BifurcationRequest, ServiceError> {
+    use pb::bifurcation_request::Sampling;
+    let (samples, spacing) = match req.sampling {
+        Some(Sampling::Samples(n)) => (Some(n), None),
+        Some(Sampling::Spacing(d)) => (None, Some(d)),
+        None => (None, None),
+    };
+    Ok(BifurcationRequest {
+        a_min: req.a_min,
+        a_max: req.a_max,
+        b: req.b,
+        columns: req.columns,
+        transient: req.transient,
+        points: req.points,
+        seed: req.seed.map(|h| StateWire { x: h.x, y: h.y }),
+        contour: match req.contour {
+            Some(ref c) => Some(contour(Some(c), "/contour")?),
+            None => None,
+        },
+        samples,
+        spacing,
+        vicinity: vicinity(req.vicinity.as_ref()),
+    })
+}
+
+/// Consecutive waypoints as a column-wise batch.
+pub fn batch(waypoints: &[Waypoint]) -> pb::WaypointBatch {
+    pb::WaypointBatch {
+        first_index: waypoints.first().map_or(0, |w| w.index),
+        x: waypoints.iter().map(|w| w.x).collect(),
+        y: waypoints.iter().map(|w| w.y).collect(),
+    }
+}
+
+/// A plan state.
+pub fn plan_state(s: patrol_core::PlanState) -> pb::PlanState {
+    pb::PlanState {
+        index: s.next_index,
+        state: Some(pb::HenonState {
+            x: s.henon.x,
+            y: s.henon.y,
+        }),
+    }
+}
+
+/// A Lyapunov response.
+pub fn lyapunov_response(r: &LyapunovResponse) -> pb::LyapunovResponse {
+    pb::LyapunovResponse {
+        lambda1: r.exponents[0],
+        lambda2: r.exponents[1],
+        sum: r.sum,
+        ln_abs_b: r.ln_abs_b,
+        transient: r.transient,
+        iterations: r.iterations,
+        convergence: r
+            .convergence
+            .iter()
+            .map(|c| pb::LyapunovCheckpoint {
+                n: c.n,
+                lambda1: c.lambda1,
+                lambda2: c.lambda2,
+            })
+            .collect(),
+        fixed_frame: r.fixed_frame.map(|f| pb::FixedFrameEstimate {
+            exponent: f.exponent,
+            steps: f.steps,
+        }),
+    }
+}
+
+/// A bifurcation response.
+pub fn bifurcation_response(r: &BifurcationResponse) -> pb::BifurcationResponse {
+    pb::BifurcationResponse {
+        b: r.b,
+        composite: r.composite,
+        columns: r
+            .columns
+            .iter()
+            .map(|c| pb::BifurcationColumn {
+                a: c.a,
+                values: c.values.clone(),
+                escaped: c.escaped,
+            })
+            .collect(),
+    }
+}
