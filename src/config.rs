@@ -1,7 +1,7 @@
 //! The service's configuration: one typed struct, layered
 //! defaults → optional TOML or JSON file → `PATROL_*` environment → flags.
 //!
-//! Every setting is declared once, in [`settings!`]; the macro derives the
+//! Every setting is declared once, in the `settings!` macro, which derives the
 //! full [`Config`], the partial [`ConfigLayer`] that a file, the environment
 //! or the command line supplies, and the table of [`SETTINGS`] the README
 //! documents. The environment is passed in as a map, so tests never touch the

@@ -2,8 +2,8 @@
 //! every request passes through.
 //!
 //! Outermost first: request id (from `x-request-id`, generated when
-//! missing), a tracing span per request, the id echoed on the response, a
-//! panic guard (500 problem details), metrics; then, on `/v1` routes only,
+//! missing), a tracing span per request, the id echoed on the response,
+//! metrics, a panic guard (500 problem details); then, on `/v1` routes only,
 //! load shedding, the request timeout and the body limit. The operational
 //! routes (`/healthz`, `/readyz`, `/metrics`, `/openapi.json`) are never shed,
 //! so probes answer under overload.
@@ -184,6 +184,9 @@ pub fn app(config: &Config) -> (Router, AppState) {
         .merge(v1)
         .merge(ops)
         .fallback(not_found)
+        .layer(CatchPanicLayer::custom(|_panic| {
+            ServiceError::Internal("a handler panicked".into()).into_response()
+        }))
         .layer(middleware::from_fn_with_state(
             state.clone(),
             record_metrics,
@@ -208,10 +211,7 @@ pub fn app(config: &Config) -> (Router, AppState) {
                         })
                         .on_response(DefaultOnResponse::new().level(Level::INFO)),
                 )
-                .layer(PropagateRequestIdLayer::new(REQUEST_ID))
-                .layer(CatchPanicLayer::custom(|_panic| {
-                    ServiceError::Internal("a handler panicked".into()).into_response()
-                })),
+                .layer(PropagateRequestIdLayer::new(REQUEST_ID)),
         )
         .with_state(state.clone());
     (router, state)
