@@ -352,6 +352,23 @@ async fn request_ids_are_echoed_or_generated() {
     let r = app.post("/v1/plans", &circle_request(1)).await;
     let generated = r.headers()["x-request-id"].to_str().unwrap().to_owned();
     assert_eq!(generated.len(), 36, "a UUID: {generated}");
+    // An id unfit for logs is replaced.
+    for unfit in [
+        "x".repeat(200),
+        "two words".to_owned(),
+        "quote\"".to_owned(),
+    ] {
+        let r = app
+            .client
+            .post(app.url("/v1/plans"))
+            .header("x-request-id", unfit.as_str())
+            .json(&circle_request(1))
+            .send()
+            .await
+            .unwrap();
+        let id = r.headers()["x-request-id"].to_str().unwrap();
+        assert_eq!(id.len(), 36, "{unfit:?} became {id}");
+    }
     // Errors carry one too.
     let r = app.post_raw("/v1/plans", "text/plain", b"x".to_vec()).await;
     assert!(r.headers().contains_key("x-request-id"));

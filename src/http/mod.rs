@@ -2,7 +2,7 @@
 //! every request passes through.
 //!
 //! Outermost first: request id (from `x-request-id`, generated when
-//! missing), a tracing span per request, the id echoed on the response,
+//! missing or unfit for logs), a tracing span per request, the id echoed on the response,
 //! metrics, a panic guard (500 problem details); then, on `/v1` routes only,
 //! load shedding, the request timeout and the body limit. The operational
 //! routes (`/healthz`, `/readyz`, `/metrics`, `/openapi.json`) are never shed,
@@ -213,6 +213,7 @@ pub fn app(config: &Config) -> (Router, AppState) {
                 )
                 .layer(PropagateRequestIdLayer::new(REQUEST_ID)),
         )
+        .layer(middleware::map_request(sanitize_request_id))
         .with_state(state.clone());
     (router, state)
 }
@@ -232,6 +233,26 @@ async fn guard(State(state): State<AppState>, req: Request, next: Next) -> Respo
         Ok(response) => response,
         Err(_) => ServiceError::Timeout { after: limit }.into_response(),
     }
+}
+
+/// Longest client request id kept; longer ones are replaced.
+const MAX_REQUEST_ID: usize = 128;
+
+/// Drops a client's request id that is too long or has characters beyond
+/// `[A-Za-z0-9._:/-]`, so that a generated one replaces it: ids end up in
+/// logs and response headers.
+async fn sanitize_request_id(mut req: Request) -> Request {
+    let acceptable = req.headers().get(&REQUEST_ID).is_none_or(|v| {
+        v.len() <= MAX_REQUEST_ID
+            && !v.is_empty()
+            && v.as_bytes()
+                .iter()
+                .all(|b| b.is_ascii_alphanumeric() || b"._:/-".contains(b))
+    });
+    if !acceptable {
+        req.headers_mut().remove(&REQUEST_ID);
+    }
+    req
 }
 
 async fn record_metrics(State(state): State<AppState>, req: Request, next: Next) -> Response {
