@@ -2,8 +2,8 @@
 //! every request passes through.
 //!
 //! Outermost first: request id (from `x-request-id`, generated when
-//! missing), a tracing span per request, the id echoed on the response, a
-//! panic guard (500 problem details), metrics; then, on `/v1` routes only,
+//! missing or unfit for logs), a tracing span per request, the id echoed on the response,
+//! metrics, a panic guard (500 problem details); then, on `/v1` routes only,
 //! load shedding, the request timeout and the body limit. The operational
 //! routes (`/healthz`, `/readyz`, `/metrics`, `/openapi.json`) are never shed,
 //! so probes answer under overload.
@@ -184,6 +184,9 @@ pub fn app(config: &Config) -> (Router, AppState) {
         .merge(v1)
         .merge(ops)
         .fallback(not_found)
+        .layer(CatchPanicLayer::custom(|_panic| {
+            ServiceError::Internal("a handler panicked".into()).into_response()
+        }))
         .layer(middleware::from_fn_with_state(
             state.clone(),
             record_metrics,
@@ -208,11 +211,9 @@ pub fn app(config: &Config) -> (Router, AppState) {
                         })
                         .on_response(DefaultOnResponse::new().level(Level::INFO)),
                 )
-                .layer(PropagateRequestIdLayer::new(REQUEST_ID))
-                .layer(CatchPanicLayer::custom(|_panic| {
-                    ServiceError::Internal("a handler panicked".into()).into_response()
-                })),
+                .layer(PropagateRequestIdLayer::new(REQUEST_ID)),
         )
+        .layer(middleware::map_request(sanitize_request_id))
         .with_state(state.clone());
     (router, state)
 }
@@ -232,6 +233,26 @@ async fn guard(State(state): State<AppState>, req: Request, next: Next) -> Respo
         Ok(response) => response,
         Err(_) => ServiceError::Timeout { after: limit }.into_response(),
     }
+}
+
+/// Longest client request id kept; longer ones are replaced.
+const MAX_REQUEST_ID: usize = 128;
+
+/// Drops a client's request id that is too long or has characters beyond
+/// `[A-Za-z0-9._:/-]`, so that a generated one replaces it: ids end up in
+/// logs and response headers.
+async fn sanitize_request_id(mut req: Request) -> Request {
+    let acceptable = req.headers().get(&REQUEST_ID).is_none_or(|v| {
+        v.len() <= MAX_REQUEST_ID
+            && !v.is_empty()
+            && v.as_bytes()
+                .iter()
+                .all(|b| b.is_ascii_alphanumeric() || b"._:/-".contains(b))
+    });
+    if !acceptable {
+        req.headers_mut().remove(&REQUEST_ID);
+    }
+    req
 }
 
 async fn record_metrics(State(state): State<AppState>, req: Request, next: Next) -> Response {
