@@ -12,13 +12,11 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use crate::config::{CONFIG_FILE_ENV, Config, ConfigLayer};
 use crate::domain::Limits;
 use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec};
-use crate::domain::plan::{Finiteness, PlanSpec};
 use crate::error::ServiceError;
 use crate::http::extract::parse_json;
 use crate::render::{self, Format, Rendered};
 use crate::startup::{Application, shutdown_signal};
 use crate::wire::analysis::{BifurcationRequest, LyapunovRequest};
-use crate::wire::plan::PlanRequest;
 
 /// Chaotic boundary-patrol path planning.
 #[derive(Debug, Parser)]
@@ -137,28 +135,28 @@ pub fn main() -> anyhow::Result<()> {
     let env: BTreeMap<String, String> = std::env::vars().collect();
     match cli.command.unwrap_or(Command::Serve(ServeArgs::default())) {
         Command::Serve(args) => serve(args, &env),
-        Command::Plan(args) => offline(&args.file, args.output.as_ref(), &env, |bytes, limits| {
-            plan(
+        Command::Plan(args) => offline(&args.file, args.output.as_ref(), &env, |bytes, config| {
+            plan_sealed(
                 bytes,
-                limits,
+                config,
                 args.format.map_or(Format::Json, Format::from),
             )
         }),
         Command::Analyze {
             analysis: Analysis::Lyapunov(args),
-        } => offline(&args.file, args.output.as_ref(), &env, |bytes, limits| {
+        } => offline(&args.file, args.output.as_ref(), &env, |bytes, config| {
             lyapunov(
                 bytes,
-                limits,
+                &Limits::from(config),
                 args.format.map_or(Format::Json, Format::from),
             )
         }),
         Command::Analyze {
             analysis: Analysis::Bifurcation(args),
-        } => offline(&args.file, args.output.as_ref(), &env, |bytes, limits| {
+        } => offline(&args.file, args.output.as_ref(), &env, |bytes, config| {
             bifurcation(
                 bytes,
-                limits,
+                &Limits::from(config),
                 args.format.map_or(Format::Json, Format::from),
             )
         }),
@@ -189,7 +187,7 @@ fn offline(
     file: &PathBuf,
     output: Option<&PathBuf>,
     env: &BTreeMap<String, String>,
-    run: impl FnOnce(&[u8], &Limits) -> Result<Rendered, ServiceError>,
+    run: impl FnOnce(&[u8], &Config) -> Result<Rendered, ServiceError>,
 ) -> anyhow::Result<()> {
     let config_file = env.get(CONFIG_FILE_ENV).map(PathBuf::from);
     let config = Config::load(config_file.as_deref(), env, ConfigLayer::default())?;
@@ -201,7 +199,7 @@ fn offline(
     } else {
         bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
     }
-    match run(&bytes, &Limits::from(&config)) {
+    match run(&bytes, &config) {
         Ok(rendered) => {
             match output {
                 Some(path) => std::fs::write(path, &rendered.body)
@@ -220,14 +218,39 @@ fn offline(
     }
 }
 
-/// `patrol plan`: what `POST /v1/plans` computes, in `format`.
+/// `patrol plan`: what `POST /v1/plans` computes, in `format`, without a
+/// sealed cursor.
 ///
 /// # Errors
 /// As the handler's.
 pub fn plan(bytes: &[u8], limits: &Limits, format: Format) -> Result<Rendered, ServiceError> {
-    let request: PlanRequest = parse_json(bytes)?;
-    let spec = PlanSpec::parse(&request, limits, Finiteness::Finite)?;
-    let out = spec.compute()?;
+    let body: serde_json::Value = parse_json(bytes)?;
+    let (spec, out) =
+        crate::http::plans::compute(body, limits, None, std::time::SystemTime::now())?;
+    render::plan::render(format, &spec, &out)
+}
+
+/// `patrol plan` with the configuration: with cursor keys configured
+/// (`PATROL_CURSOR_KEYS`), `next.cursor` is sealed exactly as a service
+/// holding the same keys seals it.
+///
+/// # Errors
+/// As the handler's.
+pub fn plan_sealed(
+    bytes: &[u8],
+    config: &Config,
+    format: Format,
+) -> Result<Rendered, ServiceError> {
+    let body: serde_json::Value = parse_json(bytes)?;
+    let keys = config
+        .cursor_key_ring()
+        .map_err(|e| ServiceError::invalid("/cursor", e.to_string()))?;
+    let (spec, out) = crate::http::plans::compute(
+        body,
+        &Limits::from(config),
+        keys.as_ref(),
+        std::time::SystemTime::now(),
+    )?;
     render::plan::render(format, &spec, &out)
 }
 

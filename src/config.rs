@@ -135,7 +135,11 @@ impl Secret {
 
 impl std::fmt::Debug for Secret {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(if self.0.is_empty() { "(unset)" } else { "(secret)" })
+        f.write_str(if self.0.is_empty() {
+            "(unset)"
+        } else {
+            "(secret)"
+        })
     }
 }
 
@@ -359,8 +363,14 @@ impl Config {
             ("max_streams", self.max_streams),
             ("stream_buffer", self.stream_buffer),
             ("max_sessions", self.max_sessions),
-            ("grpc_concurrency_per_connection", self.grpc_concurrency_per_connection),
-            ("grpc_max_concurrent_streams", self.grpc_max_concurrent_streams as usize),
+            (
+                "grpc_concurrency_per_connection",
+                self.grpc_concurrency_per_connection,
+            ),
+            (
+                "grpc_max_concurrent_streams",
+                self.grpc_max_concurrent_streams as usize,
+            ),
         ] {
             check(name, value >= 1, value.to_string(), "at least 1".into())?;
         }
@@ -371,7 +381,10 @@ impl Config {
             "at least 1024 bytes".into(),
         )?;
         for (name, value) in [
-            ("grpc_keepalive_interval_ms", self.grpc_keepalive_interval_ms),
+            (
+                "grpc_keepalive_interval_ms",
+                self.grpc_keepalive_interval_ms,
+            ),
             ("grpc_keepalive_timeout_ms", self.grpc_keepalive_timeout_ms),
         ] {
             check(name, value >= 1, value.to_string(), "at least 1".into())?;
@@ -397,7 +410,9 @@ impl Config {
     ///
     /// # Errors
     /// A malformed key list.
-    pub fn cursor_key_ring(&self) -> Result<Option<crate::cursor::KeyRing>, crate::cursor::KeyRingError> {
+    pub fn cursor_key_ring(
+        &self,
+    ) -> Result<Option<crate::cursor::KeyRing>, crate::cursor::KeyRingError> {
         let entries: Vec<String> = self
             .cursor_keys
             .expose()

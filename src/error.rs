@@ -286,9 +286,7 @@ impl ServiceError {
                 CursorError::Expired { .. } | CursorError::UnknownKey(_) => {
                     Code::FailedPrecondition
                 }
-                CursorError::Malformed(_) | CursorError::InvalidRobotId(_) => {
-                    Code::InvalidArgument
-                }
+                CursorError::Malformed(_) | CursorError::InvalidRobotId(_) => Code::InvalidArgument,
             },
             Self::ProgressOutOfRange(_) => Code::OutOfRange,
             Self::SessionProtocol(_) => Code::FailedPrecondition,

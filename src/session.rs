@@ -13,6 +13,81 @@ use patrol_core::{HenonState, Plan, PlanError, PlanState, Waypoint};
 use thiserror::Error;
 
 use crate::cursor::{CursorError, KeyRing};
+use crate::error::ServiceError;
+use crate::wire::StateWire;
+use crate::wire::plan::{PlanRequest, ResumeWire};
+
+/// The robot a cursor is sealed for when the request names none.
+pub const DEFAULT_ROBOT_ID: &str = "anonymous";
+
+/// The canonical bytes of a plan for a cursor: the request's JSON without
+/// where it starts, how long it runs and whom it is for. JSON numbers are
+/// written in the shortest form that reads back to the same bits, so the plan
+/// a cursor restores is the plan it was sealed from.
+pub fn plan_bytes(request: &PlanRequest) -> Vec<u8> {
+    let base = PlanRequest {
+        count: None,
+        laps: None,
+        start_index: None,
+        resume: None,
+        robot_id: None,
+        ..request.clone()
+    };
+    // Serialising plain data with string keys cannot fail.
+    serde_json::to_vec(&base).expect("a plan request serialises to JSON")
+}
+
+/// Opens a sealed cursor into the plan request it continues (resuming at the
+/// cursor's state, with no length set) and the waypoints it had left.
+///
+/// # Errors
+/// [`ServiceError::Cursor`] at `pointer` for a cursor that does not open.
+pub fn open_plan_cursor(
+    keys: &KeyRing,
+    robot_id: &str,
+    cursor: &str,
+    pointer: &'static str,
+    now: SystemTime,
+) -> Result<(PlanRequest, Option<u64>), ServiceError> {
+    let opened = SessionCursor::open(keys, robot_id, cursor, now)
+        .map_err(|reason| ServiceError::Cursor { pointer, reason })?;
+    let mut request: PlanRequest = serde_json::from_slice(&opened.plan).map_err(|e| {
+        ServiceError::Internal(format!("an authenticated cursor holds no plan: {e}"))
+    })?;
+    request.resume = Some(ResumeWire {
+        index: opened.state.next_index,
+        state: StateWire {
+            x: opened.state.henon.x,
+            y: opened.state.henon.y,
+        },
+        cursor: None,
+    });
+    Ok((request, opened.remaining))
+}
+
+/// Seals where a plan continues.
+///
+/// # Errors
+/// [`ServiceError::Cursor`] at `/robot_id` for an empty or over-long id.
+pub fn seal_plan_cursor(
+    keys: &KeyRing,
+    robot_id: &str,
+    plan: Vec<u8>,
+    state: PlanState,
+    remaining: Option<u64>,
+    now: SystemTime,
+) -> Result<String, ServiceError> {
+    SessionCursor {
+        state,
+        remaining,
+        plan,
+    }
+    .seal(keys, robot_id, now)
+    .map_err(|reason| ServiceError::Cursor {
+        pointer: "/robot_id",
+        reason,
+    })
+}
 
 /// Most waypoints a session may keep unacknowledged ahead of its robot.
 pub const MAX_WINDOW: u32 = 65_536;

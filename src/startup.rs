@@ -30,34 +30,49 @@ use crate::http::{self, AppState};
 pub struct Application {
     listener: TcpListener,
     local_addr: SocketAddr,
+    grpc_listener: TcpListener,
+    grpc_addr: SocketAddr,
     router: Router,
     state: AppState,
     config: Config,
 }
 
 impl Application {
-    /// Binds `config.http_addr`.
+    /// Binds `config.http_addr` and `config.grpc_addr`.
     ///
     /// # Errors
-    /// When the address cannot be bound.
+    /// When an address cannot be bound.
     pub async fn build(config: Config) -> anyhow::Result<Self> {
         let listener = TcpListener::bind(config.http_addr)
             .await
             .with_context(|| format!("binding {}", config.http_addr))?;
         let local_addr = listener.local_addr().context("reading the bound address")?;
+        let grpc_listener = TcpListener::bind(config.grpc_addr)
+            .await
+            .with_context(|| format!("binding {}", config.grpc_addr))?;
+        let grpc_addr = grpc_listener
+            .local_addr()
+            .context("reading the bound gRPC address")?;
         let (router, state) = http::app(&config);
         Ok(Self {
             listener,
             local_addr,
+            grpc_listener,
+            grpc_addr,
             router,
             state,
             config,
         })
     }
 
-    /// The address actually bound.
+    /// The HTTP address actually bound.
     pub fn local_addr(&self) -> SocketAddr {
         self.local_addr
+    }
+
+    /// The gRPC address actually bound.
+    pub fn grpc_addr(&self) -> SocketAddr {
+        self.grpc_addr
     }
 
     /// The shared state (metrics, draining flag), for embedding and tests.
@@ -76,10 +91,13 @@ impl Application {
         let Self {
             listener,
             local_addr,
+            grpc_listener,
+            grpc_addr: _,
             router,
             state,
             config,
         } = self;
+        let grpc = tokio::spawn(crate::grpc::serve(grpc_listener, state.clone()));
         tracing::info!(%local_addr, "serving HTTP");
         let drain_delay = config.drain_delay();
         let drained = async move {
@@ -133,6 +151,16 @@ impl Application {
             () = tokio::time::sleep(grace) => {
                 tracing::warn!(grace_ms = grace.as_millis() as u64, "connections still open after the grace period; closing them");
             }
+        }
+        // gRPC calls end at the closing phase (streams and sessions stop at
+        // their next batch); the server returns once they have.
+        match tokio::time::timeout(grace, grpc).await {
+            Ok(Ok(served)) => served?,
+            Ok(Err(e)) => anyhow::bail!("the gRPC server task failed: {e}"),
+            Err(_) => tracing::warn!(
+                grace_ms = grace.as_millis() as u64,
+                "gRPC calls still open after the grace period; closing them"
+            ),
         }
         tracing::info!("stopped");
         Ok(())

@@ -9,8 +9,13 @@ use common::TestApp;
 use serde_json::{Value, json};
 
 fn patrol(args: &[&str], stdin: &[u8]) -> (i32, Vec<u8>, String) {
+    patrol_with_env(args, stdin, &[])
+}
+
+fn patrol_with_env(args: &[&str], stdin: &[u8], env: &[(&str, &str)]) -> (i32, Vec<u8>, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_patrol"))
         .args(args)
+        .envs(env.iter().copied())
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -37,7 +42,9 @@ fn plan_request() -> Value {
 
 #[tokio::test]
 async fn offline_plans_are_byte_for_byte_the_service_responses() {
-    let app = TestApp::spawn().await;
+    // The same cursor key on both sides: the sealed `next.cursor` matches too.
+    let keys = "7:AAECAwQFBgcICQoLDA0ODxAREhMUFRYXGBkaGxwdHh8=";
+    let app = TestApp::spawn_with(|c| c.cursor_keys = keys.parse().unwrap()).await;
     let body = plan_request().to_string();
     for (format, accept) in [
         ("json", "application/json"),
@@ -45,7 +52,11 @@ async fn offline_plans_are_byte_for_byte_the_service_responses() {
         ("csv", "text/csv"),
         ("svg", "image/svg+xml"),
     ] {
-        let (code, stdout, stderr) = patrol(&["plan", "-", "--format", format], body.as_bytes());
+        let (code, stdout, stderr) = patrol_with_env(
+            &["plan", "-", "--format", format],
+            body.as_bytes(),
+            &[("PATROL_CURSOR_KEYS", keys)],
+        );
         assert_eq!(code, 0, "{stderr}");
         let served = app
             .post_accept("/v1/plans", &plan_request(), accept)

@@ -193,7 +193,13 @@ async fn openapi_operations_document_bodies_errors_and_examples() {
 
 #[tokio::test]
 async fn openapi_response_examples_are_real_responses() {
-    let app = TestApp::spawn().await;
+    // The examples' cursors are sealed with this documented test key.
+    let app = TestApp::spawn_with(|c| {
+        c.cursor_keys = "7:AAECAwQFBgcICQoLDA0ODxAREhMUFRYXGBkaGxwdHh8="
+            .parse()
+            .unwrap()
+    })
+    .await;
     let (raw, _) = document(&app).await;
     let schemas = &raw["components"]["schemas"];
     for (schema, path, request) in [

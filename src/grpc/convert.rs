@@ -152,6 +152,7 @@ pub fn plan_request(req: &pb::PlanRequest) -> Result<(PlanRequest, ResumeFrom), 
             resume = Some(ResumeWire {
                 index: s.index,
                 state: StateWire { x: h.x, y: h.y },
+                cursor: None,
             });
         }
         Some(From::Cursor(c)) => resume_from = ResumeFrom::Cursor(c.clone()),
@@ -166,6 +167,7 @@ pub fn plan_request(req: &pb::PlanRequest) -> Result<(PlanRequest, ResumeFrom), 
         laps,
         start_index,
         resume,
+        robot_id: (!req.robot_id.is_empty()).then(|| req.robot_id.clone()),
     };
     Ok((wire, resume_from))
 }

@@ -36,12 +36,24 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
 use crate::config::Config;
+use crate::cursor::KeyRing;
 use crate::domain::Limits;
 use crate::error::ServiceError;
 use crate::metrics::Metrics;
 
 /// The request-id header.
 pub const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
+
+/// Where the service is in its life.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Phase {
+    /// Serving normally.
+    Serving,
+    /// Shutting down: readiness fails, everything is still served.
+    Draining,
+    /// Listeners closing: streams and sessions end with a resume point.
+    Closing,
+}
 
 /// What every handler shares.
 #[derive(Debug, Clone)]
@@ -58,6 +70,10 @@ struct Shared {
     closing: Arc<AtomicBool>,
     requests: Arc<Semaphore>,
     streams: Arc<Semaphore>,
+    sessions: Arc<Semaphore>,
+    keys: Arc<KeyRing>,
+    /// Shutdown phase, for tasks that wait on it rather than poll.
+    phase: tokio::sync::watch::Sender<Phase>,
     openapi: String,
 }
 
@@ -71,10 +87,23 @@ impl AppState {
                 closing: Arc::new(AtomicBool::new(false)),
                 requests: Arc::new(Semaphore::new(config.concurrency_limit)),
                 streams: Arc::new(Semaphore::new(config.max_streams)),
+                sessions: Arc::new(Semaphore::new(config.max_sessions)),
+                keys: Arc::new(key_ring(config)),
+                phase: tokio::sync::watch::Sender::new(Phase::Serving),
                 config: config.clone(),
                 openapi,
             }),
         }
+    }
+
+    /// The cursor keys.
+    pub fn keys(&self) -> &KeyRing {
+        &self.shared.keys
+    }
+
+    /// Permits for patrol sessions, one per open session.
+    pub fn sessions(&self) -> &Arc<Semaphore> {
+        &self.shared.sessions
     }
 
     /// The configuration.
@@ -102,6 +131,11 @@ impl AppState {
         self.shared.closing.load(Ordering::Relaxed)
     }
 
+    /// A receiver of the shutdown phase.
+    pub fn phase(&self) -> tokio::sync::watch::Receiver<Phase> {
+        self.shared.phase.subscribe()
+    }
+
     /// The flag streams watch to end early.
     pub(crate) fn closing_flag(&self) -> Arc<AtomicBool> {
         Arc::clone(&self.shared.closing)
@@ -111,6 +145,7 @@ impl AppState {
     /// served, so requests routed here before load balancers notice succeed.
     pub fn start_draining(&self) {
         self.shared.draining.store(true, Ordering::Relaxed);
+        self.shared.phase.send_replace(Phase::Draining);
     }
 
     /// Second phase: open streams end at their next chunk with a resume
@@ -118,6 +153,7 @@ impl AppState {
     pub fn start_closing(&self) {
         self.shared.draining.store(true, Ordering::Relaxed);
         self.shared.closing.store(true, Ordering::Relaxed);
+        self.shared.phase.send_replace(Phase::Closing);
     }
 
     pub(crate) fn streams(&self) -> &Arc<Semaphore> {
@@ -282,6 +318,22 @@ async fn not_found(uri: Uri) -> ServiceError {
 async fn method_not_allowed(method: Method) -> ServiceError {
     ServiceError::MethodNotAllowed {
         method: method.to_string(),
+    }
+}
+
+/// The configured cursor keys, or a random one with a warning.
+fn key_ring(config: &Config) -> KeyRing {
+    match config.cursor_key_ring() {
+        Ok(Some(keys)) => keys,
+        // `Config::validate` has checked the key list; an unvalidated
+        // config with a bad list gets the random key too.
+        Ok(None) | Err(_) => {
+            tracing::warn!(
+                "no cursor keys configured (PATROL_CURSOR_KEYS): sealing cursors with a random key; \
+                 they will not survive a restart nor open on another replica"
+            );
+            KeyRing::ephemeral(config.cursor_ttl())
+        }
     }
 }
 

@@ -3,12 +3,18 @@
 use axum::extract::State;
 use axum::response::Response;
 
-use super::extract::{Accept, ApiJson, offers};
+use std::time::SystemTime;
+
+use super::extract::{Accept, ApiJson, offers, parse_json};
 use super::{AppState, blocking, respond};
+use crate::cursor::KeyRing;
+use crate::domain::Limits;
+use crate::domain::plan::PlanOutput;
 use crate::domain::plan::{Finiteness, PlanSpec};
 use crate::error::{Problem, ServiceError};
 use crate::render;
-use crate::wire::plan::{PlanRequest, PlanResponse};
+use crate::session::{self, DEFAULT_ROBOT_ID};
+use crate::wire::plan::{ContinueRequest, PlanBody, PlanRequest, PlanResponse};
 
 /// Plans a finite patrol: waypoints, the sampled contour, containment
 /// figures and where to continue.
@@ -21,7 +27,7 @@ use crate::wire::plan::{PlanRequest, PlanResponse};
     post,
     path = "/v1/plans",
     tag = "plans",
-    request_body(content = PlanRequest, content_type = "application/json"),
+    request_body(content = PlanBody, content_type = "application/json", description = "A plan request, or a continuation: a body with a `cursor` continuing a plan sealed earlier"),
     responses(
         (status = 200, description = "The plan", content(
             (PlanResponse = "application/json"),
@@ -33,6 +39,8 @@ use crate::wire::plan::{PlanRequest, PlanResponse};
         (status = 406, description = "No acceptable representation", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Body is not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "The cursor was altered or belongs to another robot", body = Problem, content_type = "application/problem+json"),
+        (status = 410, description = "The cursor has expired", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request, with a JSON pointer per invalid member", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Overloaded, shutting down or timed out; retry", body = Problem, content_type = "application/problem+json"),
     )
@@ -40,15 +48,77 @@ use crate::wire::plan::{PlanRequest, PlanResponse};
 pub async fn create(
     State(state): State<AppState>,
     Accept(format): Accept<{ offers::PLAN }>,
-    ApiJson(request): ApiJson<PlanRequest>,
+    ApiJson(body): ApiJson<serde_json::Value>,
 ) -> Result<Response, ServiceError> {
-    let spec = PlanSpec::parse(&request, state.limits(), Finiteness::Finite)?;
+    let keys_state = state.clone();
+    let limits = *state.limits();
     let (rendered, count) = blocking(move || {
-        let out = spec.compute()?;
+        let (spec, out) = compute(body, &limits, Some(keys_state.keys()), SystemTime::now())?;
         let count = out.waypoints.len() as u64;
         Ok((render::plan::render(format, &spec, &out)?, count))
     })
     .await?;
     state.metrics().add_waypoints(count);
     Ok(respond(rendered))
+}
+
+/// What `POST /v1/plans` computes from its body, shared with `patrol plan`:
+/// a body with a `cursor` continues the plan sealed in it, any other body is
+/// a plan request. With `keys`, the output carries `next` sealed for the
+/// request's robot (default `anonymous`). CPU-bound.
+///
+/// # Errors
+/// As the handler's.
+pub fn compute(
+    body: serde_json::Value,
+    limits: &Limits,
+    keys: Option<&KeyRing>,
+    now: SystemTime,
+) -> Result<(PlanSpec, PlanOutput), ServiceError> {
+    let (request, robot_id) = if body.get("cursor").is_some() {
+        let cont: ContinueRequest = parse_json_value(body)?;
+        let robot_id = cont.robot_id.unwrap_or_else(|| DEFAULT_ROBOT_ID.to_owned());
+        let keys = keys.ok_or_else(|| {
+            ServiceError::invalid(
+                "/cursor",
+                "no cursor keys are configured here (PATROL_CURSOR_KEYS), so no cursor can be opened",
+            )
+        })?;
+        let (mut request, _) =
+            session::open_plan_cursor(keys, &robot_id, &cont.cursor, "/cursor", now)?;
+        request.count = cont.count;
+        request.laps = cont.laps;
+        (request, robot_id)
+    } else {
+        let request: PlanRequest = parse_json_value(body)?;
+        let robot_id = request
+            .robot_id
+            .clone()
+            .unwrap_or_else(|| DEFAULT_ROBOT_ID.to_owned());
+        (request, robot_id)
+    };
+    let spec = PlanSpec::parse(&request, limits, Finiteness::Finite)?;
+    let mut out = spec.compute()?;
+    if let Some(keys) = keys {
+        out.cursor = Some(session::seal_plan_cursor(
+            keys,
+            &robot_id,
+            session::plan_bytes(&request),
+            out.next,
+            None,
+            now,
+        )?);
+    }
+    Ok((spec, out))
+}
+
+/// Deserialises an already-parsed JSON body, keeping the pointer of the
+/// member at fault (numbers re-read exactly: they are written in shortest
+/// round-trip form).
+fn parse_json_value<T: serde::de::DeserializeOwned>(
+    value: serde_json::Value,
+) -> Result<T, ServiceError> {
+    let bytes = serde_json::to_vec(&value)
+        .map_err(|e| ServiceError::Internal(format!("re-encoding a JSON body: {e}")))?;
+    parse_json(&bytes)
 }

@@ -47,6 +47,19 @@ pub struct PlanRequest {
     pub robot_id: Option<String>,
 }
 
+/// The body of `POST /v1/plans`: a plan request, or a continuation (any body
+/// with a `cursor` member). Described for the OpenAPI document; the handler
+/// tells the two apart by the `cursor` member, so errors point into the
+/// right one.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum PlanBody {
+    /// A new plan.
+    Plan(PlanRequest),
+    /// A plan continued from a sealed cursor.
+    Continue(ContinueRequest),
+}
+
 /// Continues a plan from a sealed cursor: the body of `POST /v1/plans` when
 /// it has a `cursor` member. The cursor holds the plan and where it stopped.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
@@ -73,6 +86,11 @@ pub struct ResumeWire {
     pub index: u64,
     /// Hénon state h_n; the next waypoint uses H(h_n).
     pub state: StateWire,
+    /// Ignored, so that an earlier plan's `next` can be sent back as it is;
+    /// to continue from a cursor alone, send `{"cursor": …}` as the body.
+    #[serde(default, skip_serializing)]
+    #[schema(value_type = Option<String>)]
+    pub cursor: Option<serde::de::IgnoredAny>,
 }
 
 /// One waypoint W_n in the world frame.
@@ -142,7 +160,7 @@ pub struct NextWire {
     ],
     "contour": {"samples": 4, "perimeter": 12.0, "points": [[0.0, 0.0], [3.0, 0.0], [4.0, 2.0], [2.4, 1.7999999999999998]]},
     "containment": {"waypoints": 3, "max_offset_from_sample": 0.4196218794564419, "max_distance_to_curve": 0.29661799972253, "mean_distance_to_curve": 0.1358639055355678},
-    "next": {"index": 3, "state": {"x": 0.7856340959048961, "y": -0.18634631999999998}}
+    "next": {"index": 3, "state": {"x": 0.7856340959048961, "y": -0.18634631999999998}, "cursor": "AQAAAAcAAAAAAAAAAOMkw802BJlJ2HQZ3h0z4IqVOKxPIUBjObC2kzx0jfrDCAsZJ8FoHLPDqrcE4_ByK0_Adbxpe85dJg-PDXEo-hMAlEwDD4oqCQIW8niwVPF01qir8GP3-fCv-x0PjtmLAZNFEUA9oZ18QsjX8EUQpKF4x33tVEtIjVN3BLu3I0-N0Ud3rKIAecLIK7sdO-L6vP8YmZ0GBjm3SLhu8YP2eqlspnUcyOs3SV2EtMxlk-ibKS1oTyCbMulhG7CraoN9lOfJckFA8yFv-eWbUGUTOyfG669mL-qXMJ5ItGqzTASpC5eL9RjZ_eA9w4M2qr0aT1Ztok5m008bOBOzC7HMl9UnJOljfoCG-vEIZHH_XNHhDtXHQX6ftkld8UlKtzaKo7XGJwJBd9c_vLvMo7HojRgpKLafyw"}
 }))]
 pub struct PlanResponse {
     /// The waypoints, in order.

@@ -12,6 +12,7 @@ use tokio::task::JoinHandle;
 /// A running service.
 pub struct TestApp {
     pub addr: SocketAddr,
+    pub grpc_addr: SocketAddr,
     pub client: reqwest::Client,
     shutdown: Option<oneshot::Sender<()>>,
     handle: Option<JoinHandle<anyhow::Result<()>>>,
@@ -27,18 +28,21 @@ impl TestApp {
     pub async fn spawn_with(adjust: impl FnOnce(&mut Config)) -> Self {
         let mut config = Config {
             http_addr: "127.0.0.1:0".parse().unwrap(),
+            grpc_addr: "127.0.0.1:0".parse().unwrap(),
             ..Config::default()
         };
         adjust(&mut config);
         config.validate().expect("test configuration");
         let app = Application::build(config).await.expect("binding port 0");
         let addr = app.local_addr();
+        let grpc_addr = app.grpc_addr();
         let (tx, rx) = oneshot::channel::<()>();
         let handle = tokio::spawn(app.run_until(async move {
             let _ = rx.await;
         }));
         Self {
             addr,
+            grpc_addr,
             client: reqwest::Client::new(),
             shutdown: Some(tx),
             handle: Some(handle),

@@ -1,0 +1,221 @@
+//! `Patrol`: one robot's session over a bidirectional stream.
+//!
+//! The robot's first message starts a session (plan, robot id, window) or
+//! resumes one (cursor, robot id, window); later messages report the index
+//! of the last waypoint reached. The service hands out waypoints so that
+//! never more than `window` are unacknowledged ahead of the robot, and every
+//! batch carries a cursor sealed for that robot, from which any replica
+//! holding the key continues the session bit for bit. A finite session's
+//! stream ends once its last waypoint is handed out; on shutdown sessions end
+//! with UNAVAILABLE and the robot resumes elsewhere from its last cursor.
+
+use std::sync::Arc;
+use std::time::SystemTime;
+
+use tokio::sync::mpsc;
+use tokio_stream::wrappers::ReceiverStream;
+use tonic::{Response, Status, Streaming};
+use tracing::Instrument as _;
+
+use super::convert;
+use super::pb;
+use super::service::resolve_plan;
+use crate::domain::plan::{Finiteness, Length, PlanSpec};
+use crate::error::ServiceError;
+use crate::http::{AppState, Phase};
+use crate::session::{self, MAX_WINDOW, Session, SessionCursor};
+
+/// Messages buffered towards a robot.
+const OUTBOUND_BUFFER: usize = 4;
+
+type Outbound = mpsc::Sender<Result<pb::PatrolResponse, Status>>;
+
+fn status(e: ServiceError) -> Status {
+    e.to_grpc_status()
+}
+
+fn check_window(window: u32, pointer: &'static str) -> Result<u32, ServiceError> {
+    if (1..=MAX_WINDOW).contains(&window) {
+        Ok(window)
+    } else {
+        Err(ServiceError::invalid(
+            pointer,
+            format!("window = {window} is out of range: expected 1 to {MAX_WINDOW} waypoints"),
+        ))
+    }
+}
+
+fn check_robot_id(robot_id: &str, pointer: &'static str) -> Result<(), ServiceError> {
+    if robot_id.is_empty() || robot_id.len() > crate::cursor::MAX_ROBOT_ID_LEN {
+        Err(ServiceError::invalid(
+            pointer,
+            format!(
+                "robot_id must be 1 to {} bytes long, got {}",
+                crate::cursor::MAX_ROBOT_ID_LEN,
+                robot_id.len()
+            ),
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+/// Opens a session from its first message.
+fn open_session(
+    state: &AppState,
+    first: pb::PatrolRequest,
+) -> Result<(Session, String), ServiceError> {
+    use pb::patrol_request::Message;
+    match first.message {
+        Some(Message::Start(start)) => {
+            check_robot_id(&start.robot_id, "/start/robot_id")?;
+            let window = check_window(start.window, "/start/window")?;
+            let plan = start.plan.unwrap_or_default();
+            let resolved = resolve_plan(state, &plan, &start.robot_id, Finiteness::MayBeEndless)?;
+            let cursor = SessionCursor {
+                state: resolved.spec.start,
+                remaining: remaining(&resolved.spec),
+                plan: resolved.plan_bytes,
+            };
+            Ok((
+                Session::new(&resolved.spec.plan, cursor, window),
+                start.robot_id,
+            ))
+        }
+        Some(Message::Resume(resume)) => {
+            check_robot_id(&resume.robot_id, "/resume/robot_id")?;
+            let window = check_window(resume.window, "/resume/window")?;
+            let (mut wire, left) = session::open_plan_cursor(
+                state.keys(),
+                &resume.robot_id,
+                &resume.cursor,
+                "/resume/cursor",
+                SystemTime::now(),
+            )?;
+            wire.count = left;
+            let finished = left == Some(0);
+            if finished {
+                // Parsing refuses a zero count; a finished session resumes
+                // into an empty one.
+                wire.count = None;
+            }
+            let spec = PlanSpec::parse(&wire, state.limits(), Finiteness::MayBeEndless)?;
+            let cursor = SessionCursor {
+                state: spec.start,
+                remaining: if finished { Some(0) } else { left },
+                plan: session::plan_bytes(&wire),
+            };
+            Ok((Session::new(&spec.plan, cursor, window), resume.robot_id))
+        }
+        Some(Message::Progress(_)) | None => Err(ServiceError::SessionProtocol(
+            "the first message of a session must be `start` or `resume`".into(),
+        )),
+    }
+}
+
+fn remaining(spec: &PlanSpec) -> Option<u64> {
+    match spec.length {
+        Length::Count(n) => Some(n),
+        Length::Endless => None,
+    }
+}
+
+/// Starts a session: reads the first message, then runs the session in its
+/// own task.
+///
+/// # Errors
+/// RESOURCE_EXHAUSTED beyond `max_sessions`; UNAVAILABLE while shutting
+/// down; the first message's validation errors.
+pub async fn start(
+    state: &AppState,
+    mut inbound: Streaming<pb::PatrolRequest>,
+) -> Result<Response<ReceiverStream<Result<pb::PatrolResponse, Status>>>, Status> {
+    if state.is_closing() {
+        return Err(status(ServiceError::ShuttingDown));
+    }
+    let permit = Arc::clone(state.sessions())
+        .try_acquire_owned()
+        .map_err(|_| {
+            status(ServiceError::Overloaded {
+                what: "sessions",
+                limit: state.config().max_sessions,
+            })
+        })?;
+    let first = inbound.message().await?.ok_or_else(|| {
+        status(ServiceError::SessionProtocol(
+            "the session ended before its first message".into(),
+        ))
+    })?;
+    let (session, robot_id) = open_session(state, first).map_err(status)?;
+    let (tx, rx) = mpsc::channel(OUTBOUND_BUFFER);
+    let state = state.clone();
+    let span = tracing::info_span!("patrol.session", robot_id = %robot_id);
+    tokio::spawn(
+        async move {
+            let _permit = permit;
+            let _open = state.metrics().open_stream();
+            if let Err(e) = run(&state, session, &robot_id, inbound, &tx).await {
+                let _ = tx.send(Err(status(e))).await;
+            }
+        }
+        .instrument(span),
+    );
+    Ok(Response::new(ReceiverStream::new(rx)))
+}
+
+/// The session loop: hand out what the window allows, then wait for
+/// progress, the robot's end of the stream, or shutdown.
+async fn run(
+    state: &AppState,
+    mut session: Session,
+    robot_id: &str,
+    mut inbound: Streaming<pb::PatrolRequest>,
+    tx: &Outbound,
+) -> Result<(), ServiceError> {
+    use pb::patrol_request::Message;
+    let mut phase = state.phase();
+    loop {
+        while session.allowance() > 0 {
+            let (batch, cursor) = session
+                .next_batch(u64::from(MAX_WINDOW))
+                .map_err(|e| ServiceError::invalid("/start/plan/chaos", e.to_string()))?;
+            let sealed = cursor
+                .seal(state.keys(), robot_id, SystemTime::now())
+                .map_err(|reason| ServiceError::Cursor {
+                    pointer: "/start/robot_id",
+                    reason,
+                })?;
+            state.metrics().add_waypoints(batch.len() as u64);
+            let message = pb::PatrolResponse {
+                batch: Some(convert::batch(&batch)),
+                cursor: sealed,
+            };
+            if tx.send(Ok(message)).await.is_err() {
+                return Ok(());
+            }
+        }
+        if session.is_finished() {
+            return Ok(());
+        }
+        tokio::select! {
+            message = inbound.message() => match message {
+                Ok(Some(pb::PatrolRequest { message: Some(Message::Progress(p)) })) => {
+                    session
+                        .reached(p.reached_index)
+                        .map_err(|e| ServiceError::ProgressOutOfRange(e.to_string()))?;
+                }
+                Ok(Some(_)) => {
+                    return Err(ServiceError::SessionProtocol(
+                        "after the first message a robot sends only `progress`".into(),
+                    ));
+                }
+                // The robot closed its side, or the call was cancelled.
+                Ok(None) | Err(_) => return Ok(()),
+            },
+            _ = phase.wait_for(|p| *p == Phase::Closing) => {
+                return Err(ServiceError::ShuttingDown);
+            }
+            () = tx.closed() => return Ok(()),
+        }
+    }
+}

@@ -1,0 +1,351 @@
+//! `patrol.v1.PatrolPlanner`: the gRPC resources, on the same validation,
+//! core and errors as the HTTP ones.
+
+use std::pin::Pin;
+use std::sync::Arc;
+use std::time::SystemTime;
+
+use tokio::sync::mpsc;
+use tokio_stream::Stream;
+use tokio_stream::wrappers::ReceiverStream;
+use tonic::{Request, Response, Status, Streaming};
+use tracing::Span;
+
+use super::convert;
+use super::patrol;
+use super::pb;
+use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec};
+use crate::domain::plan::{Finiteness, Length, PlanSpec};
+use crate::error::ServiceError;
+use crate::http::{AppState, Phase};
+use crate::render;
+use crate::session::{self, DEFAULT_ROBOT_ID};
+use crate::wire::plan::PlanRequest;
+
+/// Default waypoints per streamed batch.
+pub const DEFAULT_BATCH: u32 = 1024;
+/// Most waypoints per streamed batch.
+pub const MAX_BATCH: u32 = 65_536;
+
+/// A boxed response stream.
+pub type BoxStream<T> = Pin<Box<dyn Stream<Item = Result<T, Status>> + Send + 'static>>;
+
+/// The service implementation.
+#[derive(Debug, Clone)]
+pub struct PlannerService {
+    state: AppState,
+}
+
+impl PlannerService {
+    /// A service over the shared state (limits, metrics, keys, shutdown).
+    pub fn new(state: AppState) -> Self {
+        Self { state }
+    }
+}
+
+fn status(e: ServiceError) -> Status {
+    e.to_grpc_status()
+}
+
+/// A validated plan, its canonical bytes for cursors, the robot its cursors
+/// are for, and the waypoints a resumed cursor had left.
+pub(crate) struct ResolvedPlan {
+    pub spec: PlanSpec,
+    pub plan_bytes: Vec<u8>,
+    pub robot_id: String,
+}
+
+/// Turns a proto plan request into a validated plan, opening a cursor when
+/// the request resumes from one.
+pub(crate) fn resolve_plan(
+    state: &AppState,
+    req: &pb::PlanRequest,
+    robot_id: &str,
+    finiteness: Finiteness,
+) -> Result<ResolvedPlan, ServiceError> {
+    use pb::plan_request::Extent;
+    use pb::resume::From;
+    let robot_id = if robot_id.is_empty() {
+        DEFAULT_ROBOT_ID
+    } else {
+        robot_id
+    };
+    let wire: PlanRequest = match req.resume.as_ref().and_then(|r| r.from.as_ref()) {
+        Some(From::Cursor(cursor)) => {
+            let (mut wire, remaining) = session::open_plan_cursor(
+                state.keys(),
+                robot_id,
+                cursor,
+                "/resume/cursor",
+                SystemTime::now(),
+            )?;
+            match req.extent {
+                Some(Extent::Count(n)) => wire.count = Some(n),
+                Some(Extent::Laps(n)) => wire.laps = Some(n),
+                // A cursor from a finite session carries what it had left.
+                None => wire.count = remaining,
+            }
+            wire
+        }
+        _ => convert::plan_request(req)?.0,
+    };
+    let spec = PlanSpec::parse(&wire, state.limits(), finiteness)?;
+    Ok(ResolvedPlan {
+        spec,
+        plan_bytes: session::plan_bytes(&wire),
+        robot_id: robot_id.to_owned(),
+    })
+}
+
+/// Runs CPU-bound work on the blocking pool, inside the caller's span.
+async fn blocking<T: Send + 'static>(
+    work: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
+) -> Result<T, Status> {
+    let span = Span::current();
+    tokio::task::spawn_blocking(move || span.in_scope(work))
+        .await
+        .map_err(|e| status(ServiceError::Internal(format!("blocking task failed: {e}"))))?
+        .map_err(status)
+}
+
+#[tonic::async_trait]
+impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
+    #[tracing::instrument(name = "grpc.Plan", skip_all)]
+    async fn plan(
+        &self,
+        request: Request<pb::PlanRequest>,
+    ) -> Result<Response<pb::PlanResponse>, Status> {
+        let req = request.into_inner();
+        let resolved =
+            resolve_plan(&self.state, &req, &req.robot_id, Finiteness::Finite).map_err(status)?;
+        let keys_state = self.state.clone();
+        let response = blocking(move || {
+            let mut out = resolved.spec.compute()?;
+            let cursor = session::seal_plan_cursor(
+                keys_state.keys(),
+                &resolved.robot_id,
+                resolved.plan_bytes,
+                out.next,
+                None,
+                SystemTime::now(),
+            )?;
+            out.cursor = Some(cursor.clone());
+            let wire = render::plan::response(&resolved.spec, &out);
+            Ok(pb::PlanResponse {
+                waypoints: out
+                    .waypoints
+                    .iter()
+                    .map(|w| pb::Waypoint {
+                        index: w.index,
+                        x: w.x,
+                        y: w.y,
+                    })
+                    .collect(),
+                contour: wire
+                    .contour
+                    .points
+                    .iter()
+                    .map(|p| pb::Point { x: p[0], y: p[1] })
+                    .collect(),
+                containment: Some(pb::Containment {
+                    max_offset_from_sample: wire.containment.max_offset_from_sample,
+                    max_distance_to_curve: wire.containment.max_distance_to_curve,
+                    mean_distance_to_curve: wire.containment.mean_distance_to_curve,
+                }),
+                next: Some(pb::Continuation {
+                    state: Some(convert::plan_state(out.next)),
+                    cursor,
+                }),
+            })
+        })
+        .await?;
+        self.state
+            .metrics()
+            .add_waypoints(response.waypoints.len() as u64);
+        Ok(Response::new(response))
+    }
+
+    type StreamWaypointsStream = ReceiverStream<Result<pb::StreamWaypointsResponse, Status>>;
+
+    #[tracing::instrument(name = "grpc.StreamWaypoints", skip_all)]
+    async fn stream_waypoints(
+        &self,
+        request: Request<pb::StreamWaypointsRequest>,
+    ) -> Result<Response<Self::StreamWaypointsStream>, Status> {
+        let req = request.into_inner();
+        let batch_size = req.batch_size.unwrap_or(DEFAULT_BATCH);
+        if !(1..=MAX_BATCH).contains(&batch_size) {
+            return Err(status(ServiceError::invalid(
+                "/batch_size",
+                format!("batch_size = {batch_size} is out of range: expected 1 to {MAX_BATCH}"),
+            )));
+        }
+        let plan = req.plan.unwrap_or_default();
+        let resolved = resolve_plan(&self.state, &plan, &plan.robot_id, Finiteness::MayBeEndless)
+            .map_err(status)?;
+        if self.state.is_closing() {
+            return Err(status(ServiceError::ShuttingDown));
+        }
+        let permit = Arc::clone(self.state.streams())
+            .try_acquire_owned()
+            .map_err(|_| {
+                status(ServiceError::Overloaded {
+                    what: "streams",
+                    limit: self.state.config().max_streams,
+                })
+            })?;
+        let (tx, rx) = mpsc::channel(self.state.config().stream_buffer);
+        let state = self.state.clone();
+        let span = Span::current();
+        tokio::task::spawn_blocking(move || {
+            let _entered = span.enter();
+            let _permit = permit;
+            let _open = state.metrics().open_stream();
+            produce_batches(&state, resolved, batch_size as usize, &tx);
+        });
+        Ok(Response::new(ReceiverStream::new(rx)))
+    }
+
+    type SimulateStream = BoxStream<pb::SimulateResponse>;
+
+    async fn simulate(
+        &self,
+        request: Request<pb::SimulateRequest>,
+    ) -> Result<Response<Self::SimulateStream>, Status> {
+        super::simulate::simulate(&self.state, request.into_inner()).await
+    }
+
+    type PatrolStream = ReceiverStream<Result<pb::PatrolResponse, Status>>;
+
+    #[tracing::instrument(name = "grpc.Patrol", skip_all)]
+    async fn patrol(
+        &self,
+        request: Request<Streaming<pb::PatrolRequest>>,
+    ) -> Result<Response<Self::PatrolStream>, Status> {
+        patrol::start(&self.state, request.into_inner()).await
+    }
+
+    #[tracing::instrument(name = "grpc.Lyapunov", skip_all)]
+    async fn lyapunov(
+        &self,
+        request: Request<pb::LyapunovRequest>,
+    ) -> Result<Response<pb::LyapunovResponse>, Status> {
+        let wire = convert::lyapunov_request(request.get_ref()).map_err(status)?;
+        let spec = LyapunovSpec::parse(&wire, self.state.limits()).map_err(status)?;
+        let response = blocking(move || {
+            let out = spec.compute()?;
+            Ok(convert::lyapunov_response(
+                &render::analysis::lyapunov_response(&out),
+            ))
+        })
+        .await?;
+        Ok(Response::new(response))
+    }
+
+    #[tracing::instrument(name = "grpc.Bifurcation", skip_all)]
+    async fn bifurcation(
+        &self,
+        request: Request<pb::BifurcationRequest>,
+    ) -> Result<Response<pb::BifurcationResponse>, Status> {
+        let wire = convert::bifurcation_request(request.get_ref()).map_err(status)?;
+        let spec = BifurcationDiagramSpec::parse(&wire, self.state.limits()).map_err(status)?;
+        let response = blocking(move || {
+            let columns = spec.compute()?;
+            Ok(convert::bifurcation_response(
+                &render::analysis::bifurcation_response(
+                    spec.spec.b,
+                    spec.composite.is_some(),
+                    &columns,
+                ),
+            ))
+        })
+        .await?;
+        Ok(Response::new(response))
+    }
+
+    async fn vicinity_sweep(
+        &self,
+        request: Request<pb::VicinitySweepRequest>,
+    ) -> Result<Response<pb::VicinitySweepResponse>, Status> {
+        super::simulate::vicinity_sweep(&self.state, request.into_inner()).await
+    }
+
+    async fn surveillance(
+        &self,
+        request: Request<pb::SurveillanceRequest>,
+    ) -> Result<Response<pb::SurveillanceResponse>, Status> {
+        super::simulate::surveillance(&self.state, request.into_inner()).await
+    }
+}
+
+/// The producer of a waypoint stream: batches into `tx` until the plan ends,
+/// the client goes away (the send fails) or the service closes (the stream
+/// then ends with UNAVAILABLE, after a batch whose cursor resumes it).
+fn produce_batches(
+    state: &AppState,
+    resolved: ResolvedPlan,
+    batch_size: usize,
+    tx: &mpsc::Sender<Result<pb::StreamWaypointsResponse, Status>>,
+) {
+    let ResolvedPlan {
+        spec,
+        plan_bytes,
+        robot_id,
+    } = resolved;
+    let mut remaining = match spec.length {
+        Length::Count(n) => Some(n),
+        Length::Endless => None,
+    };
+    let mut planner = spec.plan.waypoints_from(spec.start);
+    let mut waypoints = Vec::with_capacity(batch_size);
+    let phase = state.phase();
+    loop {
+        if *phase.borrow() == Phase::Closing {
+            let _ = tx.blocking_send(Err(status(ServiceError::ShuttingDown)));
+            return;
+        }
+        let n = remaining.map_or(batch_size, |left| left.min(batch_size as u64) as usize);
+        if n == 0 {
+            return;
+        }
+        waypoints.clear();
+        for w in planner.by_ref().take(n) {
+            match w {
+                Ok(w) => waypoints.push(w),
+                Err(e) => {
+                    let _ = tx.blocking_send(Err(status(ServiceError::invalid(
+                        "/plan/chaos",
+                        e.to_string(),
+                    ))));
+                    return;
+                }
+            }
+        }
+        if let Some(left) = remaining.as_mut() {
+            *left -= waypoints.len() as u64;
+        }
+        let cursor = match session::seal_plan_cursor(
+            state.keys(),
+            &robot_id,
+            plan_bytes.clone(),
+            planner.state(),
+            remaining,
+            SystemTime::now(),
+        ) {
+            Ok(c) => c,
+            Err(e) => {
+                let _ = tx.blocking_send(Err(status(e)));
+                return;
+            }
+        };
+        state.metrics().add_waypoints(waypoints.len() as u64);
+        let message = pb::StreamWaypointsResponse {
+            batch: Some(convert::batch(&waypoints)),
+            cursor,
+        };
+        if tx.blocking_send(Ok(message)).is_err() {
+            // The client went away.
+            return;
+        }
+    }
+}
