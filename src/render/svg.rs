@@ -1,6 +1,8 @@
 //! A small SVG plotter: axes with ticks and labels, a title, a legend, and a
-//! few kinds of marks (lines, bands, scatter, reference lines). Enough for
-//! the plan, bifurcation and Lyapunov plots, readable and self-contained.
+//! few kinds of marks (lines, bands, scatter, markers, reference lines, text).
+//! Enough for the plan, bifurcation and Lyapunov plots and the paper's
+//! figures, readable and self-contained; [`stack`] puts panels one above the
+//! other in one document.
 //!
 //! Scatter marks are binned to the pixel grid before drawing, so a plot of a
 //! million points costs at most one square per pixel.
@@ -171,11 +173,52 @@ enum Mark {
         points: Vec<[f64; 2]>,
         color: &'static str,
         size: f64,
+        /// Draw vertically adjacent cells as one rectangle.
+        runs: bool,
+    },
+    /// Circles of a fixed pixel radius, one per point (not binned).
+    Markers {
+        points: Vec<[f64; 2]>,
+        color: &'static str,
+        radius: f64,
+        hollow: bool,
     },
     HLine {
         y: f64,
         stroke: Stroke,
     },
+    VLine {
+        x: f64,
+        stroke: Stroke,
+    },
+    /// Text at a data point, shifted by `offset` pixels.
+    Text {
+        at: [f64; 2],
+        text: String,
+        offset: [f64; 2],
+        anchor: Anchor,
+    },
+}
+
+/// Where a text mark sits relative to its point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Anchor {
+    /// The text starts at the point.
+    Start,
+    /// The text is centred on the point.
+    Middle,
+    /// The text ends at the point.
+    End,
+}
+
+impl Anchor {
+    const fn name(self) -> &'static str {
+        match self {
+            Self::Start => "start",
+            Self::Middle => "middle",
+            Self::End => "end",
+        }
+    }
 }
 
 impl Mark {
@@ -184,8 +227,10 @@ impl Mark {
         match self {
             Self::Line { points, .. }
             | Self::Band { points, .. }
-            | Self::Scatter { points, .. } => Some(points),
-            Self::HLine { .. } => None,
+            | Self::Scatter { points, .. }
+            | Self::Markers { points, .. } => Some(points),
+            Self::Text { at, .. } => Some(std::slice::from_ref(at)),
+            Self::HLine { .. } | Self::VLine { .. } => None,
         }
     }
 }
@@ -195,6 +240,8 @@ enum Swatch {
     Line(Stroke),
     Band(&'static str, f64),
     Dot(&'static str),
+    /// A marker: colour, radius, hollow.
+    Marker(&'static str, f64, bool),
 }
 
 /// A plot in the making.
@@ -237,6 +284,13 @@ impl Plot {
     /// Scales both axes alike (a map), widening one range to fill the frame.
     pub fn equal_aspect(mut self) -> Self {
         self.equal_aspect = true;
+        self
+    }
+
+    /// Sets the size in pixels (800 × 600 by default); at least 200 × 160.
+    pub fn size(mut self, width: f64, height: f64) -> Self {
+        self.width = width.max(200.0);
+        self.height = height.max(160.0);
         self
     }
 
@@ -296,6 +350,75 @@ impl Plot {
             points,
             color,
             size,
+            runs: false,
+        });
+    }
+
+    /// Like [`Plot::scatter`], for dense clouds (bifurcation diagrams,
+    /// attractors): cells that touch vertically are drawn as one rectangle,
+    /// which keeps the document small where the cloud is solid.
+    pub fn scatter_dense(
+        &mut self,
+        points: Vec<[f64; 2]>,
+        color: &'static str,
+        size: f64,
+        legend: Option<&str>,
+    ) {
+        if let Some(label) = legend {
+            self.legend.push((Swatch::Dot(color), label.to_owned()));
+        }
+        self.marks.push(Mark::Scatter {
+            points,
+            color,
+            size,
+            runs: true,
+        });
+    }
+
+    /// A circle of `radius` pixels at each point, filled or hollow: for a
+    /// few points that must stand out (waypoints, marked values).
+    pub fn markers(
+        &mut self,
+        points: Vec<[f64; 2]>,
+        color: &'static str,
+        radius: f64,
+        hollow: bool,
+        legend: Option<&str>,
+    ) {
+        if let Some(label) = legend {
+            self.legend
+                .push((Swatch::Marker(color, radius, hollow), label.to_owned()));
+        }
+        self.marks.push(Mark::Markers {
+            points,
+            color,
+            radius,
+            hollow,
+        });
+    }
+
+    /// A vertical reference line across the plot.
+    pub fn vline(&mut self, x: f64, stroke: Stroke, legend: Option<&str>) {
+        if let Some(label) = legend {
+            self.legend.push((Swatch::Line(stroke), label.to_owned()));
+        }
+        self.marks.push(Mark::VLine { x, stroke });
+    }
+
+    /// A label at data point `at`, shifted by `offset` pixels (x right, y
+    /// down).
+    pub fn text(
+        &mut self,
+        at: [f64; 2],
+        text: impl Into<String>,
+        offset: [f64; 2],
+        anchor: Anchor,
+    ) {
+        self.marks.push(Mark::Text {
+            at,
+            text: text.into(),
+            offset,
+            anchor,
         });
     }
 
@@ -314,6 +437,12 @@ impl Plot {
 
     /// The SVG document.
     pub fn render(&self) -> String {
+        self.render_at(None)
+    }
+
+    /// The document, or with `panel = Some((i, y))` a nested `<svg>` placed
+    /// `y` pixels down whose clip path is named after `i`.
+    fn render_at(&self, panel: Option<(usize, f64)>) -> String {
         // Each note past the first pushes the plot area down.
         let top = TOP + NOTE * self.notes.len().saturating_sub(1) as f64;
         let (pw, ph) = (self.width - LEFT - RIGHT, self.height - top - BOTTOM);
@@ -332,16 +461,30 @@ impl Plot {
         let py = |v: f64| top + (y1 - y.transform(v)) * sy;
 
         let mut s = String::with_capacity(64 * 1024);
-        let _ = write!(
-            s,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif" font-size="12">"#,
-            w = self.width,
-            h = self.height
-        );
+        let clip = match panel {
+            None => {
+                let _ = write!(
+                    s,
+                    r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif" font-size="12">"#,
+                    w = self.width,
+                    h = self.height
+                );
+                "plot-area".to_owned()
+            }
+            Some((i, offset)) => {
+                let _ = write!(
+                    s,
+                    r#"<svg x="0" y="{offset}" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#,
+                    w = self.width,
+                    h = self.height
+                );
+                format!("plot-area-{i}")
+            }
+        };
         let _ = write!(s, r#"<title>{}</title>"#, escape(&self.title));
         let _ = write!(
             s,
-            r#"<rect width="100%" height="100%" fill="white"/><defs><clipPath id="plot-area"><rect x="{LEFT}" y="{top}" width="{pw}" height="{ph}"/></clipPath></defs>"#
+            r#"<rect width="100%" height="100%" fill="white"/><defs><clipPath id="{clip}"><rect x="{LEFT}" y="{top}" width="{pw}" height="{ph}"/></clipPath></defs>"#
         );
         // Grid and ticks.
         s.push_str(r#"<g class="axes">"#);
@@ -397,7 +540,7 @@ impl Plot {
         }
 
         // Marks, clipped to the plot area.
-        s.push_str(r#"<g clip-path="url(#plot-area)">"#);
+        let _ = write!(s, r#"<g clip-path="url(#{clip})">"#);
         for mark in &self.marks {
             match mark {
                 Mark::Line {
@@ -437,6 +580,7 @@ impl Plot {
                     points,
                     color,
                     size,
+                    runs,
                 } => {
                     let cells: BTreeSet<(i64, i64)> = points
                         .iter()
@@ -449,16 +593,78 @@ impl Plot {
                         })
                         .collect();
                     let mut d = String::with_capacity(cells.len() * 16);
-                    for (cx, cy) in cells {
-                        let _ = write!(
-                            d,
-                            "M{:.1} {:.1}h{size}v{size}h-{size}z",
-                            cx as f64 * size,
-                            cy as f64 * size
-                        );
+                    if *runs {
+                        // Cells are ordered by column, then row: a run is a
+                        // stretch of consecutive rows in one column.
+                        let mut cells = cells.into_iter().peekable();
+                        while let Some((cx, cy)) = cells.next() {
+                            let mut rows = 1;
+                            while cells.next_if_eq(&(cx, cy + rows)).is_some() {
+                                rows += 1;
+                            }
+                            let _ = write!(
+                                d,
+                                "M{:.1} {:.1}h{size}v{}h-{size}z",
+                                cx as f64 * size,
+                                cy as f64 * size,
+                                rows as f64 * size
+                            );
+                        }
+                    } else {
+                        for (cx, cy) in cells {
+                            let _ = write!(
+                                d,
+                                "M{:.1} {:.1}h{size}v{size}h-{size}z",
+                                cx as f64 * size,
+                                cy as f64 * size
+                            );
+                        }
                     }
                     let _ = write!(s, r#"<path d="{d}" fill="{color}"/>"#);
                 }
+                Mark::Markers {
+                    points,
+                    color,
+                    radius,
+                    hollow,
+                } => {
+                    let paint = if *hollow {
+                        format!(r#"fill="none" stroke="{color}" stroke-width="1.5""#)
+                    } else {
+                        format!(r#"fill="{color}""#)
+                    };
+                    let _ = write!(s, "<g {paint}>");
+                    for p in points
+                        .iter()
+                        .filter(|p| p[0].is_finite() && p[1].is_finite())
+                    {
+                        let _ = write!(
+                            s,
+                            r#"<circle cx="{:.2}" cy="{:.2}" r="{radius}"/>"#,
+                            px(p[0]),
+                            py(p[1])
+                        );
+                    }
+                    s.push_str("</g>");
+                }
+                Mark::VLine { x: v, stroke } => {
+                    let p = px(*v);
+                    let _ = write!(
+                        s,
+                        r#"<line x1="{p:.2}" y1="{top}" x2="{p:.2}" y2="{}" stroke="{}" stroke-width="{}"{}/>"#,
+                        top + ph,
+                        stroke.color,
+                        stroke.width,
+                        if stroke.dashed {
+                            r#" stroke-dasharray="6 4""#
+                        } else {
+                            ""
+                        }
+                    );
+                }
+                // Drawn after the clipped group, so labels near the frame
+                // stay whole.
+                Mark::Text { .. } => {}
                 Mark::HLine { y: v, stroke } => {
                     let p = py(*v);
                     let _ = write!(
@@ -477,6 +683,24 @@ impl Plot {
             }
         }
         s.push_str("</g>");
+        for mark in &self.marks {
+            if let Mark::Text {
+                at,
+                text,
+                offset,
+                anchor,
+            } = mark
+            {
+                let _ = write!(
+                    s,
+                    r#"<text x="{:.2}" y="{:.2}" text-anchor="{}">{}</text>"#,
+                    px(at[0]) + offset[0],
+                    py(at[1]) + offset[1],
+                    anchor.name(),
+                    escape(text)
+                );
+            }
+        }
 
         // Legend, inside the frame, in the corner that hides the fewest marks.
         if !self.legend.is_empty() {
@@ -545,6 +769,19 @@ impl Plot {
                             lx + 19.0
                         );
                     }
+                    Swatch::Marker(color, radius, hollow) => {
+                        let paint = if *hollow {
+                            format!(r#"fill="none" stroke="{color}" stroke-width="1.5""#)
+                        } else {
+                            format!(r#"fill="{color}""#)
+                        };
+                        let _ = write!(
+                            s,
+                            r#"<circle cx="{:.1}" cy="{cy:.1}" r="{}" {paint}/>"#,
+                            lx + 19.0,
+                            radius.min(6.0)
+                        );
+                    }
                 }
                 let _ = write!(
                     s,
@@ -556,9 +793,33 @@ impl Plot {
             }
             s.push_str("</g>");
         }
-        s.push_str("</svg>\n");
+        s.push_str(if panel.is_none() {
+            "</svg>\n"
+        } else {
+            "</svg>"
+        });
         s
     }
+}
+
+/// Panels one above the other in one document, as wide as the widest;
+/// `title` names the whole (each panel keeps its own title).
+pub fn stack(title: &str, panels: &[Plot]) -> String {
+    let width = panels.iter().map(|p| p.width).fold(0.0, f64::max);
+    let height: f64 = panels.iter().map(|p| p.height).sum();
+    let mut s = String::with_capacity(64 * 1024);
+    let _ = write!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="Helvetica, Arial, sans-serif" font-size="12"><title>{}</title><rect width="100%" height="100%" fill="white"/>"#,
+        escape(title)
+    );
+    let mut offset = 0.0;
+    for (i, panel) in panels.iter().enumerate() {
+        s.push_str(&panel.render_at(Some((i, offset))));
+        offset += panel.height;
+    }
+    s.push_str("</svg>\n");
+    s
 }
 
 fn path(
@@ -652,5 +913,107 @@ mod tests {
         // A thousand identical points are one square.
         assert_eq!(svg.matches("h2v2h-2z").count(), 1);
         assert!(svg.trim_end().ends_with("</svg>"));
+    }
+
+    #[test]
+    fn dense_scatter_draws_a_column_of_cells_as_one_rectangle() {
+        // The cells of the one scatter mark, as `M…z` commands.
+        let cells = |dense: bool| -> Vec<String> {
+            let mut plot = Plot::new("t", Axis::fit("x", [0.0, 1.0]), Axis::fit("y", [0.0, 1.0]));
+            // A vertical stroke, denser than the pixel rows, and a lone point.
+            let mut points: Vec<[f64; 2]> =
+                (0..=1000).map(|k| [0.5, f64::from(k) / 1000.0]).collect();
+            points.push([0.1, 0.5]);
+            if dense {
+                plot.scatter_dense(points, palette::INK, 1.0, None);
+            } else {
+                plot.scatter(points, palette::INK, 1.0, None);
+            }
+            let svg = plot.render();
+            let start = svg.find(r#"<path d="M"#).unwrap() + r#"<path d=""#.len();
+            let d = &svg[start..start + svg[start..].find('"').unwrap()];
+            d.split_inclusive('z').map(str::to_owned).collect()
+        };
+        let (sparse, dense) = (cells(false), cells(true));
+        // The stroke covers the plot's 500 pixel rows' worth of data.
+        assert!(sparse.len() > 400, "{}", sparse.len());
+        let column = |c: &String| c[..c.find(' ').unwrap()].to_owned();
+        assert!(sparse[1..].iter().all(|c| column(c) == column(&sparse[1])));
+        assert_ne!(column(&sparse[0]), column(&sparse[1]));
+        // Dense: the lone point, then the stroke as one rectangle as tall as
+        // the sparse cells of its column.
+        assert_eq!(dense.len(), 2, "{dense:?}");
+        assert!(dense[0].ends_with("h1v1h-1z"));
+        assert_eq!(
+            dense[1],
+            format!(
+                "{}h1v{}h-1z",
+                &sparse[1][..sparse[1].find('h').unwrap()],
+                sparse.len() - 1
+            )
+        );
+    }
+
+    #[test]
+    fn markers_lines_and_labels() {
+        let mut plot = Plot::new("t", Axis::fit("x", [0.0, 1.0]), Axis::fit("y", [0.0, 1.0]))
+            .size(400.0, 300.0);
+        plot.markers(
+            vec![[0.5, 0.5], [f64::NAN, 0.0]],
+            palette::RED,
+            4.0,
+            true,
+            Some("ring"),
+        );
+        plot.vline(0.25, Stroke::solid(palette::INK, 1.0), Some("v"));
+        plot.text([1.0, 1.0], "A & B", [4.0, 0.0], Anchor::Start);
+        let svg = plot.render();
+        assert!(svg.contains(r#"width="400" height="300""#));
+        // One circle drawn (the NaN is skipped), plus the legend swatch.
+        assert_eq!(svg.matches("<circle").count(), 2);
+        assert!(svg.contains(r##"<g fill="none" stroke="#D55E00""##));
+        // The label is drawn after the clipped marks, so it is never cut.
+        let label = svg.find(">A &amp; B</text>").unwrap();
+        let clip_end = svg.find(r#"<g clip-path="url(#plot-area)">"#).unwrap();
+        assert!(label > clip_end + svg[clip_end..].find("</g>").unwrap());
+        assert!(svg.contains(r#"text-anchor="start">A &amp; B"#));
+        assert!(svg.contains(">ring</text>") && svg.contains(">v</text>"));
+    }
+
+    #[test]
+    fn stacked_panels_share_one_document_with_distinct_clip_paths() {
+        let panel = |title: &str| {
+            let mut p = Plot::new(
+                title,
+                Axis::fit("x", [0.0, 1.0]),
+                Axis::fit("y", [0.0, 1.0]),
+            )
+            .size(600.0, 300.0);
+            p.line(
+                vec![[0.0, 0.0], [1.0, 1.0]],
+                false,
+                Stroke::solid(palette::BLUE, 1.0),
+                None,
+            );
+            p
+        };
+        let svg = stack("both & more", &[panel("top"), panel("bottom")]);
+        assert!(
+            svg.starts_with(r#"<svg xmlns="http://www.w3.org/2000/svg" width="600" height="600""#)
+        );
+        assert!(svg.contains("<title>both &amp; more</title>"));
+        assert!(svg.contains(r#"<svg x="0" y="0" width="600" height="300""#));
+        assert!(svg.contains(r#"<svg x="0" y="300" width="600" height="300""#));
+        assert!(svg.contains(r#"id="plot-area-0""#) && svg.contains(r#"url(#plot-area-1)"#));
+        assert!(!svg.contains(r#"id="plot-area""#));
+        assert_eq!(svg.matches("<svg").count(), 3);
+        assert_eq!(svg.matches("</svg>").count(), 3);
+        assert!(svg.ends_with("</svg>\n"));
+        // A single plot still renders as before.
+        assert!(
+            panel("alone")
+                .render()
+                .contains(r#"<clipPath id="plot-area">"#)
+        );
     }
 }
