@@ -46,6 +46,16 @@ pub enum Command {
     },
     /// Print the OpenAPI document.
     Openapi,
+    /// Regenerate the paper's figures and numbers (`docs/paper`).
+    Paper(PaperArgs),
+}
+
+/// Options of `patrol paper`.
+#[derive(Debug, Args)]
+pub struct PaperArgs {
+    /// The folder to write the figures, `numbers.json` and `README.md` into.
+    #[arg(long, default_value = "docs/paper")]
+    pub out: PathBuf,
 }
 
 /// The analyses.
@@ -167,6 +177,16 @@ pub fn main() -> anyhow::Result<()> {
                 .to_pretty_json()
                 .context("serialising the OpenAPI document")?;
             println!("{doc}");
+            Ok(())
+        }
+        Command::Paper(args) => {
+            let paper = crate::paper::build()?;
+            paper
+                .write(&args.out)
+                .with_context(|| format!("writing {}", args.out.display()))?;
+            for file in &paper.files {
+                println!("{}", args.out.join(file.name).display());
+            }
             Ok(())
         }
     }

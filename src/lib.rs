@@ -15,6 +15,7 @@ pub mod error;
 pub mod grpc;
 pub mod http;
 pub mod metrics;
+pub mod paper;
 pub mod render;
 pub mod session;
 pub mod startup;
