@@ -1,0 +1,630 @@
+//! The gRPC transport, over a real socket with a real tonic client: every
+//! RPC, bit-identity with the HTTP plan, sessions resumed on another
+//! instance, refused cursors, the window, cancellation and health.
+
+mod common;
+
+use std::time::Duration;
+
+use common::TestApp;
+use patrol::grpc::pb;
+use pb::patrol_planner_client::PatrolPlannerClient;
+use serde_json::{Value, json};
+use tokio::sync::mpsc;
+use tokio_stream::StreamExt as _;
+use tokio_stream::wrappers::ReceiverStream;
+use tonic::Code;
+use tonic::transport::Channel;
+
+const WAYPOINTS: &str = "patrol_waypoints_produced_total";
+const KEYS: &str = "3:AAECAwQFBgcICQoLDA0ODxAREhMUFRYXGBkaGxwdHh8=";
+
+async fn app() -> TestApp {
+    TestApp::spawn_with(|c| c.cursor_keys = KEYS.parse().unwrap()).await
+}
+
+async fn client(app: &TestApp) -> PatrolPlannerClient<Channel> {
+    PatrolPlannerClient::connect(format!("http://{}", app.grpc_addr))
+        .await
+        .expect("gRPC connection")
+}
+
+fn circle_json(count: Option<u64>) -> Value {
+    let mut v = json!({
+        "contour": {"type": "circle", "center": [1.0, -2.0], "radius": 5.0, "theta0": 0.25},
+        "samples": 40,
+        "vicinity": {"diameter": 1.6, "adaptation": "fit", "orientation": "tangent"},
+        "chaos": {"a": 1.4, "b": 0.3, "seed": {"x": 0.1, "y": 0.1}}
+    });
+    if let Some(n) = count {
+        v["count"] = json!(n);
+    }
+    v
+}
+
+fn circle_proto(count: Option<u64>) -> pb::PlanRequest {
+    pb::PlanRequest {
+        contour: Some(pb::Contour {
+            shape: Some(pb::contour::Shape::Circle(pb::Circle {
+                center: Some(pb::Point { x: 1.0, y: -2.0 }),
+                radius: 5.0,
+                theta0: 0.25,
+                direction: pb::Direction::Unspecified as i32,
+            })),
+        }),
+        sampling: Some(pb::plan_request::Sampling::Samples(40)),
+        vicinity: Some(pb::Vicinity {
+            diameter: Some(1.6),
+            adaptation: pb::Adaptation::Fit as i32,
+            orientation: pb::Orientation::Tangent as i32,
+        }),
+        chaos: Some(pb::Chaos {
+            a: Some(1.4),
+            b: Some(0.3),
+            seed: Some(pb::Seed {
+                source: Some(pb::seed::Source::State(pb::HenonState { x: 0.1, y: 0.1 })),
+            }),
+        }),
+        extent: count.map(pb::plan_request::Extent::Count),
+        resume: None,
+        robot_id: String::new(),
+    }
+}
+
+/// `(index, x bits, y bits)` of the HTTP plan's waypoints.
+async fn http_waypoints(app: &TestApp, count: u64) -> Vec<(u64, u64, u64)> {
+    let body: Value = app
+        .post("/v1/plans", &circle_json(Some(count)))
+        .await
+        .json()
+        .await
+        .unwrap();
+    body["waypoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| {
+            (
+                w["index"].as_u64().unwrap(),
+                w["x"].as_f64().unwrap().to_bits(),
+                w["y"].as_f64().unwrap().to_bits(),
+            )
+        })
+        .collect()
+}
+
+fn batch_bits(batch: &pb::WaypointBatch) -> Vec<(u64, u64, u64)> {
+    assert_eq!(batch.x.len(), batch.y.len());
+    (0..batch.x.len())
+        .map(|k| {
+            (
+                batch.first_index + k as u64,
+                batch.x[k].to_bits(),
+                batch.y[k].to_bits(),
+            )
+        })
+        .collect()
+}
+
+#[tokio::test]
+async fn plan_equals_the_http_plan_bit_for_bit() {
+    let app = app().await;
+    let mut grpc = client(&app).await;
+    let response = grpc
+        .plan(circle_proto(Some(300)))
+        .await
+        .unwrap()
+        .into_inner();
+    let got: Vec<_> = response
+        .waypoints
+        .iter()
+        .map(|w| (w.index, w.x.to_bits(), w.y.to_bits()))
+        .collect();
+    assert_eq!(got, http_waypoints(&app, 300).await);
+    assert_eq!(response.contour.len(), 40);
+    let next = response.next.unwrap();
+    assert_eq!(next.state.unwrap().index, 300);
+    assert!(!next.cursor.is_empty());
+    let containment = response.containment.unwrap();
+    assert!(containment.max_offset_from_sample <= 0.8);
+    assert!(containment.max_distance_to_curve <= containment.max_offset_from_sample);
+}
+
+#[tokio::test]
+async fn streamed_batches_equal_the_http_plan() {
+    let app = app().await;
+    let mut grpc = client(&app).await;
+    let want = http_waypoints(&app, 1000).await;
+    for batch_size in [1, 64, 1024] {
+        let mut stream = grpc
+            .stream_waypoints(pb::StreamWaypointsRequest {
+                plan: Some(circle_proto(Some(1000))),
+                batch_size: Some(batch_size),
+            })
+            .await
+            .unwrap()
+            .into_inner();
+        let mut got = Vec::new();
+        while let Some(message) = stream.next().await {
+            let message = message.unwrap();
+            let batch = message.batch.unwrap();
+            assert!(batch.x.len() <= batch_size as usize);
+            assert!(!message.cursor.is_empty());
+            got.extend(batch_bits(&batch));
+        }
+        assert_eq!(got, want, "batch size {batch_size}");
+    }
+}
+
+#[tokio::test]
+async fn a_cursor_continues_a_plan_on_http_and_grpc() {
+    let app = app().await;
+    let mut grpc = client(&app).await;
+    let first = grpc
+        .plan(circle_proto(Some(120)))
+        .await
+        .unwrap()
+        .into_inner();
+    let cursor = first.next.unwrap().cursor;
+    // gRPC: resume from the cursor alone.
+    let mut by_cursor = pb::PlanRequest {
+        contour: None,
+        sampling: None,
+        vicinity: None,
+        chaos: None,
+        extent: Some(pb::plan_request::Extent::Count(80)),
+        resume: Some(pb::Resume {
+            from: Some(pb::resume::From::Cursor(cursor.clone())),
+        }),
+        robot_id: String::new(),
+    };
+    let second = grpc.plan(by_cursor.clone()).await.unwrap().into_inner();
+    let mut joined: Vec<_> = first
+        .waypoints
+        .iter()
+        .chain(&second.waypoints)
+        .map(|w| (w.index, w.x.to_bits(), w.y.to_bits()))
+        .collect();
+    assert_eq!(joined, http_waypoints(&app, 200).await);
+    // HTTP: the same cursor as a continuation body.
+    let body: Value = app
+        .post("/v1/plans", &json!({"cursor": cursor, "count": 80}))
+        .await
+        .json()
+        .await
+        .unwrap();
+    let http_second: Vec<_> = body["waypoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| {
+            (
+                w["index"].as_u64().unwrap(),
+                w["x"].as_f64().unwrap().to_bits(),
+                w["y"].as_f64().unwrap().to_bits(),
+            )
+        })
+        .collect();
+    joined.truncate(120);
+    joined.extend(http_second);
+    assert_eq!(joined, http_waypoints(&app, 200).await);
+    // Another robot cannot use it.
+    by_cursor.robot_id = "robot-2".into();
+    let err = grpc.plan(by_cursor).await.unwrap_err();
+    assert_eq!(err.code(), Code::PermissionDenied, "{err:?}");
+}
+
+/// A patrol session: start, then acknowledge each batch as it arrives.
+struct Robot {
+    tx: mpsc::Sender<pb::PatrolRequest>,
+    rx: tonic::Streaming<pb::PatrolResponse>,
+}
+
+impl Robot {
+    async fn open(grpc: &mut PatrolPlannerClient<Channel>, first: pb::PatrolRequest) -> Self {
+        let (tx, outbound) = mpsc::channel(16);
+        tx.send(first).await.unwrap();
+        let rx = grpc
+            .patrol(ReceiverStream::new(outbound))
+            .await
+            .unwrap()
+            .into_inner();
+        Self { tx, rx }
+    }
+
+    async fn batch(&mut self) -> Option<pb::PatrolResponse> {
+        self.rx.next().await.map(|m| m.expect("a batch"))
+    }
+
+    async fn reached(&self, index: u64) {
+        self.tx
+            .send(pb::PatrolRequest {
+                message: Some(pb::patrol_request::Message::Progress(pb::PatrolProgress {
+                    reached_index: index,
+                    pose: None,
+                })),
+            })
+            .await
+            .unwrap();
+    }
+}
+
+fn start(robot_id: &str, count: Option<u64>, window: u32) -> pb::PatrolRequest {
+    pb::PatrolRequest {
+        message: Some(pb::patrol_request::Message::Start(pb::PatrolStart {
+            robot_id: robot_id.into(),
+            plan: Some(circle_proto(count)),
+            window,
+        })),
+    }
+}
+
+fn resume(robot_id: &str, cursor: &str, window: u32) -> pb::PatrolRequest {
+    pb::PatrolRequest {
+        message: Some(pb::patrol_request::Message::Resume(pb::PatrolResume {
+            robot_id: robot_id.into(),
+            cursor: cursor.into(),
+            window,
+        })),
+    }
+}
+
+#[tokio::test]
+async fn the_service_never_runs_more_than_the_window_ahead() {
+    let app = app().await;
+    let mut grpc = client(&app).await;
+    let mut robot = Robot::open(&mut grpc, start("robot-1", None, 8)).await;
+    let first = batch_bits(&robot.batch().await.unwrap().batch.unwrap());
+    assert_eq!(first.len(), 8);
+    assert_eq!(first[0].0, 0);
+    // Reaching waypoint 2 frees three places: exactly 8..=10 come next.
+    robot.reached(2).await;
+    let second = batch_bits(&robot.batch().await.unwrap().batch.unwrap());
+    assert_eq!(second.iter().map(|w| w.0).collect::<Vec<_>>(), [8, 9, 10]);
+    // A stale report frees nothing; the next fresh one frees exactly one.
+    robot.reached(1).await;
+    robot.reached(3).await;
+    let third = batch_bits(&robot.batch().await.unwrap().batch.unwrap());
+    assert_eq!(third.iter().map(|w| w.0).collect::<Vec<_>>(), [11]);
+    // Reporting a waypoint never sent ends the session with OUT_OF_RANGE.
+    robot.reached(50).await;
+    let err = robot.rx.next().await.unwrap().unwrap_err();
+    assert_eq!(err.code(), Code::OutOfRange, "{err:?}");
+}
+
+/// Runs a session of `total` waypoints with window 16, acknowledging each
+/// batch at once, until `stop_after` waypoints (or the end); returns them
+/// and the last cursor.
+async fn drive(robot: &mut Robot, stop_after: usize) -> (Vec<(u64, u64, u64)>, String) {
+    let mut got = Vec::new();
+    let mut cursor = String::new();
+    while got.len() < stop_after {
+        let Some(message) = robot.batch().await else {
+            break;
+        };
+        let batch = batch_bits(&message.batch.unwrap());
+        cursor = message.cursor;
+        let last = batch.last().unwrap().0;
+        got.extend(batch);
+        robot.reached(last).await;
+    }
+    (got, cursor)
+}
+
+#[tokio::test]
+async fn a_session_resumes_bit_identically_on_another_instance() {
+    let first_app = app().await;
+    let second_app = app().await;
+    let want = http_waypoints(&first_app, 500).await;
+
+    let mut grpc = client(&first_app).await;
+    let mut robot = Robot::open(&mut grpc, start("robot-7", Some(500), 16)).await;
+    let (mut got, cursor) = drive(&mut robot, 130).await;
+    drop(robot);
+
+    let mut grpc = client(&second_app).await;
+    let mut robot = Robot::open(&mut grpc, resume("robot-7", &cursor, 16)).await;
+    let (rest, _) = drive(&mut robot, usize::MAX).await;
+    got.extend(rest);
+    assert_eq!(got.len(), 500, "every waypoint once");
+    assert_eq!(got, want);
+}
+
+#[tokio::test]
+async fn tampered_expired_and_foreign_cursors_are_refused() {
+    let app = TestApp::spawn_with(|c| {
+        c.cursor_keys = KEYS.parse().unwrap();
+        c.cursor_ttl_seconds = 1;
+    })
+    .await;
+    let other = TestApp::spawn_with(|c| {
+        c.cursor_keys = "4:AQECAwQFBgcICQoLDA0ODxAREhMUFRYXGBkaGxwdHh8="
+            .parse()
+            .unwrap()
+    })
+    .await;
+    let mut grpc = client(&app).await;
+    let mut robot = Robot::open(&mut grpc, start("robot-1", Some(100), 10)).await;
+    let cursor = robot.batch().await.unwrap().cursor;
+    drop(robot);
+
+    let refused = |grpc: &mut PatrolPlannerClient<Channel>, first: pb::PatrolRequest| {
+        let mut grpc = grpc.clone();
+        async move {
+            let (tx, outbound) = mpsc::channel(1);
+            tx.send(first).await.unwrap();
+            match grpc.patrol(ReceiverStream::new(outbound)).await {
+                Err(status) => status.code(),
+                Ok(response) => match response.into_inner().next().await {
+                    Some(Err(status)) => status.code(),
+                    Some(Ok(_)) | None => Code::Ok,
+                },
+            }
+        }
+    };
+    // One character changed in the middle.
+    let mut tampered: Vec<char> = cursor.chars().collect();
+    let mid = tampered.len() / 2;
+    tampered[mid] = if tampered[mid] == 'A' { 'B' } else { 'A' };
+    let tampered: String = tampered.into_iter().collect();
+    assert_eq!(
+        refused(&mut grpc, resume("robot-1", &tampered, 10)).await,
+        Code::PermissionDenied
+    );
+    assert_eq!(
+        refused(&mut grpc, resume("robot-2", &cursor, 10)).await,
+        Code::PermissionDenied
+    );
+    assert_eq!(
+        refused(&mut grpc, resume("robot-1", "not a cursor", 10)).await,
+        Code::InvalidArgument
+    );
+    let mut other_grpc = client(&other).await;
+    assert_eq!(
+        refused(&mut other_grpc, resume("robot-1", &cursor, 10)).await,
+        Code::FailedPrecondition,
+        "unknown key"
+    );
+    // Expiry has one-second resolution: wait until the cursor's second has passed.
+    let mut code = Code::Ok;
+    for _ in 0..40 {
+        code = refused(&mut grpc, resume("robot-1", &cursor, 10)).await;
+        if code == Code::FailedPrecondition {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    assert_eq!(code, Code::FailedPrecondition, "expired");
+}
+
+#[tokio::test]
+async fn invalid_requests_name_the_field() {
+    let app = app().await;
+    let mut grpc = client(&app).await;
+    let mut request = circle_proto(Some(10));
+    if let Some(pb::contour::Shape::Circle(c)) =
+        request.contour.as_mut().and_then(|c| c.shape.as_mut())
+    {
+        c.radius = 0.0;
+    }
+    let err = grpc.plan(request).await.unwrap_err();
+    assert_eq!(err.code(), Code::InvalidArgument);
+    assert!(
+        err.message().contains("/contour/radius"),
+        "{}",
+        err.message()
+    );
+    use tonic_types::StatusExt as _;
+    let details = err.get_details_bad_request().expect("field violations");
+    assert_eq!(details.field_violations[0].field, "/contour/radius");
+
+    let mut missing = circle_proto(Some(10));
+    missing.contour = None;
+    let err = grpc.plan(missing).await.unwrap_err();
+    assert_eq!(err.code(), Code::InvalidArgument);
+    assert!(err.message().contains("/contour"), "{}", err.message());
+
+    let err = grpc
+        .stream_waypoints(pb::StreamWaypointsRequest {
+            plan: Some(circle_proto(None)),
+            batch_size: Some(0),
+        })
+        .await
+        .unwrap_err();
+    assert!(err.message().contains("/batch_size"), "{}", err.message());
+
+    // A session must start with `start` or `resume`.
+    let (tx, outbound) = mpsc::channel(1);
+    tx.send(pb::PatrolRequest {
+        message: Some(pb::patrol_request::Message::Progress(pb::PatrolProgress {
+            reached_index: 0,
+            pose: None,
+        })),
+    })
+    .await
+    .unwrap();
+    let err = grpc
+        .patrol(ReceiverStream::new(outbound))
+        .await
+        .unwrap_err();
+    assert_eq!(err.code(), Code::FailedPrecondition);
+}
+
+#[tokio::test]
+async fn analyses_match_their_http_resources() {
+    let app = app().await;
+    let mut grpc = client(&app).await;
+    let lyapunov = grpc
+        .lyapunov(pb::LyapunovRequest {
+            iterations: Some(20_000),
+            checkpoints: Some(3),
+            ..Default::default()
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let http: Value = app
+        .post(
+            "/v1/analysis/lyapunov",
+            &json!({"iterations": 20000, "checkpoints": 3}),
+        )
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(
+        lyapunov.lambda1.to_bits(),
+        http["exponents"][0].as_f64().unwrap().to_bits()
+    );
+    assert_eq!(lyapunov.convergence.len(), 3);
+
+    let diagram = grpc
+        .bifurcation(pb::BifurcationRequest {
+            a_min: Some(0.2),
+            a_max: Some(0.2),
+            columns: Some(1),
+            points: Some(200),
+            contour: Some(pb::Contour {
+                shape: Some(pb::contour::Shape::Circle(pb::Circle {
+                    center: None,
+                    radius: 5.0,
+                    theta0: 0.0,
+                    direction: 0,
+                })),
+            }),
+            sampling: Some(pb::bifurcation_request::Sampling::Samples(40)),
+            ..Default::default()
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    assert!(diagram.composite);
+    let mut values = diagram.columns[0].values.clone();
+    values.sort_by(f64::total_cmp);
+    values.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+    assert_eq!(values.len(), 21, "the paper's 21 branches");
+}
+
+#[tokio::test]
+async fn a_cancelled_stream_stops_its_producer() {
+    let app = app().await;
+    let mut grpc = client(&app).await;
+    let mut stream = grpc
+        .stream_waypoints(pb::StreamWaypointsRequest {
+            plan: Some(circle_proto(None)),
+            batch_size: Some(64),
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    for _ in 0..10 {
+        stream.next().await.unwrap().unwrap();
+    }
+    assert_eq!(app.metric("patrol_streams_open").await, 1.0);
+    drop(stream);
+    // The producer notices at its next send and releases the stream.
+    let mut open = 1.0;
+    for _ in 0..200 {
+        open = app.metric("patrol_streams_open").await;
+        if open == 0.0 {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    assert_eq!(open, 0.0, "the endless producer stopped");
+    let produced = app.metric(WAYPOINTS).await;
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    assert_eq!(
+        app.metric(WAYPOINTS).await,
+        produced,
+        "no work after it stopped"
+    );
+}
+
+#[tokio::test]
+async fn health_goes_not_serving_on_shutdown_and_reflection_answers() {
+    use tonic_health::pb::HealthCheckRequest;
+    use tonic_health::pb::health_check_response::ServingStatus;
+    use tonic_health::pb::health_client::HealthClient;
+    let mut app = TestApp::spawn_with(|c| c.drain_delay_ms = 2_000).await;
+    let channel = Channel::from_shared(format!("http://{}", app.grpc_addr))
+        .unwrap()
+        .connect()
+        .await
+        .unwrap();
+    let mut health = HealthClient::new(channel.clone());
+    let service = "patrol.v1.PatrolPlanner".to_string();
+    let status = health
+        .check(HealthCheckRequest {
+            service: service.clone(),
+        })
+        .await
+        .unwrap()
+        .into_inner()
+        .status;
+    assert_eq!(status, ServingStatus::Serving as i32);
+    let mut watch = health
+        .watch(HealthCheckRequest { service })
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(
+        watch.next().await.unwrap().unwrap().status,
+        ServingStatus::Serving as i32
+    );
+
+    // Reflection lists the service.
+    use tonic_reflection::pb::v1::ServerReflectionRequest;
+    use tonic_reflection::pb::v1::server_reflection_client::ServerReflectionClient;
+    use tonic_reflection::pb::v1::server_reflection_request::MessageRequest;
+    use tonic_reflection::pb::v1::server_reflection_response::MessageResponse;
+    let mut reflection = ServerReflectionClient::new(channel);
+    let request = ServerReflectionRequest {
+        host: String::new(),
+        message_request: Some(MessageRequest::ListServices(String::new())),
+    };
+    let mut answers = reflection
+        .server_reflection_info(tokio_stream::iter([request]))
+        .await
+        .unwrap()
+        .into_inner();
+    let Some(MessageResponse::ListServicesResponse(list)) =
+        answers.next().await.unwrap().unwrap().message_response
+    else {
+        panic!("not a service list");
+    };
+    assert!(
+        list.service
+            .iter()
+            .any(|s| s.name == "patrol.v1.PatrolPlanner")
+    );
+
+    let _server = app.begin_shutdown();
+    assert_eq!(
+        watch.next().await.unwrap().unwrap().status,
+        ServingStatus::NotServing as i32
+    );
+}
+
+#[tokio::test]
+async fn reflection_can_be_switched_off() {
+    let app = TestApp::spawn_with(|c| c.grpc_reflection = false).await;
+    use tonic_reflection::pb::v1::ServerReflectionRequest;
+    use tonic_reflection::pb::v1::server_reflection_client::ServerReflectionClient;
+    use tonic_reflection::pb::v1::server_reflection_request::MessageRequest;
+    let channel = Channel::from_shared(format!("http://{}", app.grpc_addr))
+        .unwrap()
+        .connect()
+        .await
+        .unwrap();
+    let mut reflection = ServerReflectionClient::new(channel);
+    let request = ServerReflectionRequest {
+        host: String::new(),
+        message_request: Some(MessageRequest::ListServices(String::new())),
+    };
+    let err = reflection
+        .server_reflection_info(tokio_stream::iter([request]))
+        .await
+        .unwrap_err();
+    assert_eq!(err.code(), Code::Unimplemented);
+}
