@@ -253,6 +253,12 @@ settings! {
     max_sessions: usize = 20_000, "20000", "max-sessions", "PATROL_MAX_SESSIONS";
     /// Cursor keys, comma-separated `ID:KEY` with KEY 32 bytes in base64; the largest ID seals, all open. Empty: a random key per process (cursors then survive neither a restart nor another replica).
     cursor_keys: Secret = Secret::default(), "", "cursor-keys", "PATROL_CURSOR_KEYS";
+    /// API keys, comma-separated; requests must carry one as `Authorization: Bearer KEY` (HTTP) or `authorization` metadata (gRPC). Empty, with no `api_keys_file`: no authentication.
+    api_keys: Secret = Secret::default(), "", "api-keys", "PATROL_API_KEYS";
+    /// A file of API keys, one a line (`#` starts a comment line), added to `api_keys`.
+    api_keys_file: String = String::new(), "", "api-keys-file", "PATROL_API_KEYS_FILE";
+    /// Whether `/healthz`, `/readyz`, `/metrics` and `grpc.health.v1` answer without an API key.
+    auth_exempt_health: bool = true, "true", "auth-exempt-health", "PATROL_AUTH_EXEMPT_HEALTH";
     /// Lifetime of sealed cursors, in seconds; 0 means they never expire.
     cursor_ttl_seconds: u64 = 0, "0", "cursor-ttl-seconds", "PATROL_CURSOR_TTL_SECONDS";
     /// Log filter, in `tracing` env-filter syntax (`info`, `patrol=debug,tower_http=info`).
@@ -388,6 +394,13 @@ impl Config {
             ("grpc_keepalive_timeout_ms", self.grpc_keepalive_timeout_ms),
         ] {
             check(name, value >= 1, value.to_string(), "at least 1".into())?;
+        }
+        if let Err(e) = crate::auth::ApiKeys::from_config(self) {
+            return Err(ConfigError::Invalid {
+                name: "api_keys_file",
+                value: self.api_keys_file.clone(),
+                allowed: e,
+            });
         }
         if let Err(e) = self.cursor_key_ring() {
             return Err(ConfigError::Invalid {

@@ -119,6 +119,9 @@ pub enum ServiceError {
     /// A robot in a patrol session reported progress it cannot have made.
     #[error("{0}")]
     ProgressOutOfRange(String),
+    /// No valid API key came with the request.
+    #[error("a valid API key is required: send `Authorization: Bearer KEY`")]
+    Unauthenticated,
     /// A patrol session's messages came in an order the protocol forbids.
     #[error("{0}")]
     SessionProtocol(String),
@@ -248,6 +251,11 @@ impl ServiceError {
                     "The cursor or robot id is malformed",
                 ),
             },
+            Self::Unauthenticated => (
+                StatusCode::UNAUTHORIZED,
+                "unauthenticated",
+                "Authentication is required",
+            ),
             Self::ProgressOutOfRange(_) => (
                 StatusCode::UNPROCESSABLE_ENTITY,
                 "progress-out-of-range",
@@ -288,6 +296,7 @@ impl ServiceError {
                 }
                 CursorError::Malformed(_) | CursorError::InvalidRobotId(_) => Code::InvalidArgument,
             },
+            Self::Unauthenticated => Code::Unauthenticated,
             Self::ProgressOutOfRange(_) => Code::OutOfRange,
             Self::SessionProtocol(_) => Code::FailedPrecondition,
             Self::Internal(_) => Code::Internal,
@@ -359,6 +368,9 @@ impl IntoResponse for ServiceError {
             Self::Overloaded { .. } | Self::Timeout { .. } | Self::ShuttingDown
         ) {
             headers.insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+        }
+        if matches!(self, Self::Unauthenticated) {
+            headers.insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
         }
         response
     }

@@ -7,6 +7,7 @@
 //! ([`domain`], "parse, don't validate") → `patrol-core` → representation
 //! ([`render`]). Handlers ([`http`]) are thin; no numerics live here.
 
+pub mod auth;
 pub mod cli;
 pub mod config;
 pub mod cursor;

@@ -18,6 +18,7 @@ use std::time::Duration;
 use anyhow::Context as _;
 use tokio::net::TcpListener;
 use tokio_stream::wrappers::TcpListenerStream;
+use tonic::service::interceptor::InterceptedService;
 use tonic::transport::Server;
 
 use crate::http::{AppState, Phase};
@@ -53,6 +54,15 @@ pub async fn serve(listener: TcpListener, state: AppState) -> anyhow::Result<()>
     let planner = PatrolPlannerServer::new(PlannerService::new(state.clone()))
         .max_decoding_message_size(config.grpc_max_message_bytes)
         .max_encoding_message_size(config.grpc_max_message_bytes);
+    let auth = Authenticate(state.api_keys().cloned().map(std::sync::Arc::new));
+    let planner = InterceptedService::new(planner, auth.clone());
+    let reflection = reflection.map(|r| InterceptedService::new(r, auth.clone()));
+    let health_auth = if config.auth_exempt_health {
+        Authenticate(None)
+    } else {
+        auth
+    };
+    let health_service = InterceptedService::new(health_service, health_auth);
 
     let mut phase = state.phase();
     let shutdown = async move {
@@ -84,4 +94,28 @@ pub async fn serve(listener: TcpListener, state: AppState) -> anyhow::Result<()>
         .serve_with_incoming_shutdown(TcpListenerStream::new(listener), shutdown)
         .await
         .context("serving gRPC")
+}
+
+/// Refuses calls without a valid API key in the `authorization` metadata
+/// (when keys are configured).
+#[derive(Debug, Clone)]
+struct Authenticate(Option<std::sync::Arc<crate::auth::ApiKeys>>);
+
+impl tonic::service::Interceptor for Authenticate {
+    fn call(&mut self, request: tonic::Request<()>) -> Result<tonic::Request<()>, tonic::Status> {
+        match &self.0 {
+            None => Ok(request),
+            Some(keys) => {
+                let presented = request
+                    .metadata()
+                    .get("authorization")
+                    .map(|v| v.as_bytes());
+                if keys.accepts_authorization(presented) {
+                    Ok(request)
+                } else {
+                    Err(crate::error::ServiceError::Unauthenticated.to_grpc_status())
+                }
+            }
+        }
+    }
 }

@@ -35,6 +35,7 @@ use tracing::{Level, Span};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
+use crate::auth::ApiKeys;
 use crate::config::Config;
 use crate::cursor::KeyRing;
 use crate::domain::Limits;
@@ -72,6 +73,7 @@ struct Shared {
     streams: Arc<Semaphore>,
     sessions: Arc<Semaphore>,
     keys: Arc<KeyRing>,
+    api_keys: Option<Arc<ApiKeys>>,
     /// Shutdown phase, for tasks that wait on it rather than poll.
     phase: tokio::sync::watch::Sender<Phase>,
     openapi: String,
@@ -89,11 +91,17 @@ impl AppState {
                 streams: Arc::new(Semaphore::new(config.max_streams)),
                 sessions: Arc::new(Semaphore::new(config.max_sessions)),
                 keys: Arc::new(key_ring(config)),
+                api_keys: api_keys(config).map(Arc::new),
                 phase: tokio::sync::watch::Sender::new(Phase::Serving),
                 config: config.clone(),
                 openapi,
             }),
         }
+    }
+
+    /// The API keys, when authentication is on.
+    pub fn api_keys(&self) -> Option<&ApiKeys> {
+        self.shared.api_keys.as_deref()
     }
 
     /// The cursor keys.
@@ -220,6 +228,7 @@ pub fn app(config: &Config) -> (Router, AppState) {
         .merge(v1)
         .merge(ops)
         .fallback(not_found)
+        .layer(middleware::from_fn_with_state(state.clone(), authenticate))
         .layer(CatchPanicLayer::custom(|_panic| {
             ServiceError::Internal("a handler panicked".into()).into_response()
         }))
@@ -291,6 +300,27 @@ async fn sanitize_request_id(mut req: Request) -> Request {
     req
 }
 
+/// Refuses requests without a valid API key (when keys are configured),
+/// except the operational routes when `auth_exempt_health` is set.
+async fn authenticate(
+    State(state): State<AppState>,
+    req: Request,
+    next: Next,
+) -> Result<Response, ServiceError> {
+    if let Some(keys) = state.api_keys() {
+        let exempt = state.config().auth_exempt_health
+            && crate::auth::EXEMPT_PATHS.contains(&req.uri().path());
+        let presented = req
+            .headers()
+            .get(axum::http::header::AUTHORIZATION)
+            .map(|v| v.as_bytes());
+        if !exempt && !keys.accepts_authorization(presented) {
+            return Err(ServiceError::Unauthenticated);
+        }
+    }
+    Ok(next.run(req).await)
+}
+
 async fn record_metrics(State(state): State<AppState>, req: Request, next: Next) -> Response {
     let started = Instant::now();
     let route = req
@@ -319,6 +349,16 @@ async fn method_not_allowed(method: Method) -> ServiceError {
     ServiceError::MethodNotAllowed {
         method: method.to_string(),
     }
+}
+
+/// The configured API keys; keys that accept nothing if the key file cannot
+/// be read any more (`Config::validate` read it), so the service fails
+/// closed.
+fn api_keys(config: &Config) -> Option<ApiKeys> {
+    ApiKeys::from_config(config).unwrap_or_else(|e| {
+        tracing::error!(error = %e, "API keys unreadable: refusing every request that needs one");
+        Some(ApiKeys::deny_all())
+    })
 }
 
 /// The configured cursor keys, or a random one with a warning.
