@@ -9,8 +9,9 @@
 //! so the lap length does too, apart from the small jumps where a switch
 //! moves by a step; it grows with d because the waypoints spread wider.
 //!
-//! All the runs of one call share a budget of [`MAX_STEPS`] RK4 steps, so a
-//! sweep or a recommendation costs at most that, whatever its settings.
+//! All the runs of one call share a budget of [`SweepConfig::max_steps`] RK4
+//! steps (at most [`MAX_STEPS`]), so a sweep or a recommendation costs at
+//! most that, whatever its settings.
 
 use std::sync::Arc;
 
@@ -73,6 +74,10 @@ pub struct SweepConfig {
     pub laps: u64,
     /// Watch the boundary with this sensor in every run; none by default.
     pub surveillance: Option<SurveillanceConfig>,
+    /// RK4 steps all the runs of one call may take together, in
+    /// `[1, MAX_STEPS]`. Default [`MAX_STEPS`]. A call that needs more fails
+    /// with [`SimulationError::StepLimit`] reporting this budget.
+    pub max_steps: u64,
 }
 
 impl Default for SweepConfig {
@@ -83,6 +88,7 @@ impl Default for SweepConfig {
             robot: RobotParams::default(),
             laps: DEFAULT_SWEEP_LAPS,
             surveillance: None,
+            max_steps: MAX_STEPS,
         }
     }
 }
@@ -174,8 +180,8 @@ impl VicinitySweep {
     /// chaos `chaos`.
     ///
     /// # Errors
-    /// [`SweepError::CountOutOfRange`] for `laps` out of range (or more laps
-    /// than [`MAX_STEPS`] steps can hold).
+    /// [`SweepError::CountOutOfRange`] for `max_steps` out of range, or
+    /// `laps` out of range (or more laps than `max_steps` steps can hold).
     pub fn new(
         contour: Contour,
         sampled: impl Into<Arc<SampledContour>>,
@@ -183,7 +189,15 @@ impl VicinitySweep {
         config: SweepConfig,
     ) -> Result<Self, SweepError> {
         let sampled = sampled.into();
-        let max_laps = MAX_SWEEP_LAPS.min(MAX_STEPS / sampled.len() as u64);
+        if !(1..=MAX_STEPS).contains(&config.max_steps) {
+            return Err(SweepError::CountOutOfRange {
+                field: "max_steps",
+                got: config.max_steps,
+                min: 1,
+                max: MAX_STEPS,
+            });
+        }
+        let max_laps = MAX_SWEEP_LAPS.min(config.max_steps / sampled.len() as u64);
         if !(1..=max_laps).contains(&config.laps) {
             return Err(SweepError::CountOutOfRange {
                 field: "laps",
@@ -211,7 +225,7 @@ impl VicinitySweep {
     /// [`SweepError::Vicinity`] for an invalid diameter;
     /// [`SweepError::Simulation`] if the run stalls or exceeds its budget.
     pub fn evaluate(&self, diameter: f64) -> Result<SweepPoint, SweepError> {
-        let mut budget = MAX_STEPS;
+        let mut budget = self.config.max_steps;
         self.evaluate_within(diameter, &mut budget)
     }
 
@@ -222,10 +236,11 @@ impl VicinitySweep {
         )?;
         let plan = Plan::new(Arc::clone(&self.sampled), vicinity, self.chaos);
         let failed = |source: SimulationError| SweepError::Simulation { diameter, source };
+        let spent = SimulationError::StepLimit {
+            max_steps: self.config.max_steps,
+        };
         if *budget == 0 {
-            return Err(failed(SimulationError::StepLimit {
-                max_steps: MAX_STEPS,
-            }));
+            return Err(failed(spent));
         }
         let run = RunConfig {
             end: EndCondition::Laps(self.config.laps),
@@ -239,18 +254,14 @@ impl VicinitySweep {
                 // Fewer steps left than the laps need: the budget is spent.
                 SimulationError::CountOutOfRange {
                     field: "end.laps", ..
-                } => failed(SimulationError::StepLimit {
-                    max_steps: MAX_STEPS,
-                }),
+                } => failed(spent.clone()),
                 other => failed(other),
             })?;
         let outcome = sim.run_to_end();
         *budget -= sim.report().steps;
         let report = outcome
             .map_err(|e| match e {
-                SimulationError::StepLimit { .. } => SimulationError::StepLimit {
-                    max_steps: MAX_STEPS,
-                },
+                SimulationError::StepLimit { .. } => spent.clone(),
                 other => other,
             })
             .map_err(failed)?;
@@ -284,7 +295,7 @@ impl VicinitySweep {
             });
         }
         check_range(min_diameter, max_diameter, count > 1)?;
-        let mut budget = MAX_STEPS;
+        let mut budget = self.config.max_steps;
         (0..count)
             .map(|k| {
                 let d = if count == 1 {
@@ -336,7 +347,7 @@ impl VicinitySweep {
         check_range(target.min_diameter, target.max_diameter, true)?;
 
         let wanted = target.mean_speed * target.lap_time;
-        let mut budget = MAX_STEPS;
+        let mut budget = self.config.max_steps;
         let mut evaluations = Vec::new();
         let mut evaluate = |d: f64, evaluations: &mut Vec<SweepPoint>| {
             let point = self.evaluate_within(d, &mut budget)?;
@@ -493,6 +504,46 @@ mod tests {
         );
         let single = circle_sweep(1).sweep(0.7, 0.7, 1).unwrap();
         assert_eq!(single.len(), 1);
+    }
+
+    #[test]
+    fn runs_share_the_step_budget() {
+        let one = circle_sweep(1).evaluate(0.5).unwrap();
+        let steps = (one.laps.total_time / crate::robot::params::DEFAULT_DT).round() as u64;
+        let budget = steps + steps / 2;
+        let tight = |max_steps| {
+            let circle = Contour::Circle(
+                Circle::new(Point2::new(0.0, 0.0), 4.0, 0.0, Direction::CounterClockwise).unwrap(),
+            );
+            let sampled = circle.sample(Sampling::Count(50)).unwrap();
+            VicinitySweep::new(
+                circle,
+                sampled,
+                ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+                SweepConfig {
+                    laps: 1,
+                    max_steps,
+                    ..Default::default()
+                },
+            )
+        };
+        let sweep = tight(budget).unwrap();
+        assert_eq!(sweep.evaluate(0.5).unwrap(), one);
+        // The second diameter needs about as many steps again.
+        match sweep.sweep(0.5, 0.55, 2) {
+            Err(SweepError::Simulation {
+                diameter,
+                source: SimulationError::StepLimit { max_steps },
+            }) => assert_eq!((diameter, max_steps), (0.55, budget)),
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            tight(0),
+            Err(SweepError::CountOutOfRange {
+                field: "max_steps",
+                ..
+            })
+        ));
     }
 
     #[test]
