@@ -395,6 +395,11 @@ impl Simulation {
         }
     }
 
+    /// RK4 steps taken so far (O(1), unlike [`Simulation::report`]).
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
     /// Simulated time, seconds.
     pub fn time(&self) -> f64 {
         self.step as f64 * self.dt
@@ -672,6 +677,7 @@ mod tests {
             Err(SimulationError::StepLimit { max_steps: 1000 })
         );
         assert_eq!(sim.report().steps, 1000);
+        assert_eq!(sim.steps(), 1000);
         assert!(sim.next().is_none());
     }
 

@@ -103,6 +103,8 @@ pub struct SweepPoint {
     pub laps: LapSummary,
     /// Surveillance figures over the run, when the boundary is watched.
     pub surveillance: Option<SurveillanceReport>,
+    /// RK4 steps the run took.
+    pub steps: u64,
 }
 
 /// A wanted lap time for a robot of known mean speed.
@@ -258,7 +260,8 @@ impl VicinitySweep {
                 other => failed(other),
             })?;
         let outcome = sim.run_to_end();
-        *budget -= sim.report().steps;
+        let steps = sim.steps();
+        *budget -= steps;
         let report = outcome
             .map_err(|e| match e {
                 SimulationError::StepLimit { .. } => spent.clone(),
@@ -270,6 +273,7 @@ impl VicinitySweep {
             // Laps(n) ends exactly when lap n − 1 completes.
             laps: report.laps.expect("a run to Laps(n ≥ 1) completes a lap"),
             surveillance: report.surveillance,
+            steps,
         })
     }
 
@@ -527,6 +531,7 @@ mod tests {
                 },
             )
         };
+        assert_eq!(one.steps, steps);
         let sweep = tight(budget).unwrap();
         assert_eq!(sweep.evaluate(0.5).unwrap(), one);
         // The second diameter needs about as many steps again.
