@@ -176,6 +176,10 @@ enum Mark {
         y: f64,
         stroke: Stroke,
     },
+    VLine {
+        x: f64,
+        stroke: Stroke,
+    },
 }
 
 impl Mark {
@@ -185,7 +189,7 @@ impl Mark {
             Self::Line { points, .. }
             | Self::Band { points, .. }
             | Self::Scatter { points, .. } => Some(points),
-            Self::HLine { .. } => None,
+            Self::HLine { .. } | Self::VLine { .. } => None,
         }
     }
 }
@@ -232,6 +236,13 @@ impl Plot {
             legend: Vec::new(),
             notes: Vec::new(),
         }
+    }
+
+    /// The plot's size in pixels (800 × 600 by default).
+    pub fn size(mut self, width: f64, height: f64) -> Self {
+        self.width = width;
+        self.height = height;
+        self
     }
 
     /// Scales both axes alike (a map), widening one range to fill the frame.
@@ -307,6 +318,14 @@ impl Plot {
         self.marks.push(Mark::HLine { y, stroke });
     }
 
+    /// A vertical reference line across the plot.
+    pub fn vline(&mut self, x: f64, stroke: Stroke, legend: Option<&str>) {
+        if let Some(label) = legend {
+            self.legend.push((Swatch::Line(stroke), label.to_owned()));
+        }
+        self.marks.push(Mark::VLine { x, stroke });
+    }
+
     /// A line of text under the title.
     pub fn note(&mut self, text: impl Into<String>) {
         self.notes.push(text.into());
@@ -314,6 +333,34 @@ impl Plot {
 
     /// The SVG document.
     pub fn render(&self) -> String {
+        let mut s = String::with_capacity(64 * 1024);
+        header(&mut s, self.width, self.height, &self.title);
+        self.body(&mut s, "plot-area");
+        s.push_str("</svg>\n");
+        s
+    }
+
+    /// Several plots in one document, stacked top to bottom and titled by
+    /// the first.
+    pub fn stack(plots: &[Plot]) -> String {
+        let width = plots.iter().map(|p| p.width).fold(0.0, f64::max);
+        let height: f64 = plots.iter().map(|p| p.height).sum();
+        let title = plots.first().map_or("", |p| p.title.as_str());
+        let mut s = String::with_capacity(64 * 1024 * plots.len().max(1));
+        header(&mut s, width, height, title);
+        let mut dy = 0.0;
+        for (k, plot) in plots.iter().enumerate() {
+            let _ = write!(s, r#"<g transform="translate(0 {dy})">"#);
+            plot.body(&mut s, &format!("plot-area-{k}"));
+            s.push_str("</g>");
+            dy += plot.height;
+        }
+        s.push_str("</svg>\n");
+        s
+    }
+
+    /// Everything but the document's head and tail, its clip path named `clip`.
+    fn body(&self, s: &mut String, clip: &str) {
         // Each note past the first pushes the plot area down.
         let top = TOP + NOTE * self.notes.len().saturating_sub(1) as f64;
         let (pw, ph) = (self.width - LEFT - RIGHT, self.height - top - BOTTOM);
@@ -331,17 +378,9 @@ impl Plot {
         let px = |v: f64| LEFT + (x.transform(v) - x0) * sx;
         let py = |v: f64| top + (y1 - y.transform(v)) * sy;
 
-        let mut s = String::with_capacity(64 * 1024);
         let _ = write!(
             s,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif" font-size="12">"#,
-            w = self.width,
-            h = self.height
-        );
-        let _ = write!(s, r#"<title>{}</title>"#, escape(&self.title));
-        let _ = write!(
-            s,
-            r#"<rect width="100%" height="100%" fill="white"/><defs><clipPath id="plot-area"><rect x="{LEFT}" y="{top}" width="{pw}" height="{ph}"/></clipPath></defs>"#
+            r#"<defs><clipPath id="{clip}"><rect x="{LEFT}" y="{top}" width="{pw}" height="{ph}"/></clipPath></defs>"#
         );
         // Grid and ticks.
         s.push_str(r#"<g class="axes">"#);
@@ -397,7 +436,7 @@ impl Plot {
         }
 
         // Marks, clipped to the plot area.
-        s.push_str(r#"<g clip-path="url(#plot-area)">"#);
+        let _ = write!(s, r#"<g clip-path="url(#{clip})">"#);
         for mark in &self.marks {
             match mark {
                 Mark::Line {
@@ -458,6 +497,21 @@ impl Plot {
                         );
                     }
                     let _ = write!(s, r#"<path d="{d}" fill="{color}"/>"#);
+                }
+                Mark::VLine { x: v, stroke } => {
+                    let p = px(*v);
+                    let _ = write!(
+                        s,
+                        r#"<line x1="{p:.2}" y1="{top}" x2="{p:.2}" y2="{}" stroke="{}" stroke-width="{}"{}/>"#,
+                        top + ph,
+                        stroke.color,
+                        stroke.width,
+                        if stroke.dashed {
+                            r#" stroke-dasharray="6 4""#
+                        } else {
+                            ""
+                        }
+                    );
                 }
                 Mark::HLine { y: v, stroke } => {
                     let p = py(*v);
@@ -556,9 +610,17 @@ impl Plot {
             }
             s.push_str("</g>");
         }
-        s.push_str("</svg>\n");
-        s
     }
+}
+
+/// The document's head: the root element, its title and a white background.
+fn header(s: &mut String, width: f64, height: f64, title: &str) {
+    let _ = write!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="Helvetica, Arial, sans-serif" font-size="12">"#
+    );
+    let _ = write!(s, r#"<title>{}</title>"#, escape(title));
+    s.push_str(r#"<rect width="100%" height="100%" fill="white"/>"#);
 }
 
 fn path(
@@ -652,5 +714,38 @@ mod tests {
         // A thousand identical points are one square.
         assert_eq!(svg.matches("h2v2h-2z").count(), 1);
         assert!(svg.trim_end().ends_with("</svg>"));
+    }
+
+    #[test]
+    fn stacked_plots_share_one_document_with_distinct_clip_paths() {
+        let panel = |title: &str| {
+            let mut plot = Plot::new(
+                title,
+                Axis::fit("d (m)", [0.0, 1.0]),
+                Axis::fit("y", [0.0, 1.0]),
+            )
+            .size(800.0, 300.0);
+            plot.vline(0.5, Stroke::solid(palette::RED, 1.0), Some("marked"));
+            plot
+        };
+        let svg = Plot::stack(&[panel("top"), panel("bottom")]);
+        assert!(svg.starts_with(
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="800" height="600" viewBox="0 0 800 600""#
+        ));
+        assert_eq!(svg.matches("<svg").count(), 1);
+        assert!(svg.contains(r#"<title>top</title>"#));
+        assert!(svg.contains(r#"<g transform="translate(0 300)">"#));
+        for id in ["plot-area-0", "plot-area-1"] {
+            assert!(svg.contains(&format!(r#"<clipPath id="{id}">"#)), "{id}");
+            assert!(svg.contains(&format!("url(#{id})")), "{id}");
+        }
+        // The vertical line spans the plot area at x = 0.5, mid-frame.
+        let mid = LEFT + (800.0 - LEFT - RIGHT) / 2.0;
+        assert_eq!(
+            svg.matches(&format!(r#"<line x1="{mid:.2}" y1="{TOP}""#))
+                .count(),
+            2
+        );
+        assert_eq!(svg.matches(">marked</text>").count(), 2);
     }
 }
