@@ -13,12 +13,14 @@ use crate::config::{CONFIG_FILE_ENV, Config, ConfigLayer};
 use crate::domain::Limits;
 use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec};
 use crate::domain::plan::{Finiteness, PlanSpec};
+use crate::domain::simulation::{Output, SimulationSpec, SurveillanceSpec, SweepSpec};
 use crate::error::ServiceError;
 use crate::http::extract::parse_json;
 use crate::render::{self, Format, Rendered};
 use crate::startup::{Application, shutdown_signal};
 use crate::wire::analysis::{BifurcationRequest, LyapunovRequest};
 use crate::wire::plan::PlanRequest;
+use crate::wire::simulation::{SimulationRequest, SurveillanceRequest, VicinitySweepRequest};
 
 /// Chaotic boundary-patrol path planning.
 #[derive(Debug, Parser)]
@@ -38,6 +40,8 @@ pub enum Command {
     Serve(ServeArgs),
     /// Compute a finite plan from a JSON request (as for `POST /v1/plans`).
     Plan(OfflineArgs<PlanFormat>),
+    /// Simulate the robot following a plan (as for `POST /v1/simulations`).
+    Simulate(OfflineArgs<PlanFormat>),
     /// Run an analysis from a JSON request.
     Analyze {
         /// Which analysis.
@@ -55,6 +59,10 @@ pub enum Analysis {
     Lyapunov(OfflineArgs<AnalysisFormat>),
     /// A bifurcation diagram (as for `POST /v1/analysis/bifurcation`).
     Bifurcation(OfflineArgs<AnalysisFormat>),
+    /// A vicinity sweep (as for `POST /v1/analysis/vicinity`).
+    Vicinity(OfflineArgs<AnalysisFormat>),
+    /// Boundary surveillance (as for `POST /v1/analysis/surveillance`).
+    Surveillance(OfflineArgs<AnalysisFormat>),
 }
 
 /// Options of `patrol serve`: a configuration file and per-setting flags,
@@ -139,6 +147,33 @@ pub fn main() -> anyhow::Result<()> {
         Command::Serve(args) => serve(args, &env),
         Command::Plan(args) => offline(&args.file, args.output.as_ref(), &env, |bytes, limits| {
             plan(
+                bytes,
+                limits,
+                args.format.map_or(Format::Json, Format::from),
+            )
+        }),
+        Command::Simulate(args) => {
+            offline(&args.file, args.output.as_ref(), &env, |bytes, limits| {
+                simulate(
+                    bytes,
+                    limits,
+                    args.format.map_or(Format::Json, Format::from),
+                )
+            })
+        }
+        Command::Analyze {
+            analysis: Analysis::Vicinity(args),
+        } => offline(&args.file, args.output.as_ref(), &env, |bytes, limits| {
+            vicinity(
+                bytes,
+                limits,
+                args.format.map_or(Format::Json, Format::from),
+            )
+        }),
+        Command::Analyze {
+            analysis: Analysis::Surveillance(args),
+        } => offline(&args.file, args.output.as_ref(), &env, |bytes, limits| {
+            surveillance(
                 bytes,
                 limits,
                 args.format.map_or(Format::Json, Format::from),
@@ -229,6 +264,41 @@ pub fn plan(bytes: &[u8], limits: &Limits, format: Format) -> Result<Rendered, S
     let spec = PlanSpec::parse(&request, limits, Finiteness::Finite)?;
     let out = spec.compute()?;
     render::plan::render(format, &spec, &out)
+}
+
+/// `patrol simulate`: what `POST /v1/simulations` computes, in `format`.
+///
+/// # Errors
+/// As the handler's.
+pub fn simulate(bytes: &[u8], limits: &Limits, format: Format) -> Result<Rendered, ServiceError> {
+    let request: SimulationRequest = parse_json(bytes)?;
+    let spec = SimulationSpec::parse(&request, limits, Output::Response)?;
+    let out = spec.compute()?;
+    render::simulation::simulation(format, &spec, &out)
+}
+
+/// `patrol analyze vicinity`.
+///
+/// # Errors
+/// As the handler's.
+pub fn vicinity(bytes: &[u8], limits: &Limits, format: Format) -> Result<Rendered, ServiceError> {
+    let request: VicinitySweepRequest = parse_json(bytes)?;
+    let spec = SweepSpec::parse(&request, limits)?;
+    render::simulation::sweep(format, &spec.compute()?)
+}
+
+/// `patrol analyze surveillance`.
+///
+/// # Errors
+/// As the handler's.
+pub fn surveillance(
+    bytes: &[u8],
+    limits: &Limits,
+    format: Format,
+) -> Result<Rendered, ServiceError> {
+    let request: SurveillanceRequest = parse_json(bytes)?;
+    let spec = SurveillanceSpec::parse(&request, limits)?;
+    render::simulation::surveillance(format, &spec.compute()?)
 }
 
 /// `patrol analyze lyapunov`.

@@ -215,15 +215,19 @@ settings! {
     max_points: usize = 10_000, "10000", "max-points", "PATROL_MAX_POINTS";
     /// Most map iterations one request may cost (analyses, and seeking to a `start_index`).
     max_iterations: u64 = 10_000_000, "10000000", "max-iterations", "PATROL_MAX_ITERATIONS";
+    /// Most robot states sampled in one simulation response (streams are not capped).
+    max_samples_out: u64 = 100_000, "100000", "max-samples-out", "PATROL_MAX_SAMPLES_OUT";
+    /// Most RK4 steps one robot simulation, stream, surveillance analysis or vicinity sweep may cost.
+    max_steps: u64 = 10_000_000, "10000000", "max-steps", "PATROL_MAX_STEPS";
     /// Time limit for a client to send a request's headers, in milliseconds; slower connections are closed.
     header_timeout_ms: u64 = 10_000, "10000", "header-timeout-ms", "PATROL_HEADER_TIMEOUT_MS";
     /// Time limit for producing a response's head, in milliseconds (streams run on after it).
     request_timeout_ms: u64 = 30_000, "30000", "request-timeout-ms", "PATROL_REQUEST_TIMEOUT_MS";
     /// Most requests served at once; beyond it requests are shed with 503.
     concurrency_limit: usize = 64, "64", "concurrency-limit", "PATROL_CONCURRENCY_LIMIT";
-    /// Most waypoint streams open at once; beyond it new streams are shed with 503.
+    /// Most streams (of waypoints or of robot states) open at once; beyond it new streams are shed with 503.
     max_streams: usize = 64, "64", "max-streams", "PATROL_MAX_STREAMS";
-    /// Chunks of 64 waypoints buffered per stream ahead of a slow client.
+    /// Chunks of 64 waypoints (or robot states) buffered per stream ahead of a slow client.
     stream_buffer: usize = 16, "16", "stream-buffer", "PATROL_STREAM_BUFFER";
     /// On shutdown, time spent reporting not-ready while still serving, in milliseconds, so load balancers stop routing here first.
     drain_delay_ms: u64 = 0, "0", "drain-delay-ms", "PATROL_DRAIN_DELAY_MS";
@@ -297,6 +301,18 @@ impl Config {
             (1..=patrol_core::analysis::lyapunov::MAX_ITERATIONS).contains(&self.max_iterations),
             self.max_iterations.to_string(),
             format!("1 to {}", patrol_core::analysis::lyapunov::MAX_ITERATIONS),
+        )?;
+        check(
+            "max_samples_out",
+            self.max_samples_out >= 2,
+            self.max_samples_out.to_string(),
+            "at least 2".into(),
+        )?;
+        check(
+            "max_steps",
+            (1..=patrol_core::robot::MAX_STEPS).contains(&self.max_steps),
+            self.max_steps.to_string(),
+            format!("1 to {}", patrol_core::robot::MAX_STEPS),
         )?;
         for (name, value) in [
             ("header_timeout_ms", self.header_timeout_ms),

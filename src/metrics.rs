@@ -28,6 +28,7 @@ pub struct Metrics {
     requests: Mutex<BTreeMap<(String, String, u16), u64>>,
     latency: Mutex<BTreeMap<String, Histogram>>,
     waypoints: AtomicU64,
+    simulation_steps: AtomicU64,
     streams_open: AtomicI64,
     in_flight: AtomicI64,
 }
@@ -81,6 +82,17 @@ impl Metrics {
     /// Waypoints produced so far.
     pub fn waypoints(&self) -> u64 {
         self.waypoints.load(Ordering::Relaxed)
+    }
+
+    /// Counts RK4 steps taken by robot simulations (responses, streams,
+    /// surveillance analyses and sweeps).
+    pub fn add_simulation_steps(&self, n: u64) {
+        self.simulation_steps.fetch_add(n, Ordering::Relaxed);
+    }
+
+    /// Simulation steps taken so far.
+    pub fn simulation_steps(&self) -> u64 {
+        self.simulation_steps.load(Ordering::Relaxed)
     }
 
     /// Counts a stream as open until the guard is dropped.
@@ -159,7 +171,18 @@ impl Metrics {
         );
         out.push_str("# TYPE patrol_waypoints_produced_total counter\n");
         let _ = writeln!(out, "patrol_waypoints_produced_total {}", self.waypoints());
-        out.push_str("# HELP patrol_streams_open Waypoint streams whose producer is running.\n");
+        out.push_str(
+            "# HELP patrol_simulation_steps_total RK4 steps of robot simulations, surveillance analyses and vicinity sweeps.\n",
+        );
+        out.push_str("# TYPE patrol_simulation_steps_total counter\n");
+        let _ = writeln!(
+            out,
+            "patrol_simulation_steps_total {}",
+            self.simulation_steps()
+        );
+        out.push_str(
+            "# HELP patrol_streams_open Streams (of waypoints or robot states) whose producer is running.\n",
+        );
         out.push_str("# TYPE patrol_streams_open gauge\n");
         let _ = writeln!(out, "patrol_streams_open {}", self.streams_open());
         out.push_str("# HELP patrol_http_requests_in_flight Admitted /v1 requests whose response head is not yet sent.\n");
@@ -186,6 +209,7 @@ mod tests {
         m.record_request("/v1/plans", "POST", 200, Duration::from_millis(3));
         m.record_request("/v1/plans", "POST", 200, Duration::from_millis(30));
         m.add_waypoints(400);
+        m.add_simulation_steps(12_345);
         let guard = m.open_stream();
         let text = m.render();
         assert!(text.contains(
@@ -198,6 +222,7 @@ mod tests {
             "patrol_http_request_duration_seconds_bucket{route=\"/v1/plans\",le=\"+Inf\"} 2"
         ));
         assert!(text.contains("patrol_waypoints_produced_total 400\n"));
+        assert!(text.contains("patrol_simulation_steps_total 12345\n"));
         assert!(text.contains("patrol_streams_open 1\n"));
         drop(guard);
         assert_eq!(m.streams_open(), 0);

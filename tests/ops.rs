@@ -16,8 +16,12 @@ const ROUTES: &[(&str, &str)] = &[
     ("GET", "/readyz"),
     ("POST", "/v1/analysis/bifurcation"),
     ("POST", "/v1/analysis/lyapunov"),
+    ("POST", "/v1/analysis/surveillance"),
+    ("POST", "/v1/analysis/vicinity"),
     ("POST", "/v1/plans"),
     ("POST", "/v1/plans/stream"),
+    ("POST", "/v1/simulations"),
+    ("POST", "/v1/simulations/stream"),
 ];
 
 #[tokio::test]
@@ -170,6 +174,11 @@ async fn openapi_operations_document_bodies_errors_and_examples() {
         "ContourWire",
         "LyapunovRequest",
         "BifurcationRequest",
+        "SimulationRequest",
+        "SimulationResponse",
+        "SimulationStreamLine",
+        "VicinitySweepRequest",
+        "SurveillanceRequest",
     ] {
         assert!(schemas.contains_key(name), "schema {name}");
     }
@@ -178,6 +187,9 @@ async fn openapi_operations_document_bodies_errors_and_examples() {
         ("/v1/plans", "PlanRequest"),
         ("/v1/analysis/lyapunov", "LyapunovRequest"),
         ("/v1/analysis/bifurcation", "BifurcationRequest"),
+        ("/v1/simulations", "SimulationRequest"),
+        ("/v1/analysis/vicinity", "VicinitySweepRequest"),
+        ("/v1/analysis/surveillance", "SurveillanceRequest"),
     ] {
         let example = &schemas[schema]["example"];
         assert!(example.is_object(), "{schema} has an example");
@@ -212,6 +224,25 @@ async fn openapi_response_examples_are_real_responses() {
             "BifurcationResponse",
             "/v1/analysis/bifurcation",
             serde_json::json!({"a_min": 1.0, "a_max": 1.4, "columns": 2, "transient": 100, "points": 3}),
+        ),
+        (
+            "SimulationResponse",
+            "/v1/simulations",
+            serde_json::json!({"contour": {"type": "polygon", "vertices": [[0, 0], [2, 0], [2, 1]]},
+                               "samples": 3, "robot": {"output_interval": 10}, "end": {"laps": 1}}),
+        ),
+        (
+            "VicinitySweepResponse",
+            "/v1/analysis/vicinity",
+            serde_json::json!({"contour": {"type": "circle", "radius": 2}, "samples": 12,
+                               "diameter_min": 0.2, "diameter_max": 1.0, "steps": 2, "laps": 1,
+                               "mean_speed": 0.3, "target_lap_time": 40}),
+        ),
+        (
+            "SurveillanceResponse",
+            "/v1/analysis/surveillance",
+            serde_json::json!({"contour": {"type": "circle", "radius": 2}, "samples": 12,
+                               "end": {"laps": 2}, "surveillance": {"sensor_range": 0.5}}),
         ),
     ] {
         let served: Value = app.post(path, &request).await.json().await.unwrap();

@@ -15,6 +15,8 @@ fn limits() -> Limits {
         max_samples: 5_000,
         max_points: 200,
         max_iterations: 200_000,
+        max_samples_out: 5_000,
+        max_steps: 200_000,
     }
 }
 
@@ -93,6 +95,20 @@ fn valid_lyapunov() -> Value {
            "spacing": 0.5, "vicinity": {"diameter": 0.6}, "iterations": 5000, "checkpoints": 5})
 }
 
+fn valid_simulation() -> Value {
+    json!({"contour": {"type": "circle", "radius": 2}, "samples": 12, "vicinity": {"diameter": 0.5},
+           "chaos": {"seed": {"key": "k"}},
+           "robot": {"k1": 1.5, "k2": 4, "dt": 0.02, "output_interval": 0.5, "v_max": 2, "wheel_radius": 0.05, "track_width": 0.3,
+                     "initial_pose": {"x": 2, "y": 0, "theta": 1.5}},
+           "end": {"waypoints": 15}, "surveillance": {"sensor_range": 0.5}})
+}
+
+fn valid_sweep() -> Value {
+    json!({"contour": {"type": "circle", "radius": 2}, "samples": 12, "vicinity": {"adaptation": "paper"},
+           "robot": {"k2": 2.5}, "diameter_min": 0.2, "diameter_max": 0.8, "steps": 2, "laps": 1,
+           "mean_speed": 0.5, "target_lap_time": 25, "tolerance": 0.05})
+}
+
 /// Every leaf's JSON pointer.
 fn leaves(value: &Value, at: String, out: &mut Vec<String>) {
     match value {
@@ -150,6 +166,9 @@ proptest! {
         never_fails_badly(cli::plan, body.as_bytes(), Format::Json)?;
         never_fails_badly(cli::lyapunov, body.as_bytes(), Format::Json)?;
         never_fails_badly(cli::bifurcation, body.as_bytes(), Format::Json)?;
+        never_fails_badly(cli::simulate, body.as_bytes(), Format::Json)?;
+        never_fails_badly(cli::vicinity, body.as_bytes(), Format::Json)?;
+        never_fails_badly(cli::surveillance, body.as_bytes(), Format::Json)?;
     }
 
     #[test]
@@ -165,8 +184,12 @@ proptest! {
         let analysis_format = if format == Format::GeoJson { Format::Json } else { format };
         let body = mutate(valid_bifurcation(), pick, replacement.clone()).to_string();
         never_fails_badly(cli::bifurcation, body.as_bytes(), analysis_format)?;
-        let body = mutate(valid_lyapunov(), pick, replacement).to_string();
+        let body = mutate(valid_lyapunov(), pick, replacement.clone()).to_string();
         never_fails_badly(cli::lyapunov, body.as_bytes(), analysis_format)?;
+        let body = mutate(valid_simulation(), pick, replacement.clone()).to_string();
+        never_fails_badly(cli::simulate, body.as_bytes(), format)?;
+        let body = mutate(valid_sweep(), pick, replacement).to_string();
+        never_fails_badly(cli::vicinity, body.as_bytes(), analysis_format)?;
     }
 
     #[test]

@@ -9,6 +9,7 @@
 
 pub mod analysis;
 pub mod plan;
+pub mod simulation;
 
 use nalgebra::Point2;
 use patrol_core::contour::{
@@ -45,6 +46,10 @@ pub struct Limits {
     pub max_points: usize,
     /// Most map iterations one request may cost.
     pub max_iterations: u64,
+    /// Most robot states in one simulation response.
+    pub max_samples_out: u64,
+    /// Most RK4 steps one simulation, surveillance analysis or sweep may cost.
+    pub max_steps: u64,
 }
 
 impl From<&Config> for Limits {
@@ -54,6 +59,8 @@ impl From<&Config> for Limits {
             max_samples: c.max_samples,
             max_points: c.max_points,
             max_iterations: c.max_iterations,
+            max_samples_out: c.max_samples_out,
+            max_steps: c.max_steps,
         }
     }
 }

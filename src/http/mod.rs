@@ -15,7 +15,11 @@ pub mod lyapunov;
 pub mod metrics;
 pub mod openapi;
 pub mod plans;
+pub mod simulation_stream;
+pub mod simulations;
 pub mod stream;
+pub mod surveillance;
+pub mod vicinity;
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -126,15 +130,18 @@ impl AppState {
 }
 
 /// The `/v1` resources. Each is one file with its handler and its OpenAPI
-/// annotation; `/v1/simulations` and `/v1/analysis/vicinity` join here the
-/// same way (wire types in `wire/`, specs in `domain/`, renderings in
+/// annotation (wire types in `wire/`, specs in `domain/`, renderings in
 /// `render/`).
 fn v1_routes() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(plans::create))
         .routes(routes!(stream::create))
+        .routes(routes!(simulations::create))
+        .routes(routes!(simulation_stream::create))
         .routes(routes!(lyapunov::create))
         .routes(routes!(bifurcation::create))
+        .routes(routes!(vicinity::create))
+        .routes(routes!(surveillance::create))
 }
 
 fn ops_routes() -> OpenApiRouter<AppState> {

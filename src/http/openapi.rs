@@ -19,7 +19,8 @@ use crate::error::{FieldError, Problem};
     components(schemas(Problem, FieldError)),
     tags(
         (name = "plans", description = "Waypoint plans and streams"),
-        (name = "analysis", description = "Lyapunov exponents and bifurcation diagrams"),
+        (name = "simulations", description = "The robot following a plan: trajectories and lap metrics"),
+        (name = "analysis", description = "Lyapunov exponents, bifurcation diagrams, vicinity sweeps and boundary surveillance"),
         (name = "operations", description = "Probes, metrics and this document"),
     )
 )]

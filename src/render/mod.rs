@@ -4,6 +4,7 @@
 
 pub mod analysis;
 pub mod plan;
+pub mod simulation;
 pub mod svg;
 
 use crate::error::ServiceError;

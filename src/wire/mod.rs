@@ -8,6 +8,7 @@
 
 pub mod analysis;
 pub mod plan;
+pub mod simulation;
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;

@@ -1,0 +1,584 @@
+//! Simulations, surveillance analyses and vicinity sweeps as JSON, GeoJSON,
+//! CSV or SVG.
+
+use std::fmt::Write as _;
+
+use patrol_core::Adaptation;
+use patrol_core::robot::{
+    LapMetrics, LapSummary, Pose, RobotSample, SimulationReport, SurveillanceReport, SweepPoint,
+};
+use serde_json::json;
+
+use super::svg::{Axis, Plot, Stroke, palette};
+use super::{Format, Rendered, csv_number, json};
+use crate::domain::simulation::{
+    SimulationOutput, SimulationSpec, SurveillanceOutput, SweepOutput,
+};
+use crate::error::ServiceError;
+use crate::wire::plan::{SampledContourWire, WaypointWire};
+use crate::wire::simulation::{
+    LapSummaryWire, LapWire, PoseWire, RecommendationWire, RobotSampleWire, RunReportWire,
+    SimulationEndWire, SimulationResponse, SurveillanceReportWire, SurveillanceResponse,
+    SweepPointWire, VicinitySweepResponse,
+};
+
+impl From<&RobotSample> for RobotSampleWire {
+    fn from(s: &RobotSample) -> Self {
+        Self {
+            t: s.t,
+            x: s.x,
+            y: s.y,
+            theta: s.theta,
+            v: s.v,
+            omega: s.omega,
+            target_index: s.target_index,
+            omega_left: s.wheels.map(|w| w.left),
+            omega_right: s.wheels.map(|w| w.right),
+        }
+    }
+}
+
+impl From<&LapMetrics> for LapWire {
+    fn from(l: &LapMetrics) -> Self {
+        Self {
+            lap: l.lap,
+            start_time: l.start_time,
+            end_time: l.end_time,
+            time: l.time,
+            length: l.length,
+            mean_speed: l.mean_speed,
+            max_distance_from_contour: l.max_distance_from_contour,
+            coverage: l.coverage,
+        }
+    }
+}
+
+impl From<&LapSummary> for LapSummaryWire {
+    fn from(s: &LapSummary) -> Self {
+        Self {
+            laps: s.laps,
+            total_length: s.total_length,
+            total_time: s.total_time,
+            mean_length: s.mean_length,
+            mean_time: s.mean_time,
+            mean_speed: s.mean_speed,
+            min_length: s.min_length,
+            max_length: s.max_length,
+            max_distance_from_contour: s.max_distance_from_contour,
+            mean_coverage: s.mean_coverage,
+        }
+    }
+}
+
+impl From<&SurveillanceReport> for SurveillanceReportWire {
+    fn from(r: &SurveillanceReport) -> Self {
+        Self {
+            sensor_range: r.sensor_range,
+            boundary_points: r.boundary_points,
+            time: r.time,
+            watched_fraction: r.watched_fraction,
+            worst_idleness: r.worst_idleness,
+            mean_idleness: r.mean_idleness,
+        }
+    }
+}
+
+impl From<Pose> for PoseWire {
+    fn from(p: Pose) -> Self {
+        Self {
+            x: p.x,
+            y: p.y,
+            theta: p.theta,
+        }
+    }
+}
+
+/// Where a run ended, as sent.
+pub fn run_report(report: &SimulationReport, output_interval: f64) -> RunReportWire {
+    RunReportWire {
+        steps: report.steps,
+        time: report.time,
+        waypoints_reached: report.waypoints_reached,
+        path_length: report.path_length,
+        pose: PoseWire::from(report.pose),
+        output_interval,
+        surveillance: report
+            .surveillance
+            .as_ref()
+            .map(SurveillanceReportWire::from),
+    }
+}
+
+/// The last line of a stream that ran to its end.
+pub fn stream_end(
+    laps: &[LapMetrics],
+    summary: Option<&LapSummary>,
+    report: &SimulationReport,
+    output_interval: f64,
+) -> SimulationEndWire {
+    SimulationEndWire {
+        laps: laps.iter().map(LapWire::from).collect(),
+        summary: summary.map(LapSummaryWire::from),
+        report: run_report(report, output_interval),
+    }
+}
+
+/// The JSON response: the core's numbers, unchanged.
+pub fn response(spec: &SimulationSpec, out: &SimulationOutput) -> SimulationResponse {
+    let contour = spec.simulation.plan().contour();
+    SimulationResponse {
+        samples: out.samples.iter().map(RobotSampleWire::from).collect(),
+        laps: out.laps.iter().map(LapWire::from).collect(),
+        summary: out.summary.as_ref().map(LapSummaryWire::from),
+        report: run_report(&out.report, out.output_interval),
+        waypoints: out.waypoints.iter().map(WaypointWire::from).collect(),
+        contour: SampledContourWire {
+            samples: contour.len() as u64,
+            perimeter: contour.perimeter(),
+            points: contour
+                .samples()
+                .iter()
+                .map(|s| [s.point.x, s.point.y])
+                .collect(),
+        },
+    }
+}
+
+fn not_offered(what: &str, format: Format) -> ServiceError {
+    ServiceError::Internal(format!("{what} are not offered as {}", format.media_type()))
+}
+
+/// Renders a finished simulation.
+///
+/// # Errors
+/// [`ServiceError::Internal`] for a format simulations do not offer.
+pub fn simulation(
+    format: Format,
+    spec: &SimulationSpec,
+    out: &SimulationOutput,
+) -> Result<Rendered, ServiceError> {
+    let body = match format {
+        Format::Json => json(&response(spec, out))?,
+        Format::GeoJson => json(&geojson(spec, out))?,
+        Format::Csv => csv(&out.samples).into_bytes(),
+        Format::Svg => svg(spec, out).into_bytes(),
+        Format::Ndjson => return Err(not_offered("simulation responses", format)),
+    };
+    Ok(Rendered { format, body })
+}
+
+/// A FeatureCollection: the sampled contour (a closed LineString), the
+/// robot's path (a LineString through the sampled positions, with the run's
+/// figures), and each waypoint reached (a Point with its index). Coordinates
+/// are the plan's local metric frame (metres), not WGS 84.
+pub fn geojson(spec: &SimulationSpec, out: &SimulationOutput) -> serde_json::Value {
+    let plan = spec.simulation.plan();
+    let contour = plan.contour();
+    let mut ring: Vec<[f64; 2]> = contour
+        .samples()
+        .iter()
+        .map(|s| [s.point.x, s.point.y])
+        .collect();
+    if let Some(&first) = ring.first() {
+        ring.push(first);
+    }
+    let mut features = vec![
+        json!({
+            "type": "Feature",
+            "id": "contour",
+            "geometry": {"type": "LineString", "coordinates": ring},
+            "properties": {
+                "role": "contour",
+                "samples": contour.len(),
+                "perimeter": contour.perimeter(),
+                "vicinity_diameter": plan.vicinity().diameter(),
+            }
+        }),
+        json!({
+            "type": "Feature",
+            "id": "robot_path",
+            "geometry": {
+                "type": "LineString",
+                "coordinates": out.samples.iter().map(|s| [s.x, s.y]).collect::<Vec<_>>(),
+            },
+            "properties": {
+                "role": "robot_path",
+                "times": out.samples.iter().map(|s| s.t).collect::<Vec<_>>(),
+                "report": run_report(&out.report, out.output_interval),
+                "summary": out.summary.as_ref().map(LapSummaryWire::from),
+            }
+        }),
+    ];
+    features.extend(out.waypoints.iter().map(|w| {
+        json!({
+            "type": "Feature",
+            "geometry": {"type": "Point", "coordinates": [w.x, w.y]},
+            "properties": {"role": "waypoint", "index": w.index}
+        })
+    }));
+    json!({"type": "FeatureCollection", "features": features})
+}
+
+/// `t,x,y,theta,v,omega,target_index`, one row per sampled state, with
+/// `omega_left,omega_right` after them when the wheel geometry is given.
+pub fn csv(samples: &[RobotSample]) -> String {
+    let wheels = samples.first().is_some_and(|s| s.wheels.is_some());
+    let mut s = String::with_capacity(64 + samples.len() * 140);
+    s.push_str("t,x,y,theta,v,omega,target_index");
+    s.push_str(if wheels {
+        ",omega_left,omega_right\n"
+    } else {
+        "\n"
+    });
+    for r in samples {
+        let _ = write!(
+            s,
+            "{},{},{},{},{},{},{}",
+            csv_number(r.t),
+            csv_number(r.x),
+            csv_number(r.y),
+            csv_number(r.theta),
+            csv_number(r.v),
+            csv_number(r.omega),
+            r.target_index
+        );
+        if let Some(w) = r.wheels {
+            let _ = write!(s, ",{},{}", csv_number(w.left), csv_number(w.right));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The patrol on a map: contour, vicinity band, the waypoints reached and
+/// the robot's path.
+pub fn svg(spec: &SimulationSpec, out: &SimulationOutput) -> String {
+    let plan = spec.simulation.plan();
+    let contour = plan.contour();
+    let curve: Vec<[f64; 2]> = spec.curve.polyline().iter().map(|p| [p.x, p.y]).collect();
+    let waypoints: Vec<[f64; 2]> = out.waypoints.iter().map(|w| [w.x, w.y]).collect();
+    let path: Vec<[f64; 2]> = out.samples.iter().map(|s| [s.x, s.y]).collect();
+    let margin = plan.vicinity().diameter().unwrap_or(0.0) / 2.0;
+    let extent = || curve.iter().chain(&waypoints).chain(&path);
+    let xs = extent().flat_map(|p| [p[0] - margin, p[0] + margin]);
+    let ys = extent().flat_map(|p| [p[1] - margin, p[1] + margin]);
+    let report = &out.report;
+    let mut plot = Plot::new(
+        format!(
+            "Robot patrol: {} waypoints reached in {:.1} s",
+            report.waypoints_reached, report.time
+        ),
+        Axis::fit("x (m)", xs),
+        Axis::fit("y (m)", ys),
+    )
+    .equal_aspect();
+    let adaptation = match plan.vicinity().adaptation() {
+        Adaptation::None => "none".to_owned(),
+        Adaptation::Fit { diameter } => format!("fit, d = {diameter} m"),
+        Adaptation::Paper { diameter } => format!("paper eq. (10), d = {diameter} m"),
+    };
+    let gains = spec.simulation.params().gains();
+    plot.note(format!(
+        "{} samples per lap, perimeter {:.3} m; adaptation {adaptation}; k1 = {}, k2 = {}; path {:.3} m",
+        contour.len(),
+        contour.perimeter(),
+        gains.k1(),
+        gains.k2(),
+        report.path_length
+    ));
+    if let Some(s) = &out.summary {
+        plot.note(format!(
+            "{} laps: mean length {:.3} m, mean time {:.2} s, mean speed {:.3} m/s, at most {:.3} m from the contour",
+            s.laps, s.mean_length, s.mean_time, s.mean_speed, s.max_distance_from_contour
+        ));
+    }
+    if let Some(d) = plan.vicinity().diameter() {
+        plot.band(
+            curve.clone(),
+            true,
+            d,
+            palette::SKY,
+            Some(&format!("vicinity (d = {d} m)")),
+        );
+    }
+    plot.line(
+        curve,
+        true,
+        Stroke::solid(palette::INK, 1.2),
+        Some("contour C"),
+    );
+    plot.scatter(waypoints, palette::RED, 3.0, Some("waypoints reached"));
+    plot.line(
+        path,
+        false,
+        Stroke::solid(palette::BLUE, 1.0),
+        Some("robot path"),
+    );
+    plot.render()
+}
+
+fn sweep_point(p: &SweepPoint, mean_speed: Option<f64>) -> SweepPointWire {
+    SweepPointWire {
+        diameter: p.diameter,
+        lap_length: p.laps.mean_length,
+        lap_time: mean_speed.map(|v| p.laps.mean_length / v),
+        simulated_lap_time: p.laps.mean_time,
+        simulated_mean_speed: p.laps.mean_speed,
+        max_distance_from_contour: p.laps.max_distance_from_contour,
+    }
+}
+
+/// The JSON response of a sweep.
+pub fn sweep_response(out: &SweepOutput) -> VicinitySweepResponse {
+    VicinitySweepResponse {
+        laps: out.laps,
+        mean_speed: out.mean_speed,
+        points: out
+            .points
+            .iter()
+            .map(|p| sweep_point(p, out.mean_speed))
+            .collect(),
+        recommendation: out
+            .recommendation
+            .as_ref()
+            .zip(out.target_lap_time)
+            .map(|(r, target)| RecommendationWire {
+                diameter: r.diameter,
+                lap_length: r.lap_length,
+                lap_time: r.lap_time,
+                relative_error: r.relative_error,
+                simulated_lap_time: r.simulated_lap_time,
+                target_lap_time: target,
+                evaluations: r
+                    .evaluations
+                    .iter()
+                    .map(|p| sweep_point(p, out.mean_speed))
+                    .collect(),
+            }),
+    }
+}
+
+/// Renders a sweep: JSON; CSV with one row per simulated diameter
+/// (`kind` is `sweep`, or `search` and `recommended` for the search's
+/// evaluations); or two plots, lap length and lap time against d, the
+/// recommendation marked.
+///
+/// # Errors
+/// [`ServiceError::Internal`] for a format analyses do not offer.
+pub fn sweep(format: Format, out: &SweepOutput) -> Result<Rendered, ServiceError> {
+    let body = match format {
+        Format::Json => json(&sweep_response(out))?,
+        Format::Csv => sweep_csv(out).into_bytes(),
+        Format::Svg => sweep_svg(out).into_bytes(),
+        Format::GeoJson | Format::Ndjson => return Err(not_offered("analyses", format)),
+    };
+    Ok(Rendered { format, body })
+}
+
+fn sweep_csv(out: &SweepOutput) -> String {
+    let mut s = String::from(
+        "kind,diameter,lap_length,lap_time,simulated_lap_time,simulated_mean_speed,max_distance_from_contour\n",
+    );
+    let mut row = |kind: &str, p: &SweepPoint| {
+        let w = sweep_point(p, out.mean_speed);
+        let _ = writeln!(
+            s,
+            "{kind},{},{},{},{},{},{}",
+            csv_number(w.diameter),
+            csv_number(w.lap_length),
+            w.lap_time.map(csv_number).unwrap_or_default(),
+            csv_number(w.simulated_lap_time),
+            csv_number(w.simulated_mean_speed),
+            csv_number(w.max_distance_from_contour)
+        );
+    };
+    for p in &out.points {
+        row("sweep", p);
+    }
+    if let Some(r) = &out.recommendation {
+        for p in &r.evaluations {
+            let chosen = p.diameter == r.diameter && p.laps.mean_length == r.lap_length;
+            row(if chosen { "recommended" } else { "search" }, p);
+        }
+    }
+    s
+}
+
+fn sweep_svg(out: &SweepOutput) -> String {
+    let diameters = out
+        .points
+        .iter()
+        .chain(out.recommendation.iter().flat_map(|r| &r.evaluations))
+        .map(|p| p.diameter);
+    let x_axis = Axis::fit("vicinity diameter d (m)", diameters);
+    let series = |pick: &dyn Fn(&SweepPoint) -> f64| -> Vec<[f64; 2]> {
+        out.points.iter().map(|p| [p.diameter, pick(p)]).collect()
+    };
+    let lengths = series(&|p| p.laps.mean_length);
+    let simulated = series(&|p| p.laps.mean_time);
+    let at_speed = out.mean_speed.map(|v| series(&|p| p.laps.mean_length / v));
+    let rec = out.recommendation.as_ref();
+
+    let mut top = Plot::new(
+        format!(
+            "Vicinity sweep: lap length and lap time against d ({} laps per diameter)",
+            out.laps
+        ),
+        x_axis.clone(),
+        Axis::fit(
+            "mean lap length (m)",
+            lengths
+                .iter()
+                .map(|p| p[1])
+                .chain(rec.map(|r| r.lap_length)),
+        ),
+    )
+    .size(800.0, 420.0);
+    match (rec, out.target_lap_time, out.mean_speed) {
+        (Some(r), Some(target), Some(v)) => {
+            top.note(format!(
+                "recommended d = {:.4} m: a lap of {:.3} m, {:.2} s at {v} m/s (target {target} s, error {:+.2} %)",
+                r.diameter,
+                r.lap_length,
+                r.lap_time,
+                100.0 * r.relative_error
+            ));
+            top.note(format!(
+                "the simulated robot itself takes {:.2} s a lap there; {} diameters simulated by the search",
+                r.simulated_lap_time,
+                r.evaluations.len()
+            ));
+        }
+        _ => top.note(format!("{} diameters simulated", out.points.len())),
+    }
+    top.line(
+        lengths.clone(),
+        false,
+        Stroke::solid(palette::BLUE, 1.8),
+        Some("lap length"),
+    );
+    top.scatter(lengths, palette::BLUE, 4.0, None);
+
+    let times = simulated
+        .iter()
+        .chain(at_speed.iter().flatten())
+        .map(|p| p[1])
+        .chain(out.target_lap_time)
+        .chain(rec.map(|r| r.lap_time));
+    let mut bottom = Plot::new(
+        "lap time against d",
+        x_axis,
+        Axis::fit("mean lap time (s)", times),
+    )
+    .size(800.0, 420.0);
+    if let (Some(points), Some(v)) = (at_speed, out.mean_speed) {
+        bottom.line(
+            points.clone(),
+            false,
+            Stroke::solid(palette::GREEN, 1.8),
+            Some(&format!("lap length / {v} m/s")),
+        );
+        bottom.scatter(points, palette::GREEN, 4.0, None);
+    }
+    bottom.line(
+        simulated.clone(),
+        false,
+        Stroke::solid(palette::ORANGE, 1.8),
+        Some("simulated robot"),
+    );
+    bottom.scatter(simulated, palette::ORANGE, 4.0, None);
+    if let Some(target) = out.target_lap_time {
+        bottom.hline(
+            target,
+            Stroke {
+                dashed: true,
+                ..Stroke::solid(palette::INK, 1.0)
+            },
+            Some(&format!("target {target} s")),
+        );
+    }
+    if let Some(r) = rec {
+        let marker = Stroke {
+            dashed: true,
+            ..Stroke::solid(palette::RED, 1.2)
+        };
+        let label = format!("recommended d = {:.4} m", r.diameter);
+        top.vline(r.diameter, marker, Some(&label));
+        top.scatter(vec![[r.diameter, r.lap_length]], palette::RED, 7.0, None);
+        bottom.vline(r.diameter, marker, Some(&label));
+        bottom.scatter(vec![[r.diameter, r.lap_time]], palette::RED, 7.0, None);
+    }
+    Plot::stack(&[top, bottom])
+}
+
+/// The JSON response of a surveillance analysis.
+pub fn surveillance_response(out: &SurveillanceOutput) -> SurveillanceResponse {
+    SurveillanceResponse {
+        surveillance: SurveillanceReportWire::from(&out.surveillance),
+        laps: out.laps.iter().map(LapWire::from).collect(),
+        summary: out.summary.as_ref().map(LapSummaryWire::from),
+    }
+}
+
+/// Renders a surveillance analysis: JSON; CSV rows
+/// `lap,start_time,end_time,time,length,coverage`; or the coverage per lap
+/// with the idleness figures.
+///
+/// # Errors
+/// [`ServiceError::Internal`] for a format analyses do not offer.
+pub fn surveillance(format: Format, out: &SurveillanceOutput) -> Result<Rendered, ServiceError> {
+    let body = match format {
+        Format::Json => json(&surveillance_response(out))?,
+        Format::Csv => {
+            let mut s = String::from("lap,start_time,end_time,time,length,coverage\n");
+            for l in &out.laps {
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{}",
+                    l.lap,
+                    csv_number(l.start_time),
+                    csv_number(l.end_time),
+                    csv_number(l.time),
+                    csv_number(l.length),
+                    l.coverage.map(csv_number).unwrap_or_default()
+                );
+            }
+            s.into_bytes()
+        }
+        Format::Svg => surveillance_svg(out).into_bytes(),
+        Format::GeoJson | Format::Ndjson => return Err(not_offered("analyses", format)),
+    };
+    Ok(Rendered { format, body })
+}
+
+fn surveillance_svg(out: &SurveillanceOutput) -> String {
+    let r = &out.surveillance;
+    let coverage: Vec<[f64; 2]> = out
+        .laps
+        .iter()
+        .filter_map(|l| l.coverage.map(|c| [l.lap as f64, c]))
+        .collect();
+    let mut plot = Plot::new(
+        format!(
+            "Boundary surveillance: sensor range {} m, {} boundary points",
+            r.sensor_range, r.boundary_points
+        ),
+        Axis::fit("lap", coverage.iter().map(|p| p[0])),
+        Axis::fit("coverage of the lap", [0.0, 1.0]),
+    );
+    plot.note(format!(
+        "over {:.1} s: {:.1} % of the boundary watched; worst idleness {:.2} s, mean idleness {:.2} s",
+        r.time,
+        100.0 * r.watched_fraction,
+        r.worst_idleness,
+        r.mean_idleness
+    ));
+    plot.line(
+        coverage.clone(),
+        false,
+        Stroke::solid(palette::GREEN, 1.8),
+        Some("fraction watched in the lap"),
+    );
+    plot.scatter(coverage, palette::GREEN, 5.0, None);
+    plot.render()
+}
