@@ -103,6 +103,71 @@ async fn offline_analyses_match_the_service() {
     assert_eq!(printed, served);
 }
 
+#[tokio::test]
+async fn offline_simulations_are_byte_for_byte_the_service_responses() {
+    let app = TestApp::spawn().await;
+    let simulation = json!({
+        "contour": {"type": "polygon", "vertices": [[-4, -4], [-2, 4], [4, 4], [2, 2], [4, 0]]},
+        "samples": 40,
+        "vicinity": {"diameter": 1.6},
+        "chaos": {"seed": {"key": "fig-9"}},
+        "robot": {"output_interval": 0.5, "wheel_radius": 0.05, "track_width": 0.3},
+        "end": {"laps": 1},
+        "surveillance": {"sensor_range": 1.0}
+    });
+    let body = simulation.to_string();
+    for (format, accept) in [
+        ("json", "application/json"),
+        ("geojson", "application/geo+json"),
+        ("csv", "text/csv"),
+        ("svg", "image/svg+xml"),
+    ] {
+        let (code, stdout, stderr) =
+            patrol(&["simulate", "-", "--format", format], body.as_bytes());
+        assert_eq!(code, 0, "{stderr}");
+        let served = app
+            .post_accept("/v1/simulations", &simulation, accept)
+            .await
+            .bytes()
+            .await
+            .unwrap();
+        assert_eq!(stdout, served.to_vec(), "format {format}");
+    }
+    for (analysis, path, request) in [
+        (
+            "vicinity",
+            "/v1/analysis/vicinity",
+            json!({"contour": {"type": "circle", "radius": 2}, "samples": 12, "diameter_min": 0.2,
+                   "diameter_max": 1.0, "steps": 3, "laps": 1, "mean_speed": 0.3, "target_lap_time": 40}),
+        ),
+        (
+            "surveillance",
+            "/v1/analysis/surveillance",
+            json!({"contour": {"type": "circle", "radius": 2}, "samples": 12,
+                   "surveillance": {"sensor_range": 0.5}}),
+        ),
+    ] {
+        for (format, accept) in [
+            ("json", "application/json"),
+            ("csv", "text/csv"),
+            ("svg", "image/svg+xml"),
+        ] {
+            let (code, stdout, stderr) = patrol(
+                &["analyze", analysis, "-", "--format", format],
+                request.to_string().as_bytes(),
+            );
+            assert_eq!(code, 0, "{stderr}");
+            let served = app
+                .post_accept(path, &request, accept)
+                .await
+                .bytes()
+                .await
+                .unwrap();
+            assert_eq!(stdout, served.to_vec(), "{analysis} as {format}");
+        }
+    }
+}
+
 #[test]
 fn offline_errors_are_problem_details_and_a_failure_code() {
     let (code, stdout, stderr) = patrol(
