@@ -148,14 +148,65 @@ fn robot_params(
             "only used by simulations and their streams: this analysis samples no states",
         );
     }
-    match RobotParams::try_from(robot_config(wire)) {
-        Ok(params) => Some(params),
-        Err(e) => {
-            let error = simulation_error(&e, "/end");
-            problems.push(error.pointer, error.detail);
-            None
+    let config = robot_config(wire);
+    if let Ok(params) = RobotParams::try_from(config) {
+        return Some(params);
+    }
+    // The core stops at the first invalid field; to name every invalid
+    // member at once, check the independent groups of fields one by one,
+    // the others at their defaults (the gains, switch radius, step and stall
+    // timeout depend on one another, so they go together).
+    let d = RobotConfig::default();
+    let groups = [
+        RobotConfig {
+            k1: config.k1,
+            k2: config.k2,
+            switch_radius: config.switch_radius,
+            dt: config.dt,
+            stall_timeout: config.stall_timeout,
+            ..d
+        },
+        RobotConfig {
+            v_max: config.v_max,
+            ..d
+        },
+        RobotConfig {
+            omega_max: config.omega_max,
+            ..d
+        },
+        RobotConfig {
+            linear_acceleration: config.linear_acceleration,
+            ..d
+        },
+        RobotConfig {
+            angular_acceleration: config.angular_acceleration,
+            ..d
+        },
+        RobotConfig {
+            wheel_radius: config.wheel_radius,
+            track_width: config.track_width,
+            ..d
+        },
+        RobotConfig {
+            initial_pose: config.initial_pose,
+            ..d
+        },
+    ];
+    let mut errors: Vec<FieldError> = groups
+        .into_iter()
+        .filter_map(|group| RobotParams::try_from(group).err())
+        .map(|e| simulation_error(&e, "/end"))
+        .collect();
+    if errors.is_empty() {
+        // Every failure of the whole shows in some group; kept as a fallback.
+        if let Err(e) = RobotParams::try_from(config) {
+            errors.push(simulation_error(&e, "/end"));
         }
     }
+    for error in errors {
+        problems.push(error.pointer, error.detail);
+    }
+    None
 }
 
 /// The end condition and its pointer.
@@ -175,6 +226,10 @@ fn end_condition(
     .filter_map(|(pointer, is_set)| is_set.then_some(pointer))
     .collect();
     match (w.laps, w.waypoints, w.duration) {
+        (Some(0), None, None) | (None, Some(0), None) => {
+            problems.push(given[0], format!("{} must be at least 1", member(given[0])));
+            None
+        }
         (Some(n), None, None) => Some((EndCondition::Laps(n), "/end/laps")),
         (None, Some(n), None) => Some((EndCondition::Waypoints(n), "/end/waypoints")),
         (None, None, Some(d)) => Some((EndCondition::Duration(d), "/end/duration")),
@@ -819,6 +874,20 @@ mod tests {
                 "{robot}"
             );
         }
+        let e = simulation(
+            r#"{"contour":{"type":"circle","radius":5},"samples":40,"robot":{"k1":-1,"dt":0,"v_max":0,"track_width":1,"initial_pose":{"x":0,"y":0,"theta":1e9}},"end":{"laps":0}}"#,
+        )
+        .unwrap_err();
+        assert_eq!(
+            pointers(e),
+            [
+                "/robot/k1",
+                "/robot/v_max",
+                "/robot/wheel_radius",
+                "/robot/initial_pose/theta",
+                "/end/laps"
+            ]
+        );
         let e = simulation(
             r#"{"contour":{"type":"circle","radius":5},"samples":40,"robot":{"linear_acceleration_max":-2}}"#,
         )
