@@ -22,8 +22,8 @@ use tokio_stream::StreamExt as _;
 use tokio_stream::wrappers::ReceiverStream;
 use tracing::Span;
 
-use super::AppState;
 use super::extract::{Accept, ApiJson, offers};
+use super::{AppState, blocking};
 use crate::domain::simulation::{Output, SimulationSpec};
 use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
@@ -65,7 +65,10 @@ pub async fn create(
     Accept(_ndjson): Accept<{ offers::STREAM }>,
     ApiJson(request): ApiJson<SimulationRequest>,
 ) -> Result<Response, ServiceError> {
-    let spec = SimulationSpec::parse(&request, state.limits(), Output::Stream)?;
+    let limits = *state.limits();
+    // Parsing builds the simulation (its boundary monitor can hold 200,000
+    // points), so it runs off the async threads too.
+    let spec = blocking(move || SimulationSpec::parse(&request, &limits, Output::Stream)).await?;
     if state.is_closing() {
         return Err(ServiceError::ShuttingDown);
     }

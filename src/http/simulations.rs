@@ -56,9 +56,12 @@ pub async fn create(
     Accept(format): Accept<{ offers::PLAN }>,
     ApiJson(request): ApiJson<SimulationRequest>,
 ) -> Result<Response, ServiceError> {
-    let spec = SimulationSpec::parse(&request, state.limits(), Output::Response)?;
+    let limits = *state.limits();
     let metrics = Arc::clone(state.metrics());
+    // Parsing builds the simulation (its boundary monitor can hold 200,000
+    // points), so it runs off the async threads too.
     let rendered = blocking(move || {
+        let spec = SimulationSpec::parse(&request, &limits, Output::Response)?;
         let out = spec.compute()?;
         metrics.add_simulation_steps(out.report.steps);
         render::simulation::simulation(format, &spec, &out)

@@ -45,10 +45,12 @@ pub async fn create(
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<SurveillanceRequest>,
 ) -> Result<Response, ServiceError> {
-    let spec = SurveillanceSpec::parse(&request, state.limits())?;
+    let limits = *state.limits();
     let metrics = Arc::clone(state.metrics());
+    // Parsing builds the simulation and its boundary monitor (up to 200,000
+    // points), so it runs off the async threads too.
     let rendered = blocking(move || {
-        let out = spec.compute()?;
+        let out = SurveillanceSpec::parse(&request, &limits)?.compute()?;
         metrics.add_simulation_steps(out.steps);
         render::simulation::surveillance(format, &out)
     })

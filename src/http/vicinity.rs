@@ -49,10 +49,10 @@ pub async fn create(
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<VicinitySweepRequest>,
 ) -> Result<Response, ServiceError> {
-    let spec = SweepSpec::parse(&request, state.limits())?;
+    let limits = *state.limits();
     let metrics = Arc::clone(state.metrics());
     let rendered = blocking(move || {
-        let out = spec.compute()?;
+        let out = SweepSpec::parse(&request, &limits)?.compute()?;
         metrics.add_simulation_steps(out.steps);
         render::simulation::sweep(format, &out)
     })
