@@ -197,7 +197,9 @@ async fn vicinity_csv_and_svg() {
     ] {
         assert!(svg.contains(label), "missing {label}");
     }
-    assert_eq!(svg.matches("<svg").count(), 1);
+    // One document holding the two panels.
+    assert_eq!(svg.matches("<svg xmlns").count(), 1);
+    assert_eq!(svg.matches("<svg ").count(), 3);
     let r = app
         .post_accept("/v1/analysis/vicinity", &body, "application/geo+json")
         .await;

@@ -2,8 +2,8 @@
 //! every request passes through.
 //!
 //! Outermost first: request id (from `x-request-id`, generated when
-//! missing), a tracing span per request, the id echoed on the response, a
-//! panic guard (500 problem details), metrics; then, on `/v1` routes only,
+//! missing or unfit for logs), a tracing span per request, the id echoed on the response,
+//! metrics, a panic guard (500 problem details); then, on `/v1` routes only,
 //! load shedding, the request timeout and the body limit. The operational
 //! routes (`/healthz`, `/readyz`, `/metrics`, `/openapi.json`) are never shed,
 //! so probes answer under overload.
@@ -40,12 +40,24 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
 use crate::config::Config;
+use crate::cursor::KeyRing;
 use crate::domain::Limits;
 use crate::error::ServiceError;
 use crate::metrics::Metrics;
 
 /// The request-id header.
 pub const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
+
+/// Where the service is in its life.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Phase {
+    /// Serving normally.
+    Serving,
+    /// Shutting down: readiness fails, everything is still served.
+    Draining,
+    /// Listeners closing: streams and sessions end with a resume point.
+    Closing,
+}
 
 /// What every handler shares.
 #[derive(Debug, Clone)]
@@ -62,6 +74,10 @@ struct Shared {
     closing: Arc<AtomicBool>,
     requests: Arc<Semaphore>,
     streams: Arc<Semaphore>,
+    sessions: Arc<Semaphore>,
+    keys: Arc<KeyRing>,
+    /// Shutdown phase, for tasks that wait on it rather than poll.
+    phase: tokio::sync::watch::Sender<Phase>,
     openapi: String,
 }
 
@@ -75,10 +91,23 @@ impl AppState {
                 closing: Arc::new(AtomicBool::new(false)),
                 requests: Arc::new(Semaphore::new(config.concurrency_limit)),
                 streams: Arc::new(Semaphore::new(config.max_streams)),
+                sessions: Arc::new(Semaphore::new(config.max_sessions)),
+                keys: Arc::new(key_ring(config)),
+                phase: tokio::sync::watch::Sender::new(Phase::Serving),
                 config: config.clone(),
                 openapi,
             }),
         }
+    }
+
+    /// The cursor keys.
+    pub fn keys(&self) -> &KeyRing {
+        &self.shared.keys
+    }
+
+    /// Permits for patrol sessions, one per open session.
+    pub fn sessions(&self) -> &Arc<Semaphore> {
+        &self.shared.sessions
     }
 
     /// The configuration.
@@ -106,6 +135,11 @@ impl AppState {
         self.shared.closing.load(Ordering::Relaxed)
     }
 
+    /// A receiver of the shutdown phase.
+    pub fn phase(&self) -> tokio::sync::watch::Receiver<Phase> {
+        self.shared.phase.subscribe()
+    }
+
     /// The flag streams watch to end early.
     pub(crate) fn closing_flag(&self) -> Arc<AtomicBool> {
         Arc::clone(&self.shared.closing)
@@ -115,6 +149,7 @@ impl AppState {
     /// served, so requests routed here before load balancers notice succeed.
     pub fn start_draining(&self) {
         self.shared.draining.store(true, Ordering::Relaxed);
+        self.shared.phase.send_replace(Phase::Draining);
     }
 
     /// Second phase: open streams end at their next chunk with a resume
@@ -122,6 +157,7 @@ impl AppState {
     pub fn start_closing(&self) {
         self.shared.draining.store(true, Ordering::Relaxed);
         self.shared.closing.store(true, Ordering::Relaxed);
+        self.shared.phase.send_replace(Phase::Closing);
     }
 
     pub(crate) fn streams(&self) -> &Arc<Semaphore> {
@@ -191,6 +227,9 @@ pub fn app(config: &Config) -> (Router, AppState) {
         .merge(v1)
         .merge(ops)
         .fallback(not_found)
+        .layer(CatchPanicLayer::custom(|_panic| {
+            ServiceError::Internal("a handler panicked".into()).into_response()
+        }))
         .layer(middleware::from_fn_with_state(
             state.clone(),
             record_metrics,
@@ -215,11 +254,9 @@ pub fn app(config: &Config) -> (Router, AppState) {
                         })
                         .on_response(DefaultOnResponse::new().level(Level::INFO)),
                 )
-                .layer(PropagateRequestIdLayer::new(REQUEST_ID))
-                .layer(CatchPanicLayer::custom(|_panic| {
-                    ServiceError::Internal("a handler panicked".into()).into_response()
-                })),
+                .layer(PropagateRequestIdLayer::new(REQUEST_ID)),
         )
+        .layer(middleware::map_request(sanitize_request_id))
         .with_state(state.clone());
     (router, state)
 }
@@ -239,6 +276,26 @@ async fn guard(State(state): State<AppState>, req: Request, next: Next) -> Respo
         Ok(response) => response,
         Err(_) => ServiceError::Timeout { after: limit }.into_response(),
     }
+}
+
+/// Longest client request id kept; longer ones are replaced.
+const MAX_REQUEST_ID: usize = 128;
+
+/// Drops a client's request id that is too long or has characters beyond
+/// `[A-Za-z0-9._:/-]`, so that a generated one replaces it: ids end up in
+/// logs and response headers.
+async fn sanitize_request_id(mut req: Request) -> Request {
+    let acceptable = req.headers().get(&REQUEST_ID).is_none_or(|v| {
+        v.len() <= MAX_REQUEST_ID
+            && !v.is_empty()
+            && v.as_bytes()
+                .iter()
+                .all(|b| b.is_ascii_alphanumeric() || b"._:/-".contains(b))
+    });
+    if !acceptable {
+        req.headers_mut().remove(&REQUEST_ID);
+    }
+    req
 }
 
 async fn record_metrics(State(state): State<AppState>, req: Request, next: Next) -> Response {
@@ -268,6 +325,22 @@ async fn not_found(uri: Uri) -> ServiceError {
 async fn method_not_allowed(method: Method) -> ServiceError {
     ServiceError::MethodNotAllowed {
         method: method.to_string(),
+    }
+}
+
+/// The configured cursor keys, or a random one with a warning.
+fn key_ring(config: &Config) -> KeyRing {
+    match config.cursor_key_ring() {
+        Ok(Some(keys)) => keys,
+        // `Config::validate` has checked the key list; an unvalidated
+        // config with a bad list gets the random key too.
+        Ok(None) | Err(_) => {
+            tracing::warn!(
+                "no cursor keys configured (PATROL_CURSOR_KEYS): sealing cursors with a random key; \
+                 they will not survive a restart nor open on another replica"
+            );
+            KeyRing::ephemeral(config.cursor_ttl())
+        }
     }
 }
 

@@ -9,7 +9,7 @@ use patrol_core::robot::{
 };
 use serde_json::json;
 
-use super::svg::{Axis, Plot, Stroke, palette};
+use super::svg::{Axis, Plot, Stroke, palette, stack};
 use super::{Format, Rendered, csv_number, json};
 use crate::domain::simulation::{
     SimulationOutput, SimulationSpec, SurveillanceOutput, SweepOutput,
@@ -419,11 +419,12 @@ fn sweep_svg(out: &SweepOutput) -> String {
     let at_speed = out.mean_speed.map(|v| series(&|p| p.laps.mean_length / v));
     let rec = out.recommendation.as_ref();
 
+    let title = format!(
+        "Vicinity sweep: lap length and lap time against d ({} laps per diameter)",
+        out.laps
+    );
     let mut top = Plot::new(
-        format!(
-            "Vicinity sweep: lap length and lap time against d ({} laps per diameter)",
-            out.laps
-        ),
+        title.clone(),
         x_axis.clone(),
         Axis::fit(
             "mean lap length (m)",
@@ -504,11 +505,23 @@ fn sweep_svg(out: &SweepOutput) -> String {
         };
         let label = format!("recommended d = {:.4} m", r.diameter);
         top.vline(r.diameter, marker, Some(&label));
-        top.scatter(vec![[r.diameter, r.lap_length]], palette::RED, 7.0, None);
+        top.markers(
+            vec![[r.diameter, r.lap_length]],
+            palette::RED,
+            5.0,
+            false,
+            None,
+        );
         bottom.vline(r.diameter, marker, Some(&label));
-        bottom.scatter(vec![[r.diameter, r.lap_time]], palette::RED, 7.0, None);
+        bottom.markers(
+            vec![[r.diameter, r.lap_time]],
+            palette::RED,
+            5.0,
+            false,
+            None,
+        );
     }
-    Plot::stack(&[top, bottom])
+    stack(&title, &[top, bottom])
 }
 
 /// The JSON response of a surveillance analysis.
