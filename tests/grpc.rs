@@ -628,3 +628,160 @@ async fn reflection_can_be_switched_off() {
         .unwrap_err();
     assert_eq!(err.code(), Code::Unimplemented);
 }
+
+fn small_circle() -> Option<pb::Contour> {
+    Some(pb::Contour {
+        shape: Some(pb::contour::Shape::Circle(pb::Circle {
+            center: None,
+            radius: 2.0,
+            theta0: 0.0,
+            direction: 0,
+        })),
+    })
+}
+
+#[tokio::test]
+async fn simulate_streams_the_http_trajectory_then_its_laps() {
+    let app = app().await;
+    let mut grpc = client(&app).await;
+    let mut stream = grpc
+        .simulate(pb::SimulateRequest {
+            contour: small_circle(),
+            sampling: Some(pb::simulate_request::Sampling::Samples(12)),
+            end: Some(pb::SimulationEnd {
+                laps: Some(1),
+                ..Default::default()
+            }),
+            batch_size: Some(7),
+            ..Default::default()
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let mut samples = Vec::new();
+    let mut end = None;
+    while let Some(message) = stream.next().await {
+        let message = message.unwrap();
+        assert!(message.samples.len() <= 7);
+        assert!(end.is_none(), "nothing after the end");
+        samples.extend(message.samples);
+        end = message.end;
+    }
+    let end = end.expect("the last message carries the end");
+    let http: Value = app
+        .post(
+            "/v1/simulations",
+            &json!({"contour": {"type": "circle", "radius": 2}, "samples": 12, "end": {"laps": 1}}),
+        )
+        .await
+        .json()
+        .await
+        .unwrap();
+    let want = http["samples"].as_array().unwrap();
+    assert_eq!(samples.len(), want.len());
+    for (got, want) in samples.iter().zip(want) {
+        assert_eq!(got.t.to_bits(), want["t"].as_f64().unwrap().to_bits());
+        assert_eq!(got.x.to_bits(), want["x"].as_f64().unwrap().to_bits());
+        assert_eq!(
+            got.theta.to_bits(),
+            want["theta"].as_f64().unwrap().to_bits()
+        );
+        assert_eq!(got.target_index, want["target_index"].as_u64().unwrap());
+    }
+    assert_eq!(end.laps.len(), 1);
+    assert_eq!(
+        end.laps[0].length.to_bits(),
+        http["laps"][0]["length"].as_f64().unwrap().to_bits()
+    );
+}
+
+#[tokio::test]
+async fn sweep_and_surveillance_match_their_http_resources() {
+    let app = app().await;
+    let mut grpc = client(&app).await;
+    let sweep = grpc
+        .vicinity_sweep(pb::VicinitySweepRequest {
+            contour: small_circle(),
+            sampling: Some(pb::vicinity_sweep_request::Sampling::Samples(12)),
+            diameter_min: 0.2,
+            diameter_max: 1.0,
+            steps: Some(2),
+            laps: Some(1),
+            mean_speed: Some(0.3),
+            target_lap_time: Some(40.0),
+            ..Default::default()
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let http: Value = app
+        .post(
+            "/v1/analysis/vicinity",
+            &json!({"contour": {"type": "circle", "radius": 2}, "samples": 12,
+                    "diameter_min": 0.2, "diameter_max": 1.0, "steps": 2, "laps": 1,
+                    "mean_speed": 0.3, "target_lap_time": 40}),
+        )
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(sweep.points.len(), 2);
+    assert_eq!(
+        sweep.points[1].lap_length.to_bits(),
+        http["points"][1]["lap_length"].as_f64().unwrap().to_bits()
+    );
+    assert_eq!(
+        sweep.recommendation.unwrap().diameter.to_bits(),
+        http["recommendation"]["diameter"]
+            .as_f64()
+            .unwrap()
+            .to_bits()
+    );
+
+    let watched = grpc
+        .surveillance(pb::SurveillanceRequest {
+            contour: small_circle(),
+            sampling: Some(pb::surveillance_request::Sampling::Samples(12)),
+            end: Some(pb::SimulationEnd {
+                laps: Some(2),
+                ..Default::default()
+            }),
+            surveillance: Some(pb::SurveillanceSettings {
+                sensor_range: 0.5,
+                spacing: None,
+            }),
+            ..Default::default()
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let http: Value = app
+        .post(
+            "/v1/analysis/surveillance",
+            &json!({"contour": {"type": "circle", "radius": 2}, "samples": 12,
+                    "end": {"laps": 2}, "surveillance": {"sensor_range": 0.5}}),
+        )
+        .await
+        .json()
+        .await
+        .unwrap();
+    let report = watched.surveillance.unwrap();
+    assert_eq!(
+        report.worst_idleness.to_bits(),
+        http["surveillance"]["worst_idleness"]
+            .as_f64()
+            .unwrap()
+            .to_bits()
+    );
+    assert_eq!(watched.laps.len(), 2);
+    // Without the sensor the request names the field.
+    let err = grpc
+        .surveillance(pb::SurveillanceRequest {
+            contour: small_circle(),
+            sampling: Some(pb::surveillance_request::Sampling::Samples(12)),
+            ..Default::default()
+        })
+        .await
+        .unwrap_err();
+    assert!(err.message().contains("/surveillance"), "{}", err.message());
+}

@@ -87,7 +87,8 @@ pub fn contour(c: Option<&pb::Contour>, pointer: &str) -> Result<ContourWire, Se
     })
 }
 
-fn vicinity(v: Option<&pb::Vicinity>) -> Option<VicinityWire> {
+/// The vicinity, unset members left to the JSON defaults.
+pub fn vicinity(v: Option<&pb::Vicinity>) -> Option<VicinityWire> {
     v.map(|v| VicinityWire {
         diameter: v.diameter,
         adaptation: match v.adaptation() {
@@ -104,7 +105,8 @@ fn vicinity(v: Option<&pb::Vicinity>) -> Option<VicinityWire> {
     })
 }
 
-fn chaos(c: Option<&pb::Chaos>) -> Option<ChaosWire> {
+/// The chaotic generator, unset members left to the JSON defaults.
+pub fn chaos(c: Option<&pb::Chaos>) -> Option<ChaosWire> {
     use pb::seed::Source;
     c.map(|c| ChaosWire {
         a: c.a,

@@ -98,7 +98,7 @@ pub(crate) fn resolve_plan(
 }
 
 /// Runs CPU-bound work on the blocking pool, inside the caller's span.
-async fn blocking<T: Send + 'static>(
+pub(crate) async fn blocking<T: Send + 'static>(
     work: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
 ) -> Result<T, Status> {
     let span = Span::current();

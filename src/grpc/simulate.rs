@@ -1,38 +1,387 @@
 //! `Simulate`, `VicinitySweep` and `Surveillance`: the robot-following
-//! resources.
+//! resources, through the same wire types, validation and core as
+//! `POST /v1/simulations`, `/v1/analysis/vicinity` and
+//! `/v1/analysis/surveillance`.
 
+use std::sync::Arc;
+
+use tokio::sync::mpsc;
+use tokio_stream::wrappers::ReceiverStream;
 use tonic::{Response, Status};
+use tracing::Span;
 
+use super::convert;
 use super::pb;
-use super::service::BoxStream;
-use crate::http::AppState;
+use super::service::{BoxStream, MAX_BATCH, blocking};
+use crate::domain::simulation::{Output, SimulationSpec, SurveillanceSpec, SweepSpec};
+use crate::error::ServiceError;
+use crate::http::{AppState, Phase};
+use crate::render;
+use crate::wire::OrientationWire;
+use crate::wire::simulation::{
+    EndWire, LapSummaryWire, LapWire, PoseWire, RecommendationWire, RobotSampleWire, RobotWire,
+    RunReportWire, SimulationRequest, SurveillanceReportWire, SurveillanceRequest,
+    SurveillanceWire, SweepAdaptationWire, SweepPointWire, SweepVicinityWire, VicinitySweepRequest,
+};
 
-fn not_yet(what: &str) -> Status {
-    Status::unimplemented(format!(
-        "{what} is not served over gRPC by this version; use the HTTP resource"
-    ))
+/// Default states per streamed message.
+const DEFAULT_SAMPLES_PER_MESSAGE: u32 = 1024;
+
+fn status(e: ServiceError) -> Status {
+    e.to_grpc_status()
 }
 
-/// `Simulate`.
+fn robot(r: Option<&pb::Robot>) -> Option<RobotWire> {
+    r.map(|r| RobotWire {
+        k1: r.k1,
+        k2: r.k2,
+        switch_radius: r.switch_radius,
+        dt: r.dt,
+        stall_timeout: r.stall_timeout,
+        output_interval: r.output_interval,
+        v_max: r.v_max,
+        omega_max: r.omega_max,
+        linear_acceleration_max: r.linear_acceleration_max,
+        angular_acceleration_max: r.angular_acceleration_max,
+        wheel_radius: r.wheel_radius,
+        track_width: r.track_width,
+        initial_pose: r.initial_pose.map(|p| PoseWire {
+            x: p.x,
+            y: p.y,
+            theta: p.theta,
+        }),
+    })
+}
+
+fn end(e: Option<&pb::SimulationEnd>) -> Option<EndWire> {
+    e.map(|e| EndWire {
+        laps: e.laps,
+        waypoints: e.waypoints,
+        duration: e.duration,
+    })
+}
+
+fn surveillance_settings(s: Option<&pb::SurveillanceSettings>) -> Option<SurveillanceWire> {
+    s.map(|s| SurveillanceWire {
+        sensor_range: s.sensor_range,
+        spacing: s.spacing,
+    })
+}
+
+fn pose(p: PoseWire) -> pb::Pose {
+    pb::Pose {
+        x: p.x,
+        y: p.y,
+        theta: p.theta,
+    }
+}
+
+fn sample(s: &RobotSampleWire) -> pb::RobotSample {
+    pb::RobotSample {
+        t: s.t,
+        x: s.x,
+        y: s.y,
+        theta: s.theta,
+        v: s.v,
+        omega: s.omega,
+        target_index: s.target_index,
+        omega_left: s.omega_left,
+        omega_right: s.omega_right,
+    }
+}
+
+fn lap(l: &LapWire) -> pb::Lap {
+    pb::Lap {
+        lap: l.lap,
+        start_time: l.start_time,
+        end_time: l.end_time,
+        time: l.time,
+        length: l.length,
+        mean_speed: l.mean_speed,
+        max_distance_from_contour: l.max_distance_from_contour,
+        coverage: l.coverage,
+    }
+}
+
+fn summary(s: &LapSummaryWire) -> pb::LapSummary {
+    pb::LapSummary {
+        laps: s.laps,
+        total_length: s.total_length,
+        total_time: s.total_time,
+        mean_length: s.mean_length,
+        mean_time: s.mean_time,
+        mean_speed: s.mean_speed,
+        min_length: s.min_length,
+        max_length: s.max_length,
+        max_distance_from_contour: s.max_distance_from_contour,
+        mean_coverage: s.mean_coverage,
+    }
+}
+
+fn surveillance_report(s: &SurveillanceReportWire) -> pb::SurveillanceReport {
+    pb::SurveillanceReport {
+        sensor_range: s.sensor_range,
+        boundary_points: s.boundary_points,
+        time: s.time,
+        watched_fraction: s.watched_fraction,
+        worst_idleness: s.worst_idleness,
+        mean_idleness: s.mean_idleness,
+    }
+}
+
+fn run_report(r: &RunReportWire) -> pb::RunReport {
+    pb::RunReport {
+        steps: r.steps,
+        time: r.time,
+        waypoints_reached: r.waypoints_reached,
+        path_length: r.path_length,
+        pose: Some(pose(r.pose)),
+        output_interval: r.output_interval,
+        surveillance: r.surveillance.as_ref().map(surveillance_report),
+    }
+}
+
+fn sweep_point(p: &SweepPointWire) -> pb::SweepPoint {
+    pb::SweepPoint {
+        diameter: p.diameter,
+        lap_length: p.lap_length,
+        lap_time: p.lap_time,
+        simulated_lap_time: p.simulated_lap_time,
+        simulated_mean_speed: p.simulated_mean_speed,
+        max_distance_from_contour: p.max_distance_from_contour,
+    }
+}
+
+fn recommendation(r: &RecommendationWire) -> pb::Recommendation {
+    pb::Recommendation {
+        diameter: r.diameter,
+        lap_length: r.lap_length,
+        lap_time: r.lap_time,
+        relative_error: r.relative_error,
+        simulated_lap_time: r.simulated_lap_time,
+        target_lap_time: r.target_lap_time,
+        evaluations: r.evaluations.iter().map(sweep_point).collect(),
+    }
+}
+
+/// The (samples, spacing) of a request's `sampling` oneof.
+macro_rules! sampling {
+    ($module:ident, $value:expr) => {
+        match $value {
+            Some(pb::$module::Sampling::Samples(n)) => (Some(n), None),
+            Some(pb::$module::Sampling::Spacing(d)) => (None, Some(d)),
+            None => (None, None),
+        }
+    };
+}
+
+fn simulation_request(req: &pb::SimulateRequest) -> Result<SimulationRequest, ServiceError> {
+    let (samples, spacing) = sampling!(simulate_request, req.sampling);
+    Ok(SimulationRequest {
+        contour: convert::contour(req.contour.as_ref(), "/contour")?,
+        samples,
+        spacing,
+        vicinity: convert::vicinity(req.vicinity.as_ref()),
+        chaos: convert::chaos(req.chaos.as_ref()),
+        robot: robot(req.robot.as_ref()),
+        end: end(req.end.as_ref()),
+        surveillance: surveillance_settings(req.surveillance.as_ref()),
+    })
+}
+
+/// `Simulate`: the sampled states in messages of `batch_size`, the last one
+/// with the laps and the run report. A run that fails (a stalled robot, a
+/// spent step budget) or is stopped by a shutdown ends the stream with the
+/// status HTTP's stream ends with a problem for.
+///
+/// # Errors
+/// INVALID_ARGUMENT naming the field; RESOURCE_EXHAUSTED beyond
+/// `max_streams`; UNAVAILABLE while shutting down.
 pub async fn simulate(
-    _state: &AppState,
-    _req: pb::SimulateRequest,
+    state: &AppState,
+    req: pb::SimulateRequest,
 ) -> Result<Response<BoxStream<pb::SimulateResponse>>, Status> {
-    Err(not_yet("Simulate"))
+    let per_message = req.batch_size.unwrap_or(DEFAULT_SAMPLES_PER_MESSAGE);
+    if !(1..=MAX_BATCH).contains(&per_message) {
+        return Err(status(ServiceError::invalid(
+            "/batch_size",
+            format!("batch_size = {per_message} is out of range: expected 1 to {MAX_BATCH}"),
+        )));
+    }
+    let wire = simulation_request(&req).map_err(status)?;
+    let limits = *state.limits();
+    let span = Span::current();
+    let spec = tokio::task::spawn_blocking(move || {
+        span.in_scope(|| SimulationSpec::parse(&wire, &limits, Output::Stream))
+    })
+    .await
+    .map_err(|e| status(ServiceError::Internal(format!("blocking task failed: {e}"))))?
+    .map_err(status)?;
+    if state.is_closing() {
+        return Err(status(ServiceError::ShuttingDown));
+    }
+    let permit = Arc::clone(state.streams())
+        .try_acquire_owned()
+        .map_err(|_| {
+            status(ServiceError::Overloaded {
+                what: "streams",
+                limit: state.config().max_streams,
+            })
+        })?;
+    let (tx, rx) = mpsc::channel(state.config().stream_buffer);
+    let state = state.clone();
+    let span = Span::current();
+    tokio::task::spawn_blocking(move || {
+        let _entered = span.enter();
+        let _permit = permit;
+        let _open = state.metrics().open_stream();
+        produce(&state, &spec, per_message as usize, &tx);
+    });
+    Ok(Response::new(Box::pin(ReceiverStream::new(rx))))
+}
+
+fn produce(
+    state: &AppState,
+    spec: &SimulationSpec,
+    per_message: usize,
+    tx: &mpsc::Sender<Result<pb::SimulateResponse, Status>>,
+) {
+    let mut sim = spec.simulation.clone();
+    let phase = state.phase();
+    let mut counted = 0;
+    loop {
+        if *phase.borrow() == Phase::Closing {
+            let _ = tx.blocking_send(Err(status(ServiceError::ShuttingDown)));
+            return;
+        }
+        let mut samples = Vec::with_capacity(per_message);
+        let mut end = None;
+        let mut failed = None;
+        while samples.len() < per_message {
+            match sim.next() {
+                Some(Ok(s)) => samples.push(sample(&RobotSampleWire::from(&s))),
+                Some(Err(e)) => {
+                    failed = Some(spec.run_error(&e));
+                    break;
+                }
+                None => {
+                    let wire = render::simulation::stream_end(
+                        sim.laps(),
+                        sim.lap_summary().as_ref(),
+                        &sim.report(),
+                        sim.output_interval(),
+                    );
+                    end = Some(pb::SimulationSummary {
+                        laps: wire.laps.iter().map(lap).collect(),
+                        summary: wire.summary.as_ref().map(summary),
+                        report: Some(run_report(&wire.report)),
+                    });
+                    break;
+                }
+            }
+        }
+        state.metrics().add_simulation_steps(sim.steps() - counted);
+        counted = sim.steps();
+        let done = end.is_some() || failed.is_some();
+        if (!samples.is_empty() || end.is_some())
+            && tx
+                .blocking_send(Ok(pb::SimulateResponse { samples, end }))
+                .is_err()
+        {
+            return;
+        }
+        if let Some(e) = failed {
+            let _ = tx.blocking_send(Err(status(e)));
+        }
+        if done {
+            return;
+        }
+    }
 }
 
 /// `VicinitySweep`.
+///
+/// # Errors
+/// INVALID_ARGUMENT naming the field.
 pub async fn vicinity_sweep(
-    _state: &AppState,
-    _req: pb::VicinitySweepRequest,
+    state: &AppState,
+    req: pb::VicinitySweepRequest,
 ) -> Result<Response<pb::VicinitySweepResponse>, Status> {
-    Err(not_yet("VicinitySweep"))
+    let (samples, spacing) = sampling!(vicinity_sweep_request, req.sampling);
+    let wire = VicinitySweepRequest {
+        contour: convert::contour(req.contour.as_ref(), "/contour").map_err(status)?,
+        samples,
+        spacing,
+        vicinity: req.vicinity.map(|v| SweepVicinityWire {
+            adaptation: match v.adaptation() {
+                pb::SweepAdaptation::Unspecified => None,
+                pb::SweepAdaptation::Fit => Some(SweepAdaptationWire::Fit),
+                pb::SweepAdaptation::Paper => Some(SweepAdaptationWire::Paper),
+            },
+            orientation: match v.orientation() {
+                pb::Orientation::Unspecified => None,
+                pb::Orientation::Fixed => Some(OrientationWire::Fixed),
+                pb::Orientation::Tangent => Some(OrientationWire::Tangent),
+            },
+        }),
+        chaos: convert::chaos(req.chaos.as_ref()),
+        robot: robot(req.robot.as_ref()),
+        diameter_min: req.diameter_min,
+        diameter_max: req.diameter_max,
+        steps: req.steps,
+        laps: req.laps,
+        mean_speed: req.mean_speed,
+        target_lap_time: req.target_lap_time,
+        tolerance: req.tolerance,
+    };
+    let limits = *state.limits();
+    let out = blocking(move || {
+        let out = SweepSpec::parse(&wire, &limits)?.compute()?;
+        Ok(render::simulation::sweep_response(&out))
+    })
+    .await?;
+    Ok(Response::new(pb::VicinitySweepResponse {
+        laps: out.laps,
+        mean_speed: out.mean_speed,
+        points: out.points.iter().map(sweep_point).collect(),
+        recommendation: out.recommendation.as_ref().map(recommendation),
+    }))
 }
 
 /// `Surveillance`.
+///
+/// # Errors
+/// INVALID_ARGUMENT naming the field.
 pub async fn surveillance(
-    _state: &AppState,
-    _req: pb::SurveillanceRequest,
+    state: &AppState,
+    req: pb::SurveillanceRequest,
 ) -> Result<Response<pb::SurveillanceResponse>, Status> {
-    Err(not_yet("Surveillance"))
+    let (samples, spacing) = sampling!(surveillance_request, req.sampling);
+    let settings = surveillance_settings(req.surveillance.as_ref()).ok_or_else(|| {
+        status(ServiceError::invalid(
+            "/surveillance",
+            "missing field `surveillance`: give the sensor_range",
+        ))
+    })?;
+    let wire = SurveillanceRequest {
+        contour: convert::contour(req.contour.as_ref(), "/contour").map_err(status)?,
+        samples,
+        spacing,
+        vicinity: convert::vicinity(req.vicinity.as_ref()),
+        chaos: convert::chaos(req.chaos.as_ref()),
+        robot: robot(req.robot.as_ref()),
+        end: end(req.end.as_ref()),
+        surveillance: settings,
+    };
+    let limits = *state.limits();
+    let out = blocking(move || {
+        let out = SurveillanceSpec::parse(&wire, &limits)?.compute()?;
+        Ok(render::simulation::surveillance_response(&out))
+    })
+    .await?;
+    Ok(Response::new(pb::SurveillanceResponse {
+        surveillance: Some(surveillance_report(&out.surveillance)),
+        laps: out.laps.iter().map(lap).collect(),
+        summary: out.summary.as_ref().map(summary),
+    }))
 }
