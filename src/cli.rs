@@ -254,7 +254,10 @@ fn offline(
     } else {
         bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
     }
-    match run(&bytes, &config) {
+    let indicator = Progress::start_if_interactive();
+    let result = run(&bytes, &config);
+    drop(indicator);
+    match result {
         Ok(rendered) => {
             match output {
                 Some(path) => std::fs::write(path, &rendered.body)
@@ -367,6 +370,63 @@ pub fn bifurcation(
     let spec = BifurcationDiagramSpec::parse(&request, limits)?;
     let columns = spec.compute()?;
     render::analysis::bifurcation(format, spec.spec.b, spec.composite.is_some(), &columns)
+}
+
+/// A progress line on standard error while offline work runs, shown only when
+/// standard output is a terminal (so piped output stays clean) and only after
+/// half a second (so quick work shows nothing): a spinner and the elapsed
+/// time, erased when the work ends.
+struct Progress {
+    done: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Progress {
+    fn start_if_interactive() -> Option<Self> {
+        use std::io::IsTerminal as _;
+        if !std::io::stdout().is_terminal() || !std::io::stderr().is_terminal() {
+            return None;
+        }
+        let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let flag = std::sync::Arc::clone(&done);
+        let thread = std::thread::spawn(move || {
+            use std::sync::atomic::Ordering;
+            let start = std::time::Instant::now();
+            let frames = ['|', '/', '-', '\\'];
+            let mut shown = false;
+            let mut frame = 0;
+            while !flag.load(Ordering::Relaxed) {
+                std::thread::sleep(std::time::Duration::from_millis(100));
+                let elapsed = start.elapsed();
+                if elapsed < std::time::Duration::from_millis(500) {
+                    continue;
+                }
+                shown = true;
+                frame = (frame + 1) % frames.len();
+                eprint!(
+                    "\r{} working… {:.1} s",
+                    frames[frame],
+                    elapsed.as_secs_f64()
+                );
+            }
+            if shown {
+                eprint!("\r\x1b[2K");
+            }
+        });
+        Some(Self {
+            done,
+            thread: Some(thread),
+        })
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.done.store(true, std::sync::atomic::Ordering::Relaxed);
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
 }
 
 #[cfg(test)]
