@@ -318,6 +318,26 @@ mod tests {
         assert!(!c.contains("state"));
     }
 
+    /// The exact text of a sealed cursor, so that a change to how cursors
+    /// are sealed cannot change what replicas already hold.
+    #[test]
+    fn sealed_text_is_pinned() {
+        let r = ring(&[7], None);
+        let c = r.seal("robot-1", b"a pinned payload", now()).unwrap();
+        assert_eq!(
+            c,
+            "AQAAAAcAAAAAAAAAAH1cqFu_hqjdjsTMVZPqB49e8rnjdyrdd-sqwGnqDYSxmgRESe5rrdWiyZN9fWAUbogL--peJq3f"
+        );
+        let expiring = ring(&[7], Some(60));
+        let c = expiring
+            .seal("robot-1", b"a pinned payload", now())
+            .unwrap();
+        assert_eq!(
+            c,
+            "AQAAAAcAAAAAa0nSPCcQPrg_cMNgfPVWWn2bZua6rtyOhEsrGQ-QXKeClguAckAooSJE1w-T78PXHnduczK0PUq16fal"
+        );
+    }
+
     #[test]
     fn another_robot_cannot_open_it() {
         let r = ring(&[1], None);

@@ -317,6 +317,34 @@ mod tests {
         assert!(SessionCursor::decode(&[1, 2]).is_err());
     }
 
+    /// The exact text of a sealed session cursor.
+    #[test]
+    fn sealed_session_cursor_is_pinned() {
+        let keys = KeyRing::new(vec![(1, [9; 32])], None).unwrap();
+        let now = UNIX_EPOCH + Duration::from_secs(1_000);
+        let state = PlanState {
+            next_index: 1_234,
+            henon: HenonState::new(0.25, -0.125),
+        };
+        let plan = br#"{"contour":{"type":"circle","radius":5}}"#.to_vec();
+        let sealed =
+            seal_plan_cursor(&keys, "robot-1", plan.clone(), state, Some(66), now).unwrap();
+        assert_eq!(
+            sealed,
+            "AQAAAAEAAAAAAAAAAJjQpWJZTULHe_N1EplNdEaHeuQF2O8xutvgBmJNkVLtyyHktQQ_AeYD4i2BTS-26ti4_hrY4LnWMRMMTeurKpCWal1-dFAs94r1OYYKyzDTA5NU23tS2Ik4Uw7OTWWlsaG88wXImz0AJ2nStfu-mFUq"
+        );
+        let cursor = SessionCursor {
+            state,
+            remaining: Some(66),
+            plan,
+        };
+        assert_eq!(cursor.seal(&keys, "robot-1", now).unwrap(), sealed);
+        assert_eq!(
+            SessionCursor::open(&keys, "robot-1", &sealed, now).unwrap(),
+            cursor
+        );
+    }
+
     #[test]
     fn never_runs_more_than_the_window_ahead() {
         let plan = plan();
