@@ -19,7 +19,7 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use base64::Engine as _;
 use base64::engine::general_purpose::URL_SAFE_NO_PAD;
-use chacha20poly1305::aead::{Aead, KeyInit, Payload};
+use chacha20poly1305::aead::{Aead, AeadInPlace, KeyInit, Payload};
 use chacha20poly1305::{XChaCha20Poly1305, XNonce};
 use hmac::{Hmac, Mac};
 use sha2::{Digest, Sha256};
@@ -80,7 +80,9 @@ pub enum KeyRingError {
 
 struct Key {
     aead: XChaCha20Poly1305,
-    nonce_key: [u8; 32],
+    /// HMAC-SHA-256 keyed with the nonce key, cloned for every seal rather
+    /// than keyed again.
+    nonce_mac: Hmac<Sha256>,
 }
 
 /// The cursor keys of a replica: the newest (largest id) seals, every one
@@ -115,7 +117,8 @@ impl KeyRing {
                 .into();
             let key = Key {
                 aead: XChaCha20Poly1305::new(&secret.into()),
-                nonce_key,
+                nonce_mac: <Hmac<Sha256> as Mac>::new_from_slice(&nonce_key)
+                    .expect("HMAC takes any key length"),
             };
             if ring.insert(id, key).is_some() {
                 return Err(KeyRingError::DuplicateId(id));
@@ -177,6 +180,18 @@ impl KeyRing {
         payload: &[u8],
         now: SystemTime,
     ) -> Result<String, CursorError> {
+        self.seal_parts(robot_id, &[payload], now)
+    }
+
+    /// Seals the concatenation of `parts` for `robot_id`, exactly as
+    /// [`KeyRing::seal`] seals the joined payload, without joining it first:
+    /// a stream seals a small header and its plan's bytes for every batch.
+    pub fn seal_parts(
+        &self,
+        robot_id: &str,
+        parts: &[&[u8]],
+        now: SystemTime,
+    ) -> Result<String, CursorError> {
         check_robot_id(robot_id)?;
         let expires_at = match self.ttl_seconds {
             Some(ttl) => unix_seconds(now).saturating_add(ttl),
@@ -187,27 +202,29 @@ impl KeyRing {
         header[0] = VERSION;
         header[1..5].copy_from_slice(&self.sealing_id.to_be_bytes());
         header[5..13].copy_from_slice(&expires_at.to_be_bytes());
-        let aad = associated_data(&header, robot_id);
-        let mut mac = <Hmac<Sha256> as Mac>::new_from_slice(&key.nonce_key)
-            .expect("HMAC takes any key length");
-        mac.update(&aad);
-        mac.update(payload);
-        let tag = mac.finalize().into_bytes();
-        let nonce = XNonce::from_slice(&tag[..NONCE_LEN]);
-        let ciphertext = key
-            .aead
-            .encrypt(
-                nonce,
-                Payload {
-                    msg: payload,
-                    aad: &aad,
-                },
-            )
-            .expect("XChaCha20-Poly1305 encrypts any payload that fits in memory");
-        let mut bytes = Vec::with_capacity(HEADER_LEN + NONCE_LEN + ciphertext.len());
+        let mut aad = [0u8; MAX_AAD_LEN];
+        let aad = associated_data(&mut aad, &header, robot_id);
+        let mut mac = key.nonce_mac.clone();
+        mac.update(aad);
+        for part in parts {
+            mac.update(part);
+        }
+        let synthetic = mac.finalize().into_bytes();
+        let nonce = XNonce::from_slice(&synthetic[..NONCE_LEN]);
+        // header ‖ nonce ‖ payload, the payload then encrypted in place and
+        // followed by its tag: the layout `Aead::encrypt` gives.
+        let payload_len: usize = parts.iter().map(|p| p.len()).sum();
+        let mut bytes = Vec::with_capacity(HEADER_LEN + NONCE_LEN + payload_len + TAG_LEN);
         bytes.extend_from_slice(&header);
         bytes.extend_from_slice(nonce);
-        bytes.extend_from_slice(&ciphertext);
+        for part in parts {
+            bytes.extend_from_slice(part);
+        }
+        let tag = key
+            .aead
+            .encrypt_in_place_detached(nonce, aad, &mut bytes[HEADER_LEN + NONCE_LEN..])
+            .expect("XChaCha20-Poly1305 encrypts any payload that fits in memory");
+        bytes.extend_from_slice(&tag);
         Ok(URL_SAFE_NO_PAD.encode(bytes))
     }
 
@@ -241,14 +258,15 @@ impl KeyRing {
             .get(&key_id)
             .ok_or(CursorError::UnknownKey(key_id))?;
         let (nonce, ciphertext) = rest.split_at(NONCE_LEN);
-        let aad = associated_data(header, robot_id);
+        let mut aad = [0u8; MAX_AAD_LEN];
+        let aad = associated_data(&mut aad, header, robot_id);
         let payload = key
             .aead
             .decrypt(
                 XNonce::from_slice(nonce),
                 Payload {
                     msg: ciphertext,
-                    aad: &aad,
+                    aad,
                 },
             )
             .map_err(|_| CursorError::Forged)?;
@@ -262,12 +280,23 @@ impl KeyRing {
     }
 }
 
-fn associated_data(header: &[u8], robot_id: &str) -> Vec<u8> {
-    let mut aad = Vec::with_capacity(AAD_PREFIX.len() + header.len() + robot_id.len());
-    aad.extend_from_slice(AAD_PREFIX);
-    aad.extend_from_slice(header);
-    aad.extend_from_slice(robot_id.as_bytes());
-    aad
+/// Longest associated data: the prefix, a header and the longest robot id.
+const MAX_AAD_LEN: usize = AAD_PREFIX.len() + HEADER_LEN + MAX_ROBOT_ID_LEN;
+
+/// Writes `prefix ‖ header ‖ robot id` into `buffer` and returns it; the
+/// robot id has been checked to be at most [`MAX_ROBOT_ID_LEN`] bytes.
+fn associated_data<'a>(
+    buffer: &'a mut [u8; MAX_AAD_LEN],
+    header: &[u8],
+    robot_id: &str,
+) -> &'a [u8] {
+    let parts = [AAD_PREFIX, header, robot_id.as_bytes()];
+    let mut len = 0;
+    for part in parts {
+        buffer[len..len + part.len()].copy_from_slice(part);
+        len += part.len();
+    }
+    &buffer[..len]
 }
 
 fn check_robot_id(robot_id: &str) -> Result<(), CursorError> {

@@ -65,28 +65,24 @@ pub fn open_plan_cursor(
     Ok((request, opened.remaining))
 }
 
-/// Seals where a plan continues.
+/// Seals where a plan continues: the cursor [`SessionCursor::seal`] gives
+/// for the same fields, from a borrowed plan.
 ///
 /// # Errors
 /// [`ServiceError::Cursor`] at `/robot_id` for an empty or over-long id.
 pub fn seal_plan_cursor(
     keys: &KeyRing,
     robot_id: &str,
-    plan: Vec<u8>,
+    plan: &[u8],
     state: PlanState,
     remaining: Option<u64>,
     now: SystemTime,
 ) -> Result<String, ServiceError> {
-    SessionCursor {
-        state,
-        remaining,
-        plan,
-    }
-    .seal(keys, robot_id, now)
-    .map_err(|reason| ServiceError::Cursor {
-        pointer: "/robot_id",
-        reason,
-    })
+    keys.seal_parts(robot_id, &[&payload_header(state, remaining), plan], now)
+        .map_err(|reason| ServiceError::Cursor {
+            pointer: "/robot_id",
+            reason,
+        })
 }
 
 /// Most waypoints a session may keep unacknowledged ahead of its robot.
@@ -96,6 +92,18 @@ pub const MAX_WINDOW: u32 = 65_536;
 const PAYLOAD_VERSION: u8 = 1;
 /// version, next index, h.x, h.y, remaining (`u64::MAX` for endless).
 const PAYLOAD_HEADER_LEN: usize = 1 + 8 + 8 + 8 + 8;
+
+/// The fixed header of a payload: big-endian integers, IEEE bit patterns
+/// for the state.
+fn payload_header(state: PlanState, remaining: Option<u64>) -> [u8; PAYLOAD_HEADER_LEN] {
+    let mut header = [0u8; PAYLOAD_HEADER_LEN];
+    header[0] = PAYLOAD_VERSION;
+    header[1..9].copy_from_slice(&state.next_index.to_be_bytes());
+    header[9..17].copy_from_slice(&state.henon.x.to_bits().to_be_bytes());
+    header[17..25].copy_from_slice(&state.henon.y.to_bits().to_be_bytes());
+    header[25..33].copy_from_slice(&remaining.unwrap_or(u64::MAX).to_be_bytes());
+    header
+}
 
 /// What a sealed session cursor holds: where the plan continues, how much of
 /// it is left, and the plan itself in the service's canonical encoding.
@@ -114,11 +122,7 @@ impl SessionCursor {
     /// patterns for the state), then the plan bytes.
     pub fn encode(&self) -> Vec<u8> {
         let mut bytes = Vec::with_capacity(PAYLOAD_HEADER_LEN + self.plan.len());
-        bytes.push(PAYLOAD_VERSION);
-        bytes.extend_from_slice(&self.state.next_index.to_be_bytes());
-        bytes.extend_from_slice(&self.state.henon.x.to_bits().to_be_bytes());
-        bytes.extend_from_slice(&self.state.henon.y.to_bits().to_be_bytes());
-        bytes.extend_from_slice(&self.remaining.unwrap_or(u64::MAX).to_be_bytes());
+        bytes.extend_from_slice(&payload_header(self.state, self.remaining));
         bytes.extend_from_slice(&self.plan);
         bytes
     }
@@ -154,7 +158,11 @@ impl SessionCursor {
         robot_id: &str,
         now: SystemTime,
     ) -> Result<String, CursorError> {
-        keys.seal(robot_id, &self.encode(), now)
+        keys.seal_parts(
+            robot_id,
+            &[&payload_header(self.state, self.remaining), &self.plan],
+            now,
+        )
     }
 
     /// Opens a cursor sealed for `robot_id`.
@@ -327,8 +335,7 @@ mod tests {
             henon: HenonState::new(0.25, -0.125),
         };
         let plan = br#"{"contour":{"type":"circle","radius":5}}"#.to_vec();
-        let sealed =
-            seal_plan_cursor(&keys, "robot-1", plan.clone(), state, Some(66), now).unwrap();
+        let sealed = seal_plan_cursor(&keys, "robot-1", &plan, state, Some(66), now).unwrap();
         assert_eq!(
             sealed,
             "AQAAAAEAAAAAAAAAAJjQpWJZTULHe_N1EplNdEaHeuQF2O8xutvgBmJNkVLtyyHktQQ_AeYD4i2BTS-26ti4_hrY4LnWMRMMTeurKpCWal1-dFAs94r1OYYKyzDTA5NU23tS2Ik4Uw7OTWWlsaG88wXImz0AJ2nStfu-mFUq"
@@ -339,6 +346,7 @@ mod tests {
             plan,
         };
         assert_eq!(cursor.seal(&keys, "robot-1", now).unwrap(), sealed);
+        assert_eq!(keys.seal("robot-1", &cursor.encode(), now).unwrap(), sealed);
         assert_eq!(
             SessionCursor::open(&keys, "robot-1", &sealed, now).unwrap(),
             cursor

@@ -124,7 +124,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
             let cursor = session::seal_plan_cursor(
                 keys_state.keys(),
                 &resolved.robot_id,
-                resolved.plan_bytes,
+                &resolved.plan_bytes,
                 out.next,
                 None,
                 SystemTime::now(),
@@ -327,7 +327,7 @@ fn produce_batches(
         let cursor = match session::seal_plan_cursor(
             state.keys(),
             &robot_id,
-            plan_bytes.clone(),
+            &plan_bytes,
             planner.state(),
             remaining,
             SystemTime::now(),

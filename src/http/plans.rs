@@ -103,7 +103,7 @@ pub fn compute(
         out.cursor = Some(session::seal_plan_cursor(
             keys,
             &robot_id,
-            session::plan_bytes(&request),
+            &session::plan_bytes(&request),
             out.next,
             None,
             now,
