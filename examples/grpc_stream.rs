@@ -1,0 +1,459 @@
+//! `StreamWaypoints` throughput on one stream over loopback, beside the
+//! framework's ceiling, in one process and one run.
+//!
+//! Starts the real service ([`Application::build`] on 127.0.0.1:0, a fixed
+//! cursor key) and a minimal tonic server implementing the same
+//! `PatrolPlanner` trait whose `StreamWaypoints` sends, as fast as tonic
+//! takes them, clones of one pre-built response: the service's own first
+//! batch of the requested size, so the same number of waypoints and a cursor
+//! of the same length (the framework's ceiling). A second such server sends
+//! the same clones the way the service sends its batches, from a producer on
+//! the blocking pool through a channel of `stream_buffer` messages, which
+//! separates what the hand-off between threads costs from what producing a
+//! batch costs. For each batch size it streams a fixed number of waypoints
+//! from each server in turn, `--rounds` times, and prints the median
+//! waypoints/s of each and the ratio of the service to the ceiling. It also
+//! times the producer's parts without any transport, in CPU time: planning,
+//! building the batch message, and sealing the cursor.
+//!
+//! ```sh
+//! cargo run --release --example grpc_stream -- --rounds 3
+//! ```
+
+use std::collections::BTreeMap;
+use std::hint::black_box;
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime};
+
+use anyhow::{Context as _, bail};
+use clap::Parser;
+use patrol::domain::Limits;
+use patrol::domain::plan::{Finiteness, PlanSpec};
+use patrol::grpc::pb::patrol_planner_client::PatrolPlannerClient;
+use patrol::grpc::pb::patrol_planner_server::{PatrolPlanner, PatrolPlannerServer};
+use patrol::grpc::service::BoxStream;
+use patrol::grpc::{convert, pb};
+use patrol::{Application, Config, session};
+use tokio::net::TcpListener;
+use tokio::sync::mpsc;
+use tokio_stream::wrappers::{ReceiverStream, TcpListenerStream};
+use tonic::transport::{Channel, Server};
+use tonic::{Request, Response, Status, Streaming};
+
+/// A fixed cursor key, so every run seals the same cursors. Not a secret:
+/// it exists only in this benchmark.
+const KEYS: &str = "1:AAECAwQFBgcICQoLDA0ODxAREhMUFRYXGBkaGxwdHh8=";
+const ROBOT: &str = "bench-robot";
+
+#[derive(Debug, Parser)]
+struct Args {
+    /// Measurements of each server per batch size; the median is reported.
+    #[arg(long, default_value_t = 3)]
+    rounds: usize,
+    /// Batch sizes.
+    #[arg(long, value_delimiter = ',', default_values_t = [1, 64, 1024])]
+    sizes: Vec<u32>,
+    /// Waypoints streamed per measurement at each batch size, in order.
+    #[arg(long, value_delimiter = ',', default_values_t = [2_000_000, 10_000_000, 10_000_000])]
+    waypoints: Vec<u64>,
+}
+
+/// The plan every stream follows: the integration tests' circle, `fit`,
+/// endless.
+fn plan() -> pb::PlanRequest {
+    pb::PlanRequest {
+        contour: Some(pb::Contour {
+            shape: Some(pb::contour::Shape::Circle(pb::Circle {
+                center: Some(pb::Point { x: 1.0, y: -2.0 }),
+                radius: 5.0,
+                theta0: 0.25,
+                direction: pb::Direction::Unspecified as i32,
+            })),
+        }),
+        sampling: Some(pb::plan_request::Sampling::Samples(40)),
+        vicinity: Some(pb::Vicinity {
+            diameter: Some(1.6),
+            adaptation: pb::Adaptation::Fit as i32,
+            orientation: pb::Orientation::Fixed as i32,
+        }),
+        chaos: Some(pb::Chaos {
+            a: Some(1.4),
+            b: Some(0.3),
+            seed: Some(pb::Seed {
+                source: Some(pb::seed::Source::State(pb::HenonState { x: 0.1, y: 0.1 })),
+            }),
+        }),
+        extent: None,
+        resume: None,
+        robot_id: ROBOT.into(),
+    }
+}
+
+fn request(batch_size: u32) -> pb::StreamWaypointsRequest {
+    pb::StreamWaypointsRequest {
+        plan: Some(plan()),
+        batch_size: Some(batch_size),
+    }
+}
+
+/// The framework's ceiling: `StreamWaypoints` answers with clones of a
+/// pre-built response per batch size, endlessly; with `stream_buffer`, from
+/// a producer on the blocking pool through a channel of that many messages,
+/// as the service does. Nothing else is served.
+struct Ceiling {
+    templates: Arc<BTreeMap<u32, pb::StreamWaypointsResponse>>,
+    stream_buffer: Option<usize>,
+}
+
+type Unimplemented<T> = tokio_stream::Empty<Result<T, Status>>;
+
+#[tonic::async_trait]
+impl PatrolPlanner for Ceiling {
+    async fn plan(
+        &self,
+        _: Request<pb::PlanRequest>,
+    ) -> Result<Response<pb::PlanResponse>, Status> {
+        Err(Status::unimplemented("baseline server"))
+    }
+
+    type StreamWaypointsStream = BoxStream<pb::StreamWaypointsResponse>;
+
+    async fn stream_waypoints(
+        &self,
+        request: Request<pb::StreamWaypointsRequest>,
+    ) -> Result<Response<Self::StreamWaypointsStream>, Status> {
+        let size = request.get_ref().batch_size.unwrap_or(1024);
+        let template = self
+            .templates
+            .get(&size)
+            .ok_or_else(|| Status::invalid_argument("no template of this batch size"))?
+            .clone();
+        let Some(buffer) = self.stream_buffer else {
+            return Ok(Response::new(Box::pin(tokio_stream::iter(
+                std::iter::repeat(Ok(template)),
+            ))));
+        };
+        let (tx, rx) = mpsc::channel(buffer);
+        tokio::task::spawn_blocking(move || {
+            // Until the client goes away.
+            while tx.blocking_send(Ok(template.clone())).is_ok() {}
+        });
+        Ok(Response::new(Box::pin(ReceiverStream::new(rx))))
+    }
+
+    type SimulateStream = Unimplemented<pb::SimulateResponse>;
+
+    async fn simulate(
+        &self,
+        _: Request<pb::SimulateRequest>,
+    ) -> Result<Response<Self::SimulateStream>, Status> {
+        Err(Status::unimplemented("baseline server"))
+    }
+
+    type PatrolStream = Unimplemented<pb::PatrolResponse>;
+
+    async fn patrol(
+        &self,
+        _: Request<Streaming<pb::PatrolRequest>>,
+    ) -> Result<Response<Self::PatrolStream>, Status> {
+        Err(Status::unimplemented("baseline server"))
+    }
+
+    async fn lyapunov(
+        &self,
+        _: Request<pb::LyapunovRequest>,
+    ) -> Result<Response<pb::LyapunovResponse>, Status> {
+        Err(Status::unimplemented("baseline server"))
+    }
+
+    async fn bifurcation(
+        &self,
+        _: Request<pb::BifurcationRequest>,
+    ) -> Result<Response<pb::BifurcationResponse>, Status> {
+        Err(Status::unimplemented("baseline server"))
+    }
+
+    async fn vicinity_sweep(
+        &self,
+        _: Request<pb::VicinitySweepRequest>,
+    ) -> Result<Response<pb::VicinitySweepResponse>, Status> {
+        Err(Status::unimplemented("baseline server"))
+    }
+
+    async fn surveillance(
+        &self,
+        _: Request<pb::SurveillanceRequest>,
+    ) -> Result<Response<pb::SurveillanceResponse>, Status> {
+        Err(Status::unimplemented("baseline server"))
+    }
+}
+
+/// Serves [`Ceiling`] with the service's own transport settings.
+async fn start_ceiling(
+    config: &Config,
+    templates: Arc<BTreeMap<u32, pb::StreamWaypointsResponse>>,
+    stream_buffer: Option<usize>,
+) -> anyhow::Result<std::net::SocketAddr> {
+    let listener = TcpListener::bind("127.0.0.1:0").await?;
+    let addr = listener.local_addr()?;
+    let service = PatrolPlannerServer::new(Ceiling {
+        templates,
+        stream_buffer,
+    })
+    .max_decoding_message_size(config.grpc_max_message_bytes)
+    .max_encoding_message_size(config.grpc_max_message_bytes);
+    let server = Server::builder()
+        .http2_keepalive_interval(Some(Duration::from_millis(
+            config.grpc_keepalive_interval_ms,
+        )))
+        .http2_keepalive_timeout(Some(Duration::from_millis(
+            config.grpc_keepalive_timeout_ms,
+        )))
+        .max_concurrent_streams(Some(config.grpc_max_concurrent_streams))
+        .concurrency_limit_per_connection(config.grpc_concurrency_per_connection)
+        .tcp_nodelay(true)
+        .add_service(service)
+        .serve_with_incoming(TcpListenerStream::new(listener));
+    tokio::spawn(server);
+    Ok(addr)
+}
+
+/// Streams `waypoints` waypoints in batches of `batch_size` and returns the
+/// rate, in waypoints per second, from the call to the last batch. With
+/// `check_indices`, the batches must follow each other without a gap.
+async fn measure(
+    client: &mut PatrolPlannerClient<Channel>,
+    batch_size: u32,
+    waypoints: u64,
+    check_indices: bool,
+) -> anyhow::Result<f64> {
+    let started = Instant::now();
+    let mut stream = client
+        .stream_waypoints(request(batch_size))
+        .await?
+        .into_inner();
+    let mut received = 0u64;
+    while received < waypoints {
+        let message = stream.message().await?.context("the stream ended early")?;
+        let batch = message.batch.context("a response without a batch")?;
+        if check_indices && batch.first_index != received {
+            bail!(
+                "batch at index {} where {received} was expected",
+                batch.first_index
+            );
+        }
+        if batch.x.len() != batch_size as usize || message.cursor.is_empty() {
+            bail!("a batch of {} waypoints", batch.x.len());
+        }
+        received += batch.x.len() as u64;
+    }
+    let elapsed = started.elapsed();
+    drop(stream);
+    Ok(received as f64 / elapsed.as_secs_f64())
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        (values[n / 2 - 1] + values[n / 2]) / 2.0
+    }
+}
+
+/// CPU time this thread has run, from `/proc/thread-self/schedstat`
+/// (nanoseconds), so that the other processes on the machine do not count.
+fn thread_cpu() -> Duration {
+    let stat = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap_or_default();
+    let ns = stat
+        .split_whitespace()
+        .next()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(0);
+    Duration::from_nanos(ns)
+}
+
+/// Mean CPU time of `f` over enough calls to take about 0.3 s of CPU.
+fn time_per_call(mut f: impl FnMut()) -> Duration {
+    let mut calls = 1u32;
+    loop {
+        let started = thread_cpu();
+        for _ in 0..calls {
+            f();
+        }
+        let elapsed = thread_cpu().saturating_sub(started);
+        if elapsed > Duration::from_millis(300) || calls >= 1 << 24 {
+            return elapsed / calls;
+        }
+        calls *= 4;
+    }
+}
+
+/// The producer's parts, without transport: per batch of `batch_size`, the
+/// planner's waypoints, the batch message, and the sealed cursor.
+fn producer_parts(config: &Config, batch_size: usize) -> anyhow::Result<[Duration; 3]> {
+    let keys = config.cursor_key_ring()?.context("a cursor key")?;
+    let (wire, _) = convert::plan_request(&plan())?;
+    let spec = PlanSpec::parse(&wire, &Limits::from(config), Finiteness::MayBeEndless)?;
+    let plan_bytes = session::plan_bytes(&wire);
+    let mut planner = spec.plan.waypoints_from(spec.start);
+    let mut waypoints = Vec::with_capacity(batch_size);
+    let plan = time_per_call(|| {
+        waypoints.clear();
+        waypoints.extend(planner.by_ref().take(batch_size).map(Result::unwrap));
+        black_box(&waypoints);
+    });
+    let message = time_per_call(|| {
+        black_box(convert::batch(black_box(&waypoints)));
+    });
+    let state = planner.state();
+    let now = SystemTime::now();
+    let seal = time_per_call(|| {
+        black_box(session::seal_plan_cursor(&keys, ROBOT, &plan_bytes, state, None, now).unwrap());
+    });
+    Ok([plan, message, seal])
+}
+
+/// The three steps of sealing one cursor of `payload` bytes for a robot id
+/// of `robot_len` bytes, as `KeyRing::seal_parts` takes them: the synthetic
+/// nonce (HMAC-SHA-256 over the associated data and the payload), the
+/// XChaCha20-Poly1305 encryption, and the base64url text.
+fn sealing_steps(payload: usize, robot_len: usize) -> [Duration; 3] {
+    use base64::Engine as _;
+    use chacha20poly1305::aead::{AeadInPlace as _, KeyInit as _};
+    use hmac::Mac as _;
+    let aad = vec![3u8; 16 + 13 + robot_len];
+    let mut bytes = vec![7u8; payload];
+    let keyed =
+        <hmac::Hmac<sha2::Sha256> as hmac::Mac>::new_from_slice(&[1; 32]).expect("any key length");
+    let hmac = time_per_call(|| {
+        let mut mac = keyed.clone();
+        mac.update(&aad);
+        mac.update(black_box(&bytes));
+        black_box(mac.finalize());
+    });
+    let aead = chacha20poly1305::XChaCha20Poly1305::new(&[2; 32].into());
+    let nonce = chacha20poly1305::XNonce::from([5; 24]);
+    let encrypt = time_per_call(|| {
+        black_box(
+            aead.encrypt_in_place_detached(&nonce, &aad, black_box(&mut bytes))
+                .expect("a short payload"),
+        );
+    });
+    let sealed = vec![9u8; 13 + 24 + payload + 16];
+    let text = time_per_call(|| {
+        black_box(base64::engine::general_purpose::URL_SAFE_NO_PAD.encode(black_box(&sealed)));
+    });
+    [hmac, encrypt, text]
+}
+
+fn loadavg() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+#[tokio::main]
+async fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    if args.sizes.len() != args.waypoints.len() || args.rounds == 0 {
+        bail!("give one waypoint count per batch size, and at least one round");
+    }
+    let config = Config {
+        http_addr: "127.0.0.1:0".parse()?,
+        grpc_addr: "127.0.0.1:0".parse()?,
+        cursor_keys: KEYS.parse()?,
+        ..Config::default()
+    };
+    config.validate()?;
+    let app = Application::build(config.clone()).await?;
+    let service_addr = app.grpc_addr();
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let server = tokio::spawn(app.run_until(async move {
+        let _ = stopped.await;
+    }));
+    let mut service = PatrolPlannerClient::connect(format!("http://{service_addr}")).await?;
+
+    // The ceiling sends the service's own first batch of each size.
+    let mut templates = BTreeMap::new();
+    for &size in &args.sizes {
+        let mut stream = service.stream_waypoints(request(size)).await?.into_inner();
+        let first = stream.message().await?.context("a first batch")?;
+        templates.insert(size, first);
+    }
+    let templates = Arc::new(templates);
+    let ceiling_addr = start_ceiling(&config, Arc::clone(&templates), None).await?;
+    let mut ceiling = PatrolPlannerClient::connect(format!("http://{ceiling_addr}")).await?;
+    let channel_addr =
+        start_ceiling(&config, Arc::clone(&templates), Some(config.stream_buffer)).await?;
+    let mut channel = PatrolPlannerClient::connect(format!("http://{channel_addr}")).await?;
+
+    println!("load average before: {}", loadavg());
+    println!();
+    println!(
+        "| batch size | cursor bytes | waypoints per run | service (M waypoints/s) | ceiling (M waypoints/s) | ceiling through a thread and channel (M waypoints/s) | service / ceiling | per round |"
+    );
+    println!("|---:|---:|---:|---:|---:|---:|---:|---|");
+    for (&size, &waypoints) in args.sizes.iter().zip(&args.waypoints) {
+        let waypoints = waypoints.div_ceil(u64::from(size)) * u64::from(size);
+        let (mut ours, mut theirs, mut handed, mut ratios) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..args.rounds {
+            let a = measure(&mut service, size, waypoints, true).await?;
+            let b = measure(&mut ceiling, size, waypoints, false).await?;
+            let c = measure(&mut channel, size, waypoints, false).await?;
+            ours.push(a);
+            theirs.push(b);
+            handed.push(c);
+            ratios.push(format!("{:.2}", a / b));
+        }
+        let (a, b, c) = (median(&mut ours), median(&mut theirs), median(&mut handed));
+        println!(
+            "| {size} | {} | {waypoints} | {:.3} | {:.3} | {:.3} | {:.2} | {} |",
+            templates[&size].cursor.len(),
+            a / 1e6,
+            b / 1e6,
+            c / 1e6,
+            a / b,
+            ratios.join(", ")
+        );
+    }
+    println!();
+    println!("load average after the streams: {}", loadavg());
+    println!();
+    println!("Producer per batch, without transport (CPU time of one thread):");
+    println!();
+    println!(
+        "| batch size | planning | batch message | sealing the cursor | producer alone (M waypoints/s) |"
+    );
+    println!("|---:|---:|---:|---:|---:|");
+    for &size in &args.sizes {
+        let [plan, message, seal] = producer_parts(&config, size as usize)?;
+        let total = plan + message + seal;
+        println!(
+            "| {size} | {:.2} µs | {:.2} µs | {:.2} µs | {:.2} |",
+            plan.as_secs_f64() * 1e6,
+            message.as_secs_f64() * 1e6,
+            seal.as_secs_f64() * 1e6,
+            f64::from(size) / total.as_secs_f64() / 1e6
+        );
+    }
+    let (wire, _) = convert::plan_request(&plan())?;
+    let payload = 33 + session::plan_bytes(&wire).len();
+    let [hmac, encrypt, text] = sealing_steps(payload, ROBOT.len());
+    println!();
+    println!(
+        "Sealing one cursor ({payload} payload bytes): HMAC-SHA-256 nonce {:.2} µs, XChaCha20-Poly1305 {:.2} µs, base64url {:.2} µs (CPU time).",
+        hmac.as_secs_f64() * 1e6,
+        encrypt.as_secs_f64() * 1e6,
+        text.as_secs_f64() * 1e6
+    );
+    println!();
+    println!("load average at the end: {}", loadavg());
+
+    drop((service, ceiling, channel));
+    let _ = stop.send(());
+    server.await??;
+    Ok(())
+}
