@@ -10,5 +10,4 @@ source bench/lib.sh
 
 cargo build --release --example grpc_stream
 machine
-echo "load average before: $(loadavg)"
 "$target_dir/release/examples/grpc_stream" "$@"
