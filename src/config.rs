@@ -281,6 +281,8 @@ settings! {
     stream_buffer: usize = 16, "16", "stream-buffer", "PATROL_STREAM_BUFFER";
     /// On shutdown, time spent reporting not-ready while still serving, in milliseconds, so load balancers stop routing here first.
     drain_delay_ms: u64 = 0, "0", "drain-delay-ms", "PATROL_DRAIN_DELAY_MS";
+    /// Whether to serve `POST /bench/precomputed`, the baseline of the HTTP benchmark (a plan response computed once at start); for benchmarks only, never documented in the API.
+    bench_routes: bool = false, "false", "bench-routes", "PATROL_BENCH_ROUTES";
 }
 
 impl Config {

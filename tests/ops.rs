@@ -242,3 +242,43 @@ fn collect_refs(value: &Value, out: &mut Vec<String>) {
         _ => {}
     }
 }
+
+/// `POST /bench/precomputed` exists only when `bench_routes` is set, and then
+/// answers with the very bytes `POST /v1/plans` gives for its request, so the
+/// benchmark compares like with like.
+#[tokio::test]
+async fn the_benchmark_route_is_served_only_when_enabled() {
+    let plain = TestApp::spawn().await;
+    let r = plain
+        .client
+        .post(plain.url("/bench/precomputed"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 404);
+
+    let app = TestApp::spawn_with(|c| c.bench_routes = true).await;
+    let request: Value = serde_json::from_str(patrol::http::bench::PLAN_REQUEST).unwrap();
+    let live = app.post("/v1/plans", &request).await;
+    assert_eq!(live.status(), 200);
+    let live_type = live.headers()["content-type"].clone();
+    let live = live.bytes().await.unwrap();
+    let pre = app.post("/bench/precomputed", &request).await;
+    assert_eq!(pre.status(), 200);
+    assert_eq!(pre.headers()["content-type"], live_type);
+    let pre = pre.bytes().await.unwrap();
+    assert_eq!(pre, live);
+    let plan: Value = serde_json::from_slice(&pre).unwrap();
+    assert_eq!(plan["waypoints"].as_array().unwrap().len(), 1000);
+    // Still not part of the documented API.
+    let doc: Value = app
+        .client
+        .get(app.url("/openapi.json"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert!(doc["paths"].get("/bench/precomputed").is_none());
+}

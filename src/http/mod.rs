@@ -8,6 +8,7 @@
 //! routes (`/healthz`, `/readyz`, `/metrics`, `/openapi.json`) are never shed,
 //! so probes answer under overload.
 
+pub mod bench;
 pub mod bifurcation;
 pub mod extract;
 pub mod health;
@@ -210,6 +211,16 @@ pub fn app(config: &Config) -> (Router, AppState) {
     });
     let state = AppState::new(config, doc_json);
 
+    // The benchmark's baseline, behind the same layers as `/v1`; never in
+    // the OpenAPI document.
+    let v1 = match config.bench_routes.then(|| bench::precomputed_body(&state)) {
+        Some(Ok(body)) => v1.merge(bench::routes(body)),
+        Some(Err(e)) => {
+            tracing::error!(error = %e, "bench_routes: cannot precompute the plan; /bench/precomputed is not served");
+            v1
+        }
+        None => v1,
+    };
     let v1 = v1
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(config.body_limit))
