@@ -97,15 +97,12 @@ pub(crate) fn resolve_plan(
     })
 }
 
-/// Runs CPU-bound work on the blocking pool, inside the caller's span.
+/// Runs CPU-bound work on the blocking pool, inside the caller's span (the
+/// HTTP handlers' helper), with its error as a status.
 pub(crate) async fn blocking<T: Send + 'static>(
     work: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
 ) -> Result<T, Status> {
-    let span = Span::current();
-    tokio::task::spawn_blocking(move || span.in_scope(work))
-        .await
-        .map_err(|e| status(ServiceError::Internal(format!("blocking task failed: {e}"))))?
-        .map_err(status)
+    crate::http::blocking(work).await.map_err(status)
 }
 
 #[tonic::async_trait]
