@@ -2,7 +2,6 @@
 //! core and errors as the HTTP ones.
 
 use std::pin::Pin;
-use std::sync::Arc;
 use std::time::SystemTime;
 
 use tokio::sync::mpsc;
@@ -180,17 +179,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         let plan = req.plan.unwrap_or_default();
         let resolved = resolve_plan(&self.state, &plan, &plan.robot_id, Finiteness::MayBeEndless)
             .map_err(status)?;
-        if self.state.is_closing() {
-            return Err(status(ServiceError::ShuttingDown));
-        }
-        let permit = Arc::clone(self.state.streams())
-            .try_acquire_owned()
-            .map_err(|_| {
-                status(ServiceError::Overloaded {
-                    what: "streams",
-                    limit: self.state.config().max_streams,
-                })
-            })?;
+        let permit = crate::http::admit_stream(&self.state).map_err(status)?;
         let (tx, rx) = mpsc::channel(self.state.config().stream_buffer);
         let state = self.state.clone();
         let span = Span::current();

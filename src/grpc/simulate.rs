@@ -3,8 +3,6 @@
 //! `POST /v1/simulations`, `/v1/analysis/vicinity` and
 //! `/v1/analysis/surveillance`.
 
-use std::sync::Arc;
-
 use tokio::sync::mpsc;
 use tokio_stream::wrappers::ReceiverStream;
 use tonic::{Response, Status};
@@ -217,17 +215,7 @@ pub async fn simulate(
     .await
     .map_err(|e| status(ServiceError::Internal(format!("blocking task failed: {e}"))))?
     .map_err(status)?;
-    if state.is_closing() {
-        return Err(status(ServiceError::ShuttingDown));
-    }
-    let permit = Arc::clone(state.streams())
-        .try_acquire_owned()
-        .map_err(|_| {
-            status(ServiceError::Overloaded {
-                what: "streams",
-                limit: state.config().max_streams,
-            })
-        })?;
+    let permit = crate::http::admit_stream(state).map_err(status)?;
     let (tx, rx) = mpsc::channel(state.config().stream_buffer);
     let state = state.clone();
     let span = Span::current();

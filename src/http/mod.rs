@@ -395,6 +395,59 @@ fn key_ring(config: &Config) -> KeyRing {
     }
 }
 
+/// Admits one more stream: refused while closing, and beyond `max_streams`.
+/// The permit is held for the stream's life.
+pub(crate) fn admit_stream(
+    state: &AppState,
+) -> Result<tokio::sync::OwnedSemaphorePermit, ServiceError> {
+    if state.is_closing() {
+        return Err(ServiceError::ShuttingDown);
+    }
+    Arc::clone(state.streams())
+        .try_acquire_owned()
+        .map_err(|_| ServiceError::Overloaded {
+            what: "streams",
+            limit: state.config().max_streams,
+        })
+}
+
+/// An NDJSON response fed by `produce` on the blocking pool, inside the
+/// request's span, through a channel of `stream_buffer` chunks; the stream
+/// counts as open until `produce` returns.
+pub(crate) fn ndjson_stream(
+    state: &AppState,
+    produce: impl FnOnce(&tokio::sync::mpsc::Sender<axum::body::Bytes>, &AtomicBool, &Metrics)
+    + Send
+    + 'static,
+) -> Result<Response, ServiceError> {
+    use tokio_stream::StreamExt as _;
+    let permit = admit_stream(state)?;
+    let (tx, rx) = tokio::sync::mpsc::channel(state.config().stream_buffer);
+    let metrics = Arc::clone(state.metrics());
+    let closing = state.closing_flag();
+    let span = Span::current();
+    let open = metrics.open_stream();
+    tokio::task::spawn_blocking(move || {
+        let _permit = permit;
+        let _open = open;
+        span.in_scope(|| produce(&tx, &closing, &metrics));
+    });
+    let body = axum::body::Body::from_stream(
+        tokio_stream::wrappers::ReceiverStream::new(rx).map(Ok::<_, std::convert::Infallible>),
+    );
+    Ok((
+        [
+            (
+                axum::http::header::CONTENT_TYPE,
+                crate::render::Format::Ndjson.content_type(),
+            ),
+            (axum::http::header::CACHE_CONTROL, "no-store"),
+        ],
+        body,
+    )
+        .into_response())
+}
+
 /// Runs CPU-bound work on the blocking pool, inside the request's span.
 pub(crate) async fn blocking<T: Send + 'static>(
     work: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,

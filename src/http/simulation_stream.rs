@@ -9,25 +9,18 @@
 //! stream holds the simulation's O(1) state, one chunk and the channel,
 //! whatever its length; its cost is capped by `max_steps`.
 
-use std::convert::Infallible;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use axum::body::{Body, Bytes};
+use axum::body::Bytes;
 use axum::extract::State;
-use axum::http::header;
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use tokio::sync::mpsc;
-use tokio_stream::StreamExt as _;
-use tokio_stream::wrappers::ReceiverStream;
-use tracing::Span;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, blocking};
 use crate::domain::simulation::{Output, SimulationSpec};
 use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
-use crate::render::Format;
 use crate::render::simulation::stream_end;
 use crate::wire::simulation::{RobotSampleWire, SimulationRequest, SimulationStreamLine};
 
@@ -69,35 +62,9 @@ pub async fn create(
     // Parsing builds the simulation (its boundary monitor can hold 200,000
     // points), so it runs off the async threads too.
     let spec = blocking(move || SimulationSpec::parse(&request, &limits, Output::Stream)).await?;
-    if state.is_closing() {
-        return Err(ServiceError::ShuttingDown);
-    }
-    let permit = Arc::clone(state.streams())
-        .try_acquire_owned()
-        .map_err(|_| ServiceError::Overloaded {
-            what: "streams",
-            limit: state.config().max_streams,
-        })?;
-    let (tx, rx) = mpsc::channel::<Bytes>(state.config().stream_buffer);
-    let metrics = Arc::clone(state.metrics());
-    let closing = state.closing_flag();
-    let span = Span::current();
-    // Counted as open from here until the producer returns.
-    let open = metrics.open_stream();
-    tokio::task::spawn_blocking(move || {
-        let _permit = permit;
-        let _open = open;
-        span.in_scope(|| produce(&spec, &tx, &closing, &metrics));
-    });
-    let body = Body::from_stream(ReceiverStream::new(rx).map(Ok::<_, Infallible>));
-    Ok((
-        [
-            (header::CONTENT_TYPE, Format::Ndjson.content_type()),
-            (header::CACHE_CONTROL, "no-store"),
-        ],
-        body,
-    )
-        .into_response())
+    super::ndjson_stream(&state, move |tx, closing, metrics| {
+        produce(&spec, tx, closing, metrics);
+    })
 }
 
 /// Why a producer stopped.

@@ -7,19 +7,13 @@
 //! the producer stops at its next send. Each stream holds one chunk being
 //! built plus the channel: O(1) memory, whatever its length.
 
-use std::convert::Infallible;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use axum::body::{Body, Bytes};
+use axum::body::Bytes;
 use axum::extract::State;
-use axum::http::header;
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use serde::Serialize;
 use tokio::sync::mpsc;
-use tokio_stream::StreamExt as _;
-use tokio_stream::wrappers::ReceiverStream;
-use tracing::Span;
 
 use super::AppState;
 use super::extract::{Accept, ApiJson, offers};
@@ -27,7 +21,6 @@ use crate::domain::MAX_INDEX;
 use crate::domain::plan::{Finiteness, Length, PlanSpec};
 use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
-use crate::render::Format;
 use crate::wire::plan::{NextWire, PlanRequest, WaypointWire};
 
 /// Waypoints per chunk sent to the client.
@@ -73,35 +66,9 @@ pub async fn create(
     ApiJson(request): ApiJson<PlanRequest>,
 ) -> Result<Response, ServiceError> {
     let spec = PlanSpec::parse(&request, state.limits(), Finiteness::MayBeEndless)?;
-    if state.is_closing() {
-        return Err(ServiceError::ShuttingDown);
-    }
-    let permit = Arc::clone(state.streams())
-        .try_acquire_owned()
-        .map_err(|_| ServiceError::Overloaded {
-            what: "streams",
-            limit: state.config().max_streams,
-        })?;
-    let (tx, rx) = mpsc::channel::<Bytes>(state.config().stream_buffer);
-    let metrics = Arc::clone(state.metrics());
-    let closing = state.closing_flag();
-    let span = Span::current();
-    // Counted as open from here until the producer returns.
-    let open = metrics.open_stream();
-    tokio::task::spawn_blocking(move || {
-        let _permit = permit;
-        let _open = open;
-        span.in_scope(|| produce(&spec, &tx, &closing, &metrics));
-    });
-    let body = Body::from_stream(ReceiverStream::new(rx).map(Ok::<_, Infallible>));
-    Ok((
-        [
-            (header::CONTENT_TYPE, Format::Ndjson.content_type()),
-            (header::CACHE_CONTROL, "no-store"),
-        ],
-        body,
-    )
-        .into_response())
+    super::ndjson_stream(&state, move |tx, closing, metrics| {
+        produce(&spec, tx, closing, metrics);
+    })
 }
 
 /// Why a producer stopped.
