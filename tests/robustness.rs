@@ -5,6 +5,7 @@
 use patrol::domain::Limits;
 use patrol::render::Format;
 use patrol::{ServiceError, cli};
+use patrol_core::Progress;
 use proptest::prelude::*;
 use serde_json::{Value, json};
 
@@ -133,9 +134,42 @@ fn mutate(mut value: Value, pick: usize, replacement: Value) -> Value {
     value
 }
 
-type Run = fn(&[u8], &Limits, Format) -> Result<patrol::render::Rendered, ServiceError>;
+type Outcome = Result<patrol::render::Rendered, ServiceError>;
 
-fn never_fails_badly(run: Run, body: &[u8], format: Format) -> Result<(), TestCaseError> {
+/// Progress reports checked as they come: within a stage, one total, and
+/// `done` never above it or falling.
+#[derive(Default)]
+struct CheckedProgress {
+    last: Option<(u64, u64)>,
+}
+
+impl Progress for CheckedProgress {
+    fn stage(&mut self, _name: &str) {
+        self.last = None;
+    }
+
+    fn report(&mut self, done: u64, total: u64) {
+        assert!(done <= total, "reported {done} of {total}");
+        if let Some((d, t)) = self.last {
+            assert_eq!(t, total, "the total changed within a stage");
+            assert!(done >= d, "went back from {d} to {done} of {total}");
+        }
+        self.last = Some((done, total));
+    }
+}
+
+/// An offline command that reports progress, with its reports checked.
+fn reporting(
+    run: fn(&[u8], &Limits, Format, &mut dyn Progress) -> Outcome,
+) -> impl Fn(&[u8], &Limits, Format) -> Outcome {
+    move |body, limits, format| run(body, limits, format, &mut CheckedProgress::default())
+}
+
+fn never_fails_badly(
+    run: impl Fn(&[u8], &Limits, Format) -> Outcome,
+    body: &[u8],
+    format: Format,
+) -> Result<(), TestCaseError> {
     match run(body, &limits(), format) {
         Ok(rendered) => {
             prop_assert!(!rendered.body.is_empty());
@@ -164,11 +198,11 @@ proptest! {
     fn arbitrary_json_gets_a_4xx_or_a_result(value in arbitrary_json()) {
         let body = value.to_string();
         never_fails_badly(cli::plan, body.as_bytes(), Format::Json)?;
-        never_fails_badly(cli::lyapunov, body.as_bytes(), Format::Json)?;
-        never_fails_badly(cli::bifurcation, body.as_bytes(), Format::Json)?;
-        never_fails_badly(cli::simulate, body.as_bytes(), Format::Json)?;
-        never_fails_badly(cli::vicinity, body.as_bytes(), Format::Json)?;
-        never_fails_badly(cli::surveillance, body.as_bytes(), Format::Json)?;
+        never_fails_badly(reporting(cli::lyapunov), body.as_bytes(), Format::Json)?;
+        never_fails_badly(reporting(cli::bifurcation), body.as_bytes(), Format::Json)?;
+        never_fails_badly(reporting(cli::simulate), body.as_bytes(), Format::Json)?;
+        never_fails_badly(reporting(cli::vicinity), body.as_bytes(), Format::Json)?;
+        never_fails_badly(reporting(cli::surveillance), body.as_bytes(), Format::Json)?;
     }
 
     #[test]
@@ -183,13 +217,13 @@ proptest! {
         never_fails_badly(cli::plan, body.as_bytes(), format)?;
         let analysis_format = if format == Format::GeoJson { Format::Json } else { format };
         let body = mutate(valid_bifurcation(), pick, replacement.clone()).to_string();
-        never_fails_badly(cli::bifurcation, body.as_bytes(), analysis_format)?;
+        never_fails_badly(reporting(cli::bifurcation), body.as_bytes(), analysis_format)?;
         let body = mutate(valid_lyapunov(), pick, replacement.clone()).to_string();
-        never_fails_badly(cli::lyapunov, body.as_bytes(), analysis_format)?;
+        never_fails_badly(reporting(cli::lyapunov), body.as_bytes(), analysis_format)?;
         let body = mutate(valid_simulation(), pick, replacement.clone()).to_string();
-        never_fails_badly(cli::simulate, body.as_bytes(), format)?;
+        never_fails_badly(reporting(cli::simulate), body.as_bytes(), format)?;
         let body = mutate(valid_sweep(), pick, replacement).to_string();
-        never_fails_badly(cli::vicinity, body.as_bytes(), analysis_format)?;
+        never_fails_badly(reporting(cli::vicinity), body.as_bytes(), analysis_format)?;
     }
 
     #[test]

@@ -2,11 +2,12 @@
 
 use patrol_core::analysis::bifurcation::BifurcationSpec;
 use patrol_core::analysis::{
-    AnalysisError, BifurcationColumn, FixedFrameEstimate, LyapunovSpectrum, bifurcation_composite,
-    bifurcation_map, fixed_frame_exponent, lyapunov_spectrum,
+    AnalysisError, BifurcationColumn, FixedFrameEstimate, LyapunovSpectrum,
+    bifurcation_composite_with_progress, bifurcation_map, bifurcation_map_with_progress,
+    fixed_frame_exponent_with_progress, lyapunov_spectrum_with_progress,
 };
 use patrol_core::contour::SampledContour;
-use patrol_core::{HenonParams, HenonState, Plan, Vicinity};
+use patrol_core::{HenonParams, HenonState, NoProgress, Plan, Progress, Vicinity};
 
 use super::{
     DEFAULT_SEED, Limits, Problems, chaos_parts, chaos_spec, geometry, pointer_from_field,
@@ -137,18 +138,30 @@ impl LyapunovSpec {
     /// # Errors
     /// [`ServiceError::Invalid`] at `/chaos` when the orbit escapes.
     pub fn compute(&self) -> Result<LyapunovOutput, ServiceError> {
-        let spectrum = lyapunov_spectrum(
+        self.compute_with_progress(&mut NoProgress)
+    }
+
+    /// [`LyapunovSpec::compute`], reporting each analysis as a stage.
+    ///
+    /// # Errors
+    /// As [`LyapunovSpec::compute`]'s.
+    pub fn compute_with_progress(
+        &self,
+        progress: &mut dyn Progress,
+    ) -> Result<LyapunovOutput, ServiceError> {
+        let spectrum = lyapunov_spectrum_with_progress(
             self.params,
             self.seed,
             self.transient,
             self.iterations,
             self.checkpoints,
+            progress,
         )
         .map_err(|e| analysis_error(&e, "/chaos"))?;
         let fixed_frame = match &self.plan {
             None => None,
             Some(plan) => Some(
-                fixed_frame_exponent(plan, self.transient, self.iterations)
+                fixed_frame_exponent_with_progress(plan, self.transient, self.iterations, progress)
                     .map_err(|e| analysis_error(&e, "/chaos"))?,
             ),
         };
@@ -263,9 +276,22 @@ impl BifurcationDiagramSpec {
     /// # Errors
     /// [`ServiceError::Invalid`] for settings the core refuses.
     pub fn compute(&self) -> Result<Vec<BifurcationColumn>, ServiceError> {
+        self.compute_with_progress(&mut NoProgress)
+    }
+
+    /// [`BifurcationDiagramSpec::compute`], reporting the columns done.
+    ///
+    /// # Errors
+    /// As [`BifurcationDiagramSpec::compute`]'s.
+    pub fn compute_with_progress(
+        &self,
+        progress: &mut dyn Progress,
+    ) -> Result<Vec<BifurcationColumn>, ServiceError> {
         match &self.composite {
-            None => bifurcation_map(&self.spec),
-            Some((contour, vicinity)) => bifurcation_composite(&self.spec, contour, *vicinity),
+            None => bifurcation_map_with_progress(&self.spec, progress),
+            Some((contour, vicinity)) => {
+                bifurcation_composite_with_progress(&self.spec, contour, *vicinity, progress)
+            }
         }
         .map_err(|e| analysis_error(&e, "/seed"))
     }

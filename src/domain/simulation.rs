@@ -18,7 +18,7 @@ use patrol_core::robot::{
     SimulationReport, SurveillanceConfig, SurveillanceReport, SweepConfig, SweepError, SweepPoint,
     VicinitySweep,
 };
-use patrol_core::{ChaosSpec, Orientation, Plan, Vicinity, Waypoint};
+use patrol_core::{ChaosSpec, NoProgress, Orientation, Plan, Progress, Vicinity, Waypoint};
 
 use super::{Limits, Problems, chaos_spec, geometry, pointer_from_field};
 use crate::error::{FieldError, ServiceError};
@@ -34,6 +34,8 @@ pub const DEFAULT_LAPS: u64 = 2;
 pub const DEFAULT_SWEEP_STEPS: u64 = 10;
 /// Most diameters in one sweep.
 pub const MAX_SWEEP_STEPS: u64 = 100;
+/// Samples a simulation collects between two progress reports.
+pub const SAMPLES_PER_REPORT: usize = 256;
 /// Laps per diameter when a sweep request gives none.
 pub const DEFAULT_SWEEP_LAPS: u64 = 2;
 /// Most laps per diameter.
@@ -448,6 +450,18 @@ impl SimulationSpec {
     /// waypoints (known only while running for `laps` and `waypoints` ends,
     /// so a run stops at the cap instead of computing past it).
     pub fn compute(&self) -> Result<SimulationOutput, ServiceError> {
+        self.compute_with_progress(&mut NoProgress)
+    }
+
+    /// [`SimulationSpec::compute`], reporting how far the run is towards its
+    /// end ([`Simulation::progress`]) every [`SAMPLES_PER_REPORT`] samples.
+    ///
+    /// # Errors
+    /// As [`SimulationSpec::compute`]'s.
+    pub fn compute_with_progress(
+        &self,
+        progress: &mut dyn Progress,
+    ) -> Result<SimulationOutput, ServiceError> {
         let mut sim = self.simulation.clone();
         let mut samples = Vec::new();
         let over = |what: String| {
@@ -474,7 +488,13 @@ impl SimulationSpec {
                 )));
             }
             samples.push(sample);
+            if samples.len() % SAMPLES_PER_REPORT == 0 {
+                let (done, total) = sim.progress();
+                progress.report(done, total);
+            }
         }
+        let (done, total) = sim.progress();
+        progress.report(done, total);
         let report = sim.report();
         let waypoints = sim
             .plan()
@@ -545,9 +565,21 @@ impl SurveillanceSpec {
     /// [`ServiceError::Invalid`] when the robot stalls or the step budget
     /// is spent.
     pub fn compute(&self) -> Result<SurveillanceOutput, ServiceError> {
+        self.compute_with_progress(&mut NoProgress)
+    }
+
+    /// [`SurveillanceSpec::compute`], reporting how far the run is towards
+    /// its end.
+    ///
+    /// # Errors
+    /// As [`SurveillanceSpec::compute`]'s.
+    pub fn compute_with_progress(
+        &self,
+        progress: &mut dyn Progress,
+    ) -> Result<SurveillanceOutput, ServiceError> {
         let mut sim = self.simulation.clone();
         let report = sim
-            .run_to_end()
+            .run_to_end_with_progress(progress)
             .map_err(|e| invalid(simulation_error(&e, self.end_pointer)))?;
         let surveillance = report.surveillance.ok_or_else(|| {
             ServiceError::Internal("a watched run reported no surveillance".into())
@@ -784,9 +816,21 @@ impl SweepSpec {
     /// # Errors
     /// [`ServiceError::Invalid`] naming the member to change.
     pub fn compute(&self) -> Result<SweepOutput, ServiceError> {
+        self.compute_with_progress(&mut NoProgress)
+    }
+
+    /// [`SweepSpec::compute`], reporting the sweep and then each of the
+    /// search's simulations as stages.
+    ///
+    /// # Errors
+    /// As [`SweepSpec::compute`]'s.
+    pub fn compute_with_progress(
+        &self,
+        progress: &mut dyn Progress,
+    ) -> Result<SweepOutput, ServiceError> {
         let points = self
             .sweep
-            .sweep(self.diameter_min, self.diameter_max, self.steps)
+            .sweep_with_progress(self.diameter_min, self.diameter_max, self.steps, progress)
             .map_err(|e| sweep_error(&e))?;
         let mut steps: u64 = points.iter().map(|p| p.steps).sum();
         let config = *self.sweep.config();
@@ -816,7 +860,9 @@ impl SweepSpec {
                     },
                 )
                 .map_err(|_| spent())?;
-                let rec = search.recommend(target).map_err(|e| sweep_error(&e))?;
+                let rec = search
+                    .recommend_with_progress(target, progress)
+                    .map_err(|e| sweep_error(&e))?;
                 steps += rec.evaluations.iter().map(|p| p.steps).sum::<u64>();
                 Some(rec)
             }

@@ -8,6 +8,7 @@ use super::{AnalysisError, check_count};
 use crate::chaos::BoundingCircle;
 use crate::contour::SampledContour;
 use crate::henon::{HenonParams, HenonState};
+use crate::progress::{NoProgress, Progress};
 use crate::vicinity::{Vicinity, VicinityTransform};
 
 /// Most values of `a` in one diagram.
@@ -100,10 +101,21 @@ pub struct BifurcationColumn {
 /// # Errors
 /// [`AnalysisError`] for settings out of range.
 pub fn bifurcation_map(spec: &BifurcationSpec) -> Result<Vec<BifurcationColumn>, AnalysisError> {
+    bifurcation_map_with_progress(spec, &mut NoProgress)
+}
+
+/// [`bifurcation_map`], reporting the columns computed of `spec.columns`
+/// to `progress`.
+///
+/// # Errors
+/// As [`bifurcation_map`]'s.
+pub fn bifurcation_map_with_progress(
+    spec: &BifurcationSpec,
+    progress: &mut dyn Progress,
+) -> Result<Vec<BifurcationColumn>, AnalysisError> {
     spec.validate()?;
-    Ok((0..spec.columns)
-        .map(|column| run_column(spec, column, |_, h| h.x))
-        .collect())
+    progress.stage("bifurcation diagram");
+    Ok(run_columns(spec, progress, |_, h| h.x))
 }
 
 /// Fig. 7: the composite system's abscissa `x'_n = x̂'_n + x̃_n` (eq. 3),
@@ -119,18 +131,44 @@ pub fn bifurcation_composite(
     contour: &SampledContour,
     vicinity: Vicinity,
 ) -> Result<Vec<BifurcationColumn>, AnalysisError> {
+    bifurcation_composite_with_progress(spec, contour, vicinity, &mut NoProgress)
+}
+
+/// [`bifurcation_composite`], reporting the columns computed of
+/// `spec.columns` to `progress`.
+///
+/// # Errors
+/// As [`bifurcation_composite`]'s.
+pub fn bifurcation_composite_with_progress(
+    spec: &BifurcationSpec,
+    contour: &SampledContour,
+    vicinity: Vicinity,
+    progress: &mut dyn Progress,
+) -> Result<Vec<BifurcationColumn>, AnalysisError> {
     spec.validate()?;
     let (center, radius) = crate::trapping::enclosing_circle();
     let transform: VicinityTransform = vicinity.transform(BoundingCircle { center, radius });
     let samples = contour.samples();
-    Ok((0..spec.columns)
+    progress.stage("bifurcation diagram");
+    Ok(run_columns(spec, progress, |n, h| {
+        let c = &samples[(n % samples.len() as u64) as usize];
+        c.point.x + transform.offset_in_world(h, c.tangent).x
+    }))
+}
+
+/// Runs every column in order, reporting after each one.
+fn run_columns(
+    spec: &BifurcationSpec,
+    progress: &mut dyn Progress,
+    abscissa: impl Fn(u64, HenonState) -> f64,
+) -> Vec<BifurcationColumn> {
+    (0..spec.columns)
         .map(|column| {
-            run_column(spec, column, |n, h| {
-                let c = &samples[(n % samples.len() as u64) as usize];
-                c.point.x + transform.offset_in_world(h, c.tangent).x
-            })
+            let computed = run_column(spec, column, &abscissa);
+            progress.report(column + 1, spec.columns);
+            computed
         })
-        .collect())
+        .collect()
 }
 
 /// Runs one column; `abscissa(n, h_{n+1})` gives the recorded value for

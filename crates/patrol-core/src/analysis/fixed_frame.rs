@@ -10,6 +10,7 @@
 use super::{AnalysisError, check_count};
 use crate::henon::HenonState;
 use crate::plan::Plan;
+use crate::progress::{NoProgress, Progress, REPORT_EVERY};
 
 /// Most steps of one estimate.
 pub const MAX_STEPS: u64 = 100_000_000;
@@ -37,6 +38,20 @@ pub fn fixed_frame_exponent(
     transient: u64,
     steps: u64,
 ) -> Result<FixedFrameEstimate, AnalysisError> {
+    fixed_frame_exponent_with_progress(plan, transient, steps, &mut NoProgress)
+}
+
+/// [`fixed_frame_exponent`], reporting the steps taken (transient and
+/// averaged) of `transient + steps` to `progress`.
+///
+/// # Errors
+/// As [`fixed_frame_exponent`]'s.
+pub fn fixed_frame_exponent_with_progress(
+    plan: &Plan,
+    transient: u64,
+    steps: u64,
+    progress: &mut dyn Progress,
+) -> Result<FixedFrameEstimate, AnalysisError> {
     check_count("transient", transient, 0, MAX_STEPS)?;
     check_count("steps", steps, 1, MAX_STEPS)?;
     let params = plan.chaos().params();
@@ -44,8 +59,13 @@ pub fn fixed_frame_exponent(
     let samples = plan.contour().samples();
     let p = samples.len();
 
+    let total = transient + steps;
+    progress.stage("fixed-frame exponent");
     let mut h = plan.chaos().seed();
-    for _ in 0..transient {
+    for step in 0..transient {
+        if step % REPORT_EVERY == 0 {
+            progress.report(step, total);
+        }
         h = params.step(h);
     }
     let mut shadow = HenonState::new(h.x + INITIAL_SEPARATION, h.y);
@@ -60,6 +80,9 @@ pub fn fixed_frame_exponent(
     let mut before = world_separation(h, shadow, samples[sample].tangent);
     let mut log_sum = 0.0;
     for n in 0..steps {
+        if n % REPORT_EVERY == 0 {
+            progress.report(transient + n, total);
+        }
         h = params.step(h);
         shadow = params.step(shadow);
         if !h.is_finite() || !shadow.is_finite() {
@@ -83,6 +106,7 @@ pub fn fixed_frame_exponent(
         sample = (sample + 1) % p;
         before = world_separation(h, shadow, samples[sample].tangent);
     }
+    progress.report(total, total);
     Ok(FixedFrameEstimate {
         exponent: log_sum / steps as f64,
         steps,

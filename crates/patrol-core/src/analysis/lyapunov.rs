@@ -11,6 +11,7 @@ use nalgebra::{Matrix2, Vector2};
 
 use super::{AnalysisError, check_count};
 use crate::henon::{HenonParams, HenonState};
+use crate::progress::{NoProgress, Progress, REPORT_EVERY};
 
 /// Most iterations of one Lyapunov computation.
 pub const MAX_ITERATIONS: u64 = 100_000_000;
@@ -56,11 +57,39 @@ pub fn lyapunov_spectrum(
     iterations: u64,
     checkpoints: usize,
 ) -> Result<LyapunovSpectrum, AnalysisError> {
+    lyapunov_spectrum_with_progress(
+        params,
+        seed,
+        transient,
+        iterations,
+        checkpoints,
+        &mut NoProgress,
+    )
+}
+
+/// [`lyapunov_spectrum`], reporting the steps taken (transient and
+/// averaged) of `transient + iterations` to `progress`.
+///
+/// # Errors
+/// As [`lyapunov_spectrum`]'s.
+pub fn lyapunov_spectrum_with_progress(
+    params: HenonParams,
+    seed: HenonState,
+    transient: u64,
+    iterations: u64,
+    checkpoints: usize,
+    progress: &mut dyn Progress,
+) -> Result<LyapunovSpectrum, AnalysisError> {
     check_count("transient", transient, 0, MAX_ITERATIONS)?;
     check_count("iterations", iterations, 1, MAX_ITERATIONS)?;
     check_count("checkpoints", checkpoints as u64, 0, 1000)?;
+    let total = transient + iterations;
+    progress.stage("Lyapunov spectrum");
     let mut h = seed;
     for step in 0..transient {
+        if step % REPORT_EVERY == 0 {
+            progress.report(step, total);
+        }
         h = params.step(h);
         if !h.is_finite() {
             return Err(AnalysisError::Escapes {
@@ -75,6 +104,15 @@ pub fn lyapunov_spectrum(
     let mut q = Matrix2::<f64>::identity();
     let (mut growth1, mut growth2) = (1.0f64, 1.0f64);
     let (mut log1, mut log2) = (0.0f64, 0.0f64);
+    // The next checkpoint or report, whichever comes first: one comparison
+    // a step for both.
+    let mut next_report = REPORT_EVERY;
+    let next_stop = |next_mark: usize, next_report: u64| {
+        marks
+            .get(next_mark)
+            .map_or(next_report, |&mark| mark.min(next_report))
+    };
+    let mut stop = next_stop(next_mark, next_report);
     for n in 1..=iterations {
         let j = params.jacobian(h);
         let jac = Matrix2::new(j[0][0], j[0][1], j[1][0], j[1][1]);
@@ -103,10 +141,17 @@ pub fn lyapunov_spectrum(
             growth1 = 1.0;
             growth2 = 1.0;
         }
-        if next_mark < marks.len() && marks[next_mark] == n {
-            let nf = n as f64;
-            convergence.push((n, (log1 + growth1.ln()) / nf, (log2 + growth2.ln()) / nf));
-            next_mark += 1;
+        if n == stop {
+            if marks.get(next_mark) == Some(&n) {
+                let nf = n as f64;
+                convergence.push((n, (log1 + growth1.ln()) / nf, (log2 + growth2.ln()) / nf));
+                next_mark += 1;
+            }
+            if n == next_report {
+                progress.report(transient + n, total);
+                next_report += REPORT_EVERY;
+            }
+            stop = next_stop(next_mark, next_report);
         }
     }
     if !h.is_finite() {
@@ -114,6 +159,7 @@ pub fn lyapunov_spectrum(
             after_steps: transient + iterations,
         });
     }
+    progress.report(total, total);
     let nf = iterations as f64;
     let exponents = [(log1 + growth1.ln()) / nf, (log2 + growth2.ln()) / nf];
     Ok(LyapunovSpectrum {

@@ -8,10 +8,15 @@ pub mod containment;
 pub mod fixed_frame;
 pub mod lyapunov;
 
-pub use bifurcation::{BifurcationColumn, BifurcationSpec, bifurcation_composite, bifurcation_map};
+pub use bifurcation::{
+    BifurcationColumn, BifurcationSpec, bifurcation_composite, bifurcation_composite_with_progress,
+    bifurcation_map, bifurcation_map_with_progress,
+};
 pub use containment::{Containment, containment};
-pub use fixed_frame::{FixedFrameEstimate, fixed_frame_exponent};
-pub use lyapunov::{LyapunovSpectrum, lyapunov_spectrum};
+pub use fixed_frame::{
+    FixedFrameEstimate, fixed_frame_exponent, fixed_frame_exponent_with_progress,
+};
+pub use lyapunov::{LyapunovSpectrum, lyapunov_spectrum, lyapunov_spectrum_with_progress};
 
 use thiserror::Error;
 

@@ -30,6 +30,8 @@
 //! trigonometry: the same inputs give bit-identical samples on every
 //! platform.
 
+use std::num::NonZeroU64;
+
 use nalgebra::Point2;
 
 use super::control::{Command, Tracking, wrap_angle};
@@ -43,6 +45,7 @@ use super::wheels::WheelSpeeds;
 use crate::contour::Contour;
 use crate::geometry::CurveIndex;
 use crate::plan::{Plan, Planner, Waypoint};
+use crate::progress::{Progress, REPORT_EVERY};
 
 /// Most RK4 steps of one simulation (and of one sweep, all runs together):
 /// about 10 to 20 s of one core. With the default `dt` it is 11.6 days of
@@ -195,7 +198,7 @@ pub struct Simulation {
     monitor: Option<SurveillanceMonitor>,
     stop: Stop,
     max_steps: u64,
-    output_every: u64,
+    output_every: NonZeroU64,
 
     robot: Unicycle,
     /// `u_n`, the command in effect at the current step.
@@ -250,7 +253,8 @@ impl Simulation {
                 allowed: format!("a number of seconds in [dt = {dt}, {MAX_OUTPUT_INTERVAL:e}]"),
             });
         }
-        let output_every = ((interval / dt).round() as u64).max(1);
+        let output_every =
+            NonZeroU64::new((interval / dt).round() as u64).unwrap_or(NonZeroU64::MIN);
         let samples_per_lap = plan.contour().len() as u64;
         let stop = match run.end {
             EndCondition::Waypoints(n) => {
@@ -346,12 +350,43 @@ impl Simulation {
     /// # Errors
     /// The error that ended the run (again, if iteration already met it).
     pub fn run_to_end(&mut self) -> Result<SimulationReport, SimulationError> {
-        while let Some(event) = self.next_event(false) {
+        while let Some(event) = self.next_event(None) {
             event?;
         }
+        self.outcome()
+    }
+
+    /// [`Simulation::run_to_end`], reporting [`Simulation::progress`] to
+    /// `progress` every [`REPORT_EVERY`] steps and at the end.
+    ///
+    /// # Errors
+    /// As [`Simulation::run_to_end`]'s.
+    pub fn run_to_end_with_progress(
+        &mut self,
+        progress: &mut dyn Progress,
+    ) -> Result<SimulationReport, SimulationError> {
+        while let Some(event) = self.next_event(NonZeroU64::new(REPORT_EVERY)) {
+            event?;
+            let (done, total) = self.progress();
+            progress.report(done, total);
+        }
+        self.outcome()
+    }
+
+    fn outcome(&self) -> Result<SimulationReport, SimulationError> {
         match &self.failure {
             Some(e) => Err(e.clone()),
             None => Ok(self.report()),
+        }
+    }
+
+    /// How far the run is towards its end condition, `(done, total)`: in
+    /// waypoints reached for a waypoint or lap end, in steps for a duration.
+    /// `done` reaches `total` when the run ends normally.
+    pub fn progress(&self) -> (u64, u64) {
+        match self.stop {
+            Stop::Waypoints(n) => (self.target_index.min(n), n),
+            Stop::Steps(n) => (self.step.min(n), n),
         }
     }
 
@@ -427,7 +462,7 @@ impl Simulation {
 
     /// The output interval actually used, seconds: a whole number of steps.
     pub fn output_interval(&self) -> f64 {
-        self.output_every as f64 * self.dt
+        self.output_every.get() as f64 * self.dt
     }
 
     /// Whether the run has ended (normally or not).
@@ -435,10 +470,11 @@ impl Simulation {
         self.phase == Phase::Done
     }
 
-    /// Advances to the next sample that is due (every one if `sampling`, only
-    /// the final one otherwise): `Some(Ok(()))` with the state to sample in
-    /// `self`, `Some(Err(_))` on failure, `None` once done.
-    fn next_event(&mut self, sampling: bool) -> Option<Result<(), SimulationError>> {
+    /// Advances to the next step that is due: every `every` steps, and the
+    /// final one (only the final one when `every` is `None`). `Some(Ok(()))`
+    /// with the state to sample in `self`, `Some(Err(_))` on failure, `None`
+    /// once done.
+    fn next_event(&mut self, every: Option<NonZeroU64>) -> Option<Result<(), SimulationError>> {
         loop {
             match self.phase {
                 Phase::Done => return None,
@@ -458,7 +494,7 @@ impl Simulation {
                     }
                     Ok(false) => {
                         self.phase = Phase::Integrate;
-                        if sampling && self.step % self.output_every == 0 {
+                        if every.is_some_and(|n| self.step % n == 0) {
                             return Some(Ok(()));
                         }
                     }
@@ -592,7 +628,7 @@ impl Iterator for Simulation {
     type Item = Result<RobotSample, SimulationError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        self.next_event(true)
+        self.next_event(Some(self.output_every))
             .map(|event| event.map(|()| self.sample()))
     }
 }

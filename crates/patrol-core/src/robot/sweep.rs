@@ -23,6 +23,7 @@ use super::surveillance::{SurveillanceConfig, SurveillanceReport};
 use crate::chaos::ChaosSpec;
 use crate::contour::{Contour, SampledContour};
 use crate::plan::Plan;
+use crate::progress::{NoProgress, Progress};
 use crate::vicinity::{Adaptation, Orientation, Vicinity};
 
 /// Default laps simulated per diameter.
@@ -228,10 +229,17 @@ impl VicinitySweep {
     /// [`SweepError::Simulation`] if the run stalls or exceeds its budget.
     pub fn evaluate(&self, diameter: f64) -> Result<SweepPoint, SweepError> {
         let mut budget = self.config.max_steps;
-        self.evaluate_within(diameter, &mut budget)
+        self.evaluate_within(diameter, &mut budget, &mut NoProgress)
     }
 
-    fn evaluate_within(&self, diameter: f64, budget: &mut u64) -> Result<SweepPoint, SweepError> {
+    /// Simulates one diameter within `budget` steps (reduced by the steps
+    /// taken), reporting the run's [`Simulation::progress`] to `progress`.
+    fn evaluate_within(
+        &self,
+        diameter: f64,
+        budget: &mut u64,
+        progress: &mut dyn Progress,
+    ) -> Result<SweepPoint, SweepError> {
         let vicinity = Vicinity::new(
             self.config.adaptation.with_diameter(diameter),
             self.config.orientation,
@@ -259,7 +267,7 @@ impl VicinitySweep {
                 } => failed(spent.clone()),
                 other => failed(other),
             })?;
-        let outcome = sim.run_to_end();
+        let outcome = sim.run_to_end_with_progress(progress);
         let steps = sim.steps();
         *budget -= steps;
         let report = outcome
@@ -290,6 +298,21 @@ impl VicinitySweep {
         max_diameter: f64,
         count: u64,
     ) -> Result<Vec<SweepPoint>, SweepError> {
+        self.sweep_with_progress(min_diameter, max_diameter, count, &mut NoProgress)
+    }
+
+    /// [`VicinitySweep::sweep`], reporting to `progress` the waypoints
+    /// reached over all the runs, of `count · laps · p`.
+    ///
+    /// # Errors
+    /// As [`VicinitySweep::sweep`]'s.
+    pub fn sweep_with_progress(
+        &self,
+        min_diameter: f64,
+        max_diameter: f64,
+        count: u64,
+        progress: &mut dyn Progress,
+    ) -> Result<Vec<SweepPoint>, SweepError> {
         if !(1..=MAX_SWEEP_POINTS).contains(&count) {
             return Err(SweepError::CountOutOfRange {
                 field: "count",
@@ -300,6 +323,8 @@ impl VicinitySweep {
         }
         check_range(min_diameter, max_diameter, count > 1)?;
         let mut budget = self.config.max_steps;
+        let per_run = self.config.laps * self.sampled.len() as u64;
+        progress.stage("vicinity sweep");
         (0..count)
             .map(|k| {
                 let d = if count == 1 {
@@ -307,7 +332,10 @@ impl VicinitySweep {
                 } else {
                     min_diameter + (max_diameter - min_diameter) * (k as f64 / (count - 1) as f64)
                 };
-                self.evaluate_within(d, &mut budget)
+                let mut overall = |done: u64, _of_run: u64| {
+                    progress.report(k * per_run + done, count * per_run);
+                };
+                self.evaluate_within(d, &mut budget, &mut overall)
             })
             .collect()
     }
@@ -328,6 +356,20 @@ impl VicinitySweep {
     /// target; [`SweepError::NotConverged`] when no guess met the tolerance;
     /// those of [`VicinitySweep::evaluate`].
     pub fn recommend(&self, target: LapTimeTarget) -> Result<Recommendation, SweepError> {
+        self.recommend_with_progress(target, &mut NoProgress)
+    }
+
+    /// [`VicinitySweep::recommend`], reporting each simulation as a stage
+    /// of its own (`"search, simulation k"`, in waypoints reached), since
+    /// how many the search needs is known only when it ends.
+    ///
+    /// # Errors
+    /// As [`VicinitySweep::recommend`]'s.
+    pub fn recommend_with_progress(
+        &self,
+        target: LapTimeTarget,
+        progress: &mut dyn Progress,
+    ) -> Result<Recommendation, SweepError> {
         let positive = |field: &'static str, value: f64, max: f64, unit: &str| {
             if value.is_finite() && value > 0.0 && value <= max {
                 Ok(())
@@ -354,7 +396,8 @@ impl VicinitySweep {
         let mut budget = self.config.max_steps;
         let mut evaluations = Vec::new();
         let mut evaluate = |d: f64, evaluations: &mut Vec<SweepPoint>| {
-            let point = self.evaluate_within(d, &mut budget)?;
+            progress.stage(&format!("search, simulation {}", evaluations.len() + 1));
+            let point = self.evaluate_within(d, &mut budget, progress)?;
             evaluations.push(point);
             Ok::<f64, SweepError>(point.laps.mean_length - wanted)
         };

@@ -20,6 +20,11 @@ use crate::startup::{Application, shutdown_signal};
 use crate::wire::analysis::{BifurcationRequest, LyapunovRequest};
 use crate::wire::simulation::{SimulationRequest, SurveillanceRequest, VicinitySweepRequest};
 
+mod progress;
+
+use patrol_core::{NoProgress, Progress};
+use progress::ProgressBar;
+
 /// Chaotic boundary-patrol path planning.
 #[derive(Debug, Parser)]
 #[command(name = "patrol", version, about, long_about = None)]
@@ -153,58 +158,91 @@ pub fn main() -> anyhow::Result<()> {
     let env: BTreeMap<String, String> = std::env::vars().collect();
     match cli.command.unwrap_or(Command::Serve(ServeArgs::default())) {
         Command::Serve(args) => serve(args, &env),
-        Command::Plan(args) => offline(&args.file, args.output.as_ref(), &env, |bytes, config| {
-            plan_sealed(
-                bytes,
-                config,
-                args.format.map_or(Format::Json, Format::from),
-            )
-        }),
-        Command::Simulate(args) => {
-            offline(&args.file, args.output.as_ref(), &env, |bytes, config| {
+        Command::Plan(args) => offline(
+            &args.file,
+            args.output.as_ref(),
+            &env,
+            |bytes, config, _| {
+                plan_sealed(
+                    bytes,
+                    config,
+                    args.format.map_or(Format::Json, Format::from),
+                )
+            },
+        ),
+        Command::Simulate(args) => offline(
+            &args.file,
+            args.output.as_ref(),
+            &env,
+            |bytes, config, progress| {
                 simulate(
                     bytes,
                     &Limits::from(config),
                     args.format.map_or(Format::Json, Format::from),
+                    progress,
                 )
-            })
-        }
+            },
+        ),
         Command::Analyze {
             analysis: Analysis::Vicinity(args),
-        } => offline(&args.file, args.output.as_ref(), &env, |bytes, config| {
-            vicinity(
-                bytes,
-                &Limits::from(config),
-                args.format.map_or(Format::Json, Format::from),
-            )
-        }),
+        } => offline(
+            &args.file,
+            args.output.as_ref(),
+            &env,
+            |bytes, config, progress| {
+                vicinity(
+                    bytes,
+                    &Limits::from(config),
+                    args.format.map_or(Format::Json, Format::from),
+                    progress,
+                )
+            },
+        ),
         Command::Analyze {
             analysis: Analysis::Surveillance(args),
-        } => offline(&args.file, args.output.as_ref(), &env, |bytes, config| {
-            surveillance(
-                bytes,
-                &Limits::from(config),
-                args.format.map_or(Format::Json, Format::from),
-            )
-        }),
+        } => offline(
+            &args.file,
+            args.output.as_ref(),
+            &env,
+            |bytes, config, progress| {
+                surveillance(
+                    bytes,
+                    &Limits::from(config),
+                    args.format.map_or(Format::Json, Format::from),
+                    progress,
+                )
+            },
+        ),
         Command::Analyze {
             analysis: Analysis::Lyapunov(args),
-        } => offline(&args.file, args.output.as_ref(), &env, |bytes, config| {
-            lyapunov(
-                bytes,
-                &Limits::from(config),
-                args.format.map_or(Format::Json, Format::from),
-            )
-        }),
+        } => offline(
+            &args.file,
+            args.output.as_ref(),
+            &env,
+            |bytes, config, progress| {
+                lyapunov(
+                    bytes,
+                    &Limits::from(config),
+                    args.format.map_or(Format::Json, Format::from),
+                    progress,
+                )
+            },
+        ),
         Command::Analyze {
             analysis: Analysis::Bifurcation(args),
-        } => offline(&args.file, args.output.as_ref(), &env, |bytes, config| {
-            bifurcation(
-                bytes,
-                &Limits::from(config),
-                args.format.map_or(Format::Json, Format::from),
-            )
-        }),
+        } => offline(
+            &args.file,
+            args.output.as_ref(),
+            &env,
+            |bytes, config, progress| {
+                bifurcation(
+                    bytes,
+                    &Limits::from(config),
+                    args.format.map_or(Format::Json, Format::from),
+                    progress,
+                )
+            },
+        ),
         Command::Openapi => {
             let doc = crate::http::openapi_document()
                 .to_pretty_json()
@@ -242,7 +280,7 @@ fn offline(
     file: &PathBuf,
     output: Option<&PathBuf>,
     env: &BTreeMap<String, String>,
-    run: impl FnOnce(&[u8], &Config) -> Result<Rendered, ServiceError>,
+    run: impl FnOnce(&[u8], &Config, &mut dyn Progress) -> Result<Rendered, ServiceError>,
 ) -> anyhow::Result<()> {
     let config_file = env.get(CONFIG_FILE_ENV).map(PathBuf::from);
     let config = Config::load(config_file.as_deref(), env, ConfigLayer::default())?;
@@ -254,9 +292,12 @@ fn offline(
     } else {
         bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
     }
-    let indicator = Progress::start_if_interactive();
-    let result = run(&bytes, &config);
-    drop(indicator);
+    let bar = ProgressBar::start_if_interactive();
+    let result = match &bar {
+        Some(bar) => run(&bytes, &config, &mut bar.reporter()),
+        None => run(&bytes, &config, &mut NoProgress),
+    };
+    drop(bar);
     match result {
         Ok(rendered) => {
             match output {
@@ -316,10 +357,15 @@ pub fn plan_sealed(
 ///
 /// # Errors
 /// As the handler's.
-pub fn simulate(bytes: &[u8], limits: &Limits, format: Format) -> Result<Rendered, ServiceError> {
+pub fn simulate(
+    bytes: &[u8],
+    limits: &Limits,
+    format: Format,
+    progress: &mut dyn Progress,
+) -> Result<Rendered, ServiceError> {
     let request: SimulationRequest = parse_json(bytes)?;
     let spec = SimulationSpec::parse(&request, limits, Output::Response)?;
-    let out = spec.compute()?;
+    let out = spec.compute_with_progress(progress)?;
     render::simulation::simulation(format, &spec, &out)
 }
 
@@ -327,10 +373,15 @@ pub fn simulate(bytes: &[u8], limits: &Limits, format: Format) -> Result<Rendere
 ///
 /// # Errors
 /// As the handler's.
-pub fn vicinity(bytes: &[u8], limits: &Limits, format: Format) -> Result<Rendered, ServiceError> {
+pub fn vicinity(
+    bytes: &[u8],
+    limits: &Limits,
+    format: Format,
+    progress: &mut dyn Progress,
+) -> Result<Rendered, ServiceError> {
     let request: VicinitySweepRequest = parse_json(bytes)?;
     let spec = SweepSpec::parse(&request, limits)?;
-    render::simulation::sweep(format, &spec.compute()?)
+    render::simulation::sweep(format, &spec.compute_with_progress(progress)?)
 }
 
 /// `patrol analyze surveillance`.
@@ -341,20 +392,26 @@ pub fn surveillance(
     bytes: &[u8],
     limits: &Limits,
     format: Format,
+    progress: &mut dyn Progress,
 ) -> Result<Rendered, ServiceError> {
     let request: SurveillanceRequest = parse_json(bytes)?;
     let spec = SurveillanceSpec::parse(&request, limits)?;
-    render::simulation::surveillance(format, &spec.compute()?)
+    render::simulation::surveillance(format, &spec.compute_with_progress(progress)?)
 }
 
 /// `patrol analyze lyapunov`.
 ///
 /// # Errors
 /// As the handler's.
-pub fn lyapunov(bytes: &[u8], limits: &Limits, format: Format) -> Result<Rendered, ServiceError> {
+pub fn lyapunov(
+    bytes: &[u8],
+    limits: &Limits,
+    format: Format,
+    progress: &mut dyn Progress,
+) -> Result<Rendered, ServiceError> {
     let request: LyapunovRequest = parse_json(bytes)?;
     let spec = LyapunovSpec::parse(&request, limits)?;
-    render::analysis::lyapunov(format, &spec.compute()?)
+    render::analysis::lyapunov(format, &spec.compute_with_progress(progress)?)
 }
 
 /// `patrol analyze bifurcation`.
@@ -365,68 +422,12 @@ pub fn bifurcation(
     bytes: &[u8],
     limits: &Limits,
     format: Format,
+    progress: &mut dyn Progress,
 ) -> Result<Rendered, ServiceError> {
     let request: BifurcationRequest = parse_json(bytes)?;
     let spec = BifurcationDiagramSpec::parse(&request, limits)?;
-    let columns = spec.compute()?;
+    let columns = spec.compute_with_progress(progress)?;
     render::analysis::bifurcation(format, spec.spec.b, spec.composite.is_some(), &columns)
-}
-
-/// A progress line on standard error while offline work runs, shown only when
-/// standard output is a terminal (so piped output stays clean) and only after
-/// half a second (so quick work shows nothing): a spinner and the elapsed
-/// time, erased when the work ends.
-struct Progress {
-    done: std::sync::Arc<std::sync::atomic::AtomicBool>,
-    thread: Option<std::thread::JoinHandle<()>>,
-}
-
-impl Progress {
-    fn start_if_interactive() -> Option<Self> {
-        use std::io::IsTerminal as _;
-        if !std::io::stdout().is_terminal() || !std::io::stderr().is_terminal() {
-            return None;
-        }
-        let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-        let flag = std::sync::Arc::clone(&done);
-        let thread = std::thread::spawn(move || {
-            use std::sync::atomic::Ordering;
-            let start = std::time::Instant::now();
-            let frames = ['|', '/', '-', '\\'];
-            let mut shown = false;
-            let mut frame = 0;
-            while !flag.load(Ordering::Relaxed) {
-                std::thread::sleep(std::time::Duration::from_millis(100));
-                let elapsed = start.elapsed();
-                if elapsed < std::time::Duration::from_millis(500) {
-                    continue;
-                }
-                shown = true;
-                frame = (frame + 1) % frames.len();
-                eprint!(
-                    "\r{} working… {:.1} s",
-                    frames[frame],
-                    elapsed.as_secs_f64()
-                );
-            }
-            if shown {
-                eprint!("\r\x1b[2K");
-            }
-        });
-        Some(Self {
-            done,
-            thread: Some(thread),
-        })
-    }
-}
-
-impl Drop for Progress {
-    fn drop(&mut self) {
-        self.done.store(true, std::sync::atomic::Ordering::Relaxed);
-        if let Some(thread) = self.thread.take() {
-            let _ = thread.join();
-        }
-    }
 }
 
 #[cfg(test)]
