@@ -155,26 +155,21 @@ impl Application {
                     Ok((stream, peer)) => {
                         // Small NDJSON chunks go out at once.
                         let _ = stream.set_nodelay(true);
+                        // Watched from now, so that a shutdown waits for
+                        // a TLS handshake (bounded) too.
+                        let watcher = graceful.watcher();
                         match &tls {
                             None => {
-                                let service = TowerToHyperService::new(router.clone());
-                                let connection = graceful.watch(http1.serve_connection(TokioIo::new(stream), service));
-                                tokio::spawn(async move {
-                                    if let Err(e) = connection.await {
-                                        tracing::debug!(error = %e, %peer, "connection ended with an error");
-                                    }
-                                });
+                                tokio::spawn(serve_http1(stream, peer, false, http1.clone(), router.clone(), watcher));
                             }
                             Some(tls) => {
-                                // Watched from now, so that a shutdown waits
-                                // for the handshake (bounded) too.
                                 tokio::spawn(serve_tls_connection(
                                     Arc::clone(tls),
                                     stream,
                                     peer,
                                     http1.clone(),
                                     router.clone(),
-                                    graceful.watcher(),
+                                    watcher,
                                     Arc::clone(&metrics),
                                 ));
                             }
@@ -229,6 +224,22 @@ async fn serve_tls_connection(
         return;
     };
     let certified = crate::tls::has_client_certificate(&stream);
+    serve_http1(stream, peer, certified, http1, router, watcher).await;
+}
+
+/// Serves HTTP/1.1 on one connection of the HTTP listener, plain or past
+/// its TLS handshake, until the client or the shutdown `watcher` belongs to
+/// closes it; its requests are marked [`ClientCertified`] when `certified`.
+async fn serve_http1<I>(
+    io: I,
+    peer: SocketAddr,
+    certified: bool,
+    http1: hyper::server::conn::http1::Builder,
+    router: Router,
+    watcher: Watcher,
+) where
+    I: tokio::io::AsyncRead + tokio::io::AsyncWrite + Unpin + Send + 'static,
+{
     let router = router.map_request(move |mut req: axum::http::Request<Incoming>| {
         if certified {
             req.extensions_mut().insert(ClientCertified);
@@ -236,7 +247,7 @@ async fn serve_tls_connection(
         req
     });
     let service = TowerToHyperService::new(router);
-    let connection = watcher.watch(http1.serve_connection(TokioIo::new(stream), service));
+    let connection = watcher.watch(http1.serve_connection(TokioIo::new(io), service));
     if let Err(e) = connection.await {
         tracing::debug!(error = %e, %peer, "connection ended with an error");
     }
