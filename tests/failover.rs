@@ -1,10 +1,11 @@
 //! Replicas are interchangeable: three replicas of the real binary behind
 //! nginx (HTTP round-robin, `grpc_pass`), patrol sessions through it, the
-//! replica serving one of them killed mid-stream, and every broken session
+//! replica serving one of them killed mid-stream (SIGKILL) or stopped
+//! (SIGTERM: it ends its sessions itself), and every broken session
 //! resumed through the balancer from its last cursor. Each session's
 //! waypoints must equal, bit for bit, the core's uninterrupted plan: none
 //! lost, none repeated. A chain of HTTP continuation pages, spread over the
-//! replicas by round-robin and crossing the kill, must equal it too.
+//! replicas by round-robin and crossing the failure, must equal it too.
 //!
 //! Needs nginx with the HTTP/2 and gRPC modules (Debian's `nginx` package):
 //! `FAILOVER_NGINX`, else `nginx` on `PATH` or in `/usr/sbin`. Ignored by
@@ -426,6 +427,28 @@ impl Process {
     fn kill(&mut self) {
         let _ = self.child.kill();
         let _ = self.child.wait();
+    }
+
+    /// Sends SIGTERM (through `kill(1)`: this workspace has no `unsafe` for
+    /// a direct call) and waits, bounded, for the process to exit.
+    fn terminate(&mut self) -> std::process::ExitStatus {
+        let sent = Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status()
+            .expect("running kill(1)");
+        assert!(sent.success(), "kill -TERM {} failed", self.child.id());
+        for _ in 0..POLLS {
+            if let Ok(Some(status)) = self.child.try_wait() {
+                return status;
+            }
+            std::thread::sleep(POLL);
+        }
+        panic!(
+            "{} still running {:?} after SIGTERM; its log:\n{}",
+            self.name,
+            POLL * POLLS as u32,
+            self.log_text()
+        );
     }
 }
 
@@ -955,9 +978,38 @@ async fn http_pages(
 
 // ---------------------------------------------------------------------------
 
+/// How the replica serving session 0 goes away.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Failure {
+    /// SIGKILL: its connections are cut without a word.
+    Killed,
+    /// SIGTERM: it drains and ends its sessions itself, with UNAVAILABLE
+    /// and a resume point, then exits.
+    Terminated,
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Failure::Killed => "killed",
+            Failure::Terminated => "terminated",
+        })
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "needs nginx; .ci/run runs it (.ci/failover)"]
 async fn a_killed_replica_loses_no_waypoint() {
+    a_failed_replica_loses_no_waypoint(Failure::Killed).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "needs nginx; .ci/run runs it (.ci/failover)"]
+async fn a_terminated_replica_loses_no_waypoint() {
+    a_failed_replica_loses_no_waypoint(Failure::Terminated).await;
+}
+
+async fn a_failed_replica_loses_no_waypoint(failure: Failure) {
     let scratch = Scratch::new();
     let mut replicas: Vec<Replica> = (0..REPLICAS).map(|i| start_replica(&scratch, i)).collect();
     let mut nginx = start_nginx(&scratch, &replicas);
@@ -1018,7 +1070,19 @@ async fn a_killed_replica_loses_no_waypoint() {
                 first_served_by[0]
             )
         });
-    replicas[victim].process.kill();
+    match failure {
+        Failure::Killed => replicas[victim].process.kill(),
+        Failure::Terminated => {
+            // Released only once the replica has exited, so that no resume
+            // can reach it while it closes.
+            let status = replicas[victim].process.terminate();
+            assert!(
+                status.success(),
+                "replica {victim} exited with {status} on SIGTERM; its log:\n{}",
+                replicas[victim].process.log_text()
+            );
+        }
+    }
     nginx.process.check_alive();
     killed_tx.send(true).unwrap();
 
@@ -1049,7 +1113,7 @@ async fn a_killed_replica_loses_no_waypoint() {
     }
     let http_replicas: BTreeSet<&String> = pages.served_by.iter().collect();
     println!(
-        "failover: sessions {}, interrupted {interrupted}, resumed {resumed}, \
+        "failover ({failure}): sessions {}, interrupted {interrupted}, resumed {resumed}, \
          waypoints lost {lost}, duplicated {duplicated}, mismatched {mismatched}; \
          http pages {} over {} replicas",
         routes.len(),
@@ -1057,7 +1121,7 @@ async fn a_killed_replica_loses_no_waypoint() {
         http_replicas.len(),
     );
     println!(
-        "failover: killed replica {victim} of {REPLICAS}, which served {} sessions; \
+        "failover ({failure}): replica {victim} of {REPLICAS}, which served {} sessions; \
          the cut sessions saw {breaks:?}; nginx passed over the dead replica for \
          {} resumes and {} http pages",
         first_served_by
@@ -1089,6 +1153,14 @@ async fn a_killed_replica_loses_no_waypoint() {
                 outcome.served_by
             );
             assert_ne!(outcome.served_by[1], grpc_names[victim], "session {n}");
+            if failure == Failure::Terminated {
+                // The replica's own word, passed on by nginx.
+                assert!(
+                    outcome.breaks[0].starts_with("Unavailable"),
+                    "session {n}: {:?}",
+                    outcome.breaks
+                );
+            }
         } else {
             assert_eq!(
                 outcome.served_by.len(),
