@@ -160,7 +160,15 @@ impl Application {
                         let watcher = graceful.watcher();
                         match &tls {
                             None => {
-                                tokio::spawn(serve_http1(stream, peer, false, http1.clone(), router.clone(), watcher));
+                                let connection = serve_http1(
+                                    stream,
+                                    peer,
+                                    false,
+                                    http1.clone(),
+                                    router.clone(),
+                                    watcher,
+                                );
+                                tokio::spawn(connection);
                             }
                             Some(tls) => {
                                 tokio::spawn(serve_tls_connection(
@@ -228,8 +236,10 @@ async fn serve_tls_connection(
 }
 
 /// Serves HTTP/1.1 on one connection of the HTTP listener, plain or past
-/// its TLS handshake, until the client or the shutdown `watcher` belongs to
-/// closes it; its requests are marked [`ClientCertified`] when `certified`.
+/// its TLS handshake, until the client closes it or the graceful shutdown
+/// behind `watcher` does; its requests are marked [`ClientCertified`] when
+/// `certified`. Plain connections take the same (then empty) marking step,
+/// one closure call a request, so that both kinds are served by one type.
 async fn serve_http1<I>(
     io: I,
     peer: SocketAddr,

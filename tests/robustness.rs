@@ -158,11 +158,20 @@ impl Progress for CheckedProgress {
     }
 }
 
-/// An offline command that reports progress, with its reports checked.
+/// An offline command that reports progress, with its reports checked: as
+/// they come, and at the end of a run that succeeds, complete.
 fn reporting(
     run: fn(&[u8], &Limits, Format, &mut dyn Progress) -> Outcome,
 ) -> impl Fn(&[u8], &Limits, Format) -> Outcome {
-    move |body, limits, format| run(body, limits, format, &mut CheckedProgress::default())
+    move |body, limits, format| {
+        let mut progress = CheckedProgress::default();
+        let outcome = run(body, limits, format, &mut progress);
+        if outcome.is_ok() {
+            let (done, total) = progress.last.expect("a run that succeeds reports");
+            assert_eq!(done, total, "a run that succeeded ended short of its total");
+        }
+        outcome
+    }
 }
 
 fn never_fails_badly(

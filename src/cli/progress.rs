@@ -6,8 +6,8 @@
 //! Shown only when standard output and standard error are both terminals
 //! (piped output stays clean) and only after half a second (quick work shows
 //! nothing). With a total known: the stage, a bar, the percentage, the
-//! elapsed time and an estimate of the time left; before the first report
-//! of a stage, a spinner.
+//! elapsed time and an estimate of the time the stage has left; before the
+//! first report of a stage, a spinner. The line stays within 79 characters.
 
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -22,7 +22,11 @@ const QUIET_FOR: Duration = Duration::from_millis(500);
 /// Time between two redraws.
 const REDRAW_EVERY: Duration = Duration::from_millis(100);
 /// Characters of the bar itself.
-const BAR_WIDTH: usize = 30;
+const BAR_WIDTH: usize = 20;
+/// Most characters of the line: it must not wrap on an 80-column terminal,
+/// or each redraw would leave a row behind (`\r` and erase-line reach back
+/// to the start of the last row only).
+const MAX_LINE: usize = 79;
 /// The stage shown when the work has named none.
 const DEFAULT_STAGE: &str = "working";
 
@@ -69,8 +73,8 @@ impl Progress for Reporter {
 }
 
 /// One line of the display: the work as `snapshot` says, `elapsed` since
-/// the work began and `in_stage` since its stage did (the time left is
-/// estimated from the stage's own rate); `frame` turns the spinner.
+/// the work began and `in_stage` since its stage did (the time left is the
+/// stage's, estimated from its own rate); `frame` turns the spinner.
 fn line(snapshot: &Snapshot, elapsed: Duration, in_stage: Duration, frame: usize) -> String {
     let stage = if snapshot.stage.is_empty() {
         DEFAULT_STAGE
@@ -91,12 +95,22 @@ fn line(snapshot: &Snapshot, elapsed: Duration, in_stage: Duration, frame: usize
     if (0.02..1.0).contains(&fraction) {
         let left = in_stage.as_secs_f64() * (1.0 - fraction) / fraction;
         if left < 1.0 {
-            text.push_str(", under 1 s left");
+            text.push_str(", <1 s left");
         } else {
-            text.push_str(&format!(", about {} left", human_duration(left)));
+            text.push_str(&format!(", ~{} left", human_duration(left)));
         }
     }
-    text
+    fit(text)
+}
+
+/// `text` cut to [`MAX_LINE`] characters, ending in `…` when cut.
+fn fit(text: String) -> String {
+    if text.chars().count() <= MAX_LINE {
+        return text;
+    }
+    let mut cut: String = text.chars().take(MAX_LINE - 1).collect();
+    cut.push('…');
+    cut
 }
 
 /// `left` seconds rounded for a person: `8 s`, `3 min 20 s`, `2 h 5 min`.
@@ -142,30 +156,34 @@ impl ProgressBar {
         let thread = {
             let reporter = reporter.clone();
             let finished = Arc::clone(&finished);
-            std::thread::spawn(move || {
-                let start = Instant::now();
-                let mut shown = false;
-                let mut frame = 0;
-                while !finished.load(Ordering::Relaxed) {
-                    std::thread::park_timeout(REDRAW_EVERY);
-                    let elapsed = start.elapsed();
-                    if elapsed < QUIET_FOR || finished.load(Ordering::Relaxed) {
-                        continue;
+            // Without a thread for it, the work runs without a bar.
+            std::thread::Builder::new()
+                .name("progress".into())
+                .spawn(move || {
+                    let start = Instant::now();
+                    let mut shown = false;
+                    let mut frame = 0;
+                    while !finished.load(Ordering::Relaxed) {
+                        std::thread::park_timeout(REDRAW_EVERY);
+                        let elapsed = start.elapsed();
+                        if elapsed < QUIET_FOR || finished.load(Ordering::Relaxed) {
+                            continue;
+                        }
+                        shown = true;
+                        frame += 1;
+                        let last = reporter.snapshot();
+                        let in_stage = last.stage_began.map_or(elapsed, |t| t.elapsed());
+                        draw(
+                            &mut std::io::stderr(),
+                            &line(&last, elapsed, in_stage, frame),
+                        );
                     }
-                    shown = true;
-                    frame += 1;
-                    let last = reporter.snapshot();
-                    let in_stage = last.stage_began.map_or(elapsed, |t| t.elapsed());
-                    draw(
-                        &mut std::io::stderr(),
-                        &line(&last, elapsed, in_stage, frame),
-                    );
-                }
-                if shown {
-                    erase(&mut std::io::stderr());
-                }
-            })
-        };
+                    if shown {
+                        erase(&mut std::io::stderr());
+                    }
+                })
+        }
+        .ok()?;
         Some(Self {
             reporter,
             finished,
@@ -231,17 +249,35 @@ mod tests {
         );
         assert_eq!(
             text,
-            "fixed-frame exponent [#######.......................]  25% 14.0 s, about 12 s left"
+            "fixed-frame exponent [#####...............]  25% 14.0 s, ~12 s left"
         );
         let t = Duration::from_secs(3);
         let text = line(&snapshot("sweep", 7, 7), t, t, 0);
-        assert_eq!(text, "sweep [##############################] 100% 3.0 s");
+        assert_eq!(text, "sweep [####################] 100% 3.0 s");
         let text = line(&snapshot("sweep", 95, 100), t, t, 0);
-        assert!(text.ends_with(" 95% 3.0 s, under 1 s left"), "{text}");
+        assert!(text.ends_with(" 95% 3.0 s, <1 s left"), "{text}");
         // Too early for an estimate.
         let t = Duration::from_secs(1);
         let text = line(&snapshot("sweep", 1, 100), t, t, 0);
         assert!(text.ends_with("  1% 1.0 s"), "{text}");
+    }
+
+    #[test]
+    fn the_line_fits_an_80_column_terminal() {
+        // The longest stage the core names, hours in, minutes left.
+        let text = line(
+            &snapshot("search, simulation 40", 1, 50),
+            Duration::from_secs(9999),
+            Duration::from_secs(4000),
+            0,
+        );
+        assert!(text.chars().count() <= MAX_LINE, "{text}");
+        assert!(text.ends_with("~54 h 26 min left"), "{text}");
+        // A stage named at length is cut, visibly.
+        let long = "x".repeat(200);
+        let text = line(&snapshot(&long, 1, 2), Duration::ZERO, Duration::ZERO, 0);
+        assert_eq!(text.chars().count(), MAX_LINE);
+        assert!(text.ends_with('…'));
     }
 
     #[test]

@@ -462,6 +462,7 @@ impl SimulationSpec {
         &self,
         progress: &mut dyn Progress,
     ) -> Result<SimulationOutput, ServiceError> {
+        progress.stage("simulation");
         let mut sim = self.simulation.clone();
         let mut samples = Vec::new();
         let over = |what: String| {
@@ -577,6 +578,7 @@ impl SurveillanceSpec {
         &self,
         progress: &mut dyn Progress,
     ) -> Result<SurveillanceOutput, ServiceError> {
+        progress.stage("surveillance");
         let mut sim = self.simulation.clone();
         let report = sim
             .run_to_end_with_progress(progress)

@@ -1,9 +1,12 @@
 //! Progress of long computations, for callers that show it (the command
-//! line's progress bar). The core's long loops (simulations, vicinity sweeps,
-//! Lyapunov spectra, bifurcation diagrams) take a [`Progress`] in their
-//! `*_with_progress` forms and report to it every [`REPORT_EVERY`] steps or
-//! so; the plain forms report to [`NoProgress`]. Reporting never changes a
-//! result: it is a call out of the loop, nothing flows back in.
+//! line's progress bar). The core's long computations take a [`Progress`]
+//! in their `*_with_progress` forms: simulations and vicinity sweeps report
+//! waypoints reached (steps for a `duration` end) every [`REPORT_EVERY`]
+//! steps, Lyapunov spectra and fixed-frame exponents their iterations every
+//! [`REPORT_EVERY`], bifurcation diagrams each column; each ends with a
+//! report of its total. The plain forms report to [`NoProgress`]. Reporting
+//! never changes a result: it is a call out of the loop, nothing flows back
+//! in.
 
 /// Steps of an inner loop between two reports: rare enough to cost nothing
 /// measurable, frequent enough for a bar that moves several times a second.

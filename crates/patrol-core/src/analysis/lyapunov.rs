@@ -185,6 +185,9 @@ fn checkpoint_marks(iterations: u64, count: usize) -> Vec<u64> {
     if marks.last() != Some(&iterations) {
         marks.push(iterations);
     }
+    // The loop waits for each mark in turn: one not above the last would
+    // never be met, and neither would any checkpoint or report after it.
+    debug_assert!(marks.windows(2).all(|w| w[0] < w[1]), "{marks:?}");
     marks
 }
 
