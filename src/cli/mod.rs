@@ -170,79 +170,13 @@ pub fn main() -> anyhow::Result<()> {
                 )
             },
         ),
-        Command::Simulate(args) => offline(
-            &args.file,
-            args.output.as_ref(),
-            &env,
-            |bytes, config, progress| {
-                simulate(
-                    bytes,
-                    &Limits::from(config),
-                    args.format.map_or(Format::Json, Format::from),
-                    progress,
-                )
-            },
-        ),
-        Command::Analyze {
-            analysis: Analysis::Vicinity(args),
-        } => offline(
-            &args.file,
-            args.output.as_ref(),
-            &env,
-            |bytes, config, progress| {
-                vicinity(
-                    bytes,
-                    &Limits::from(config),
-                    args.format.map_or(Format::Json, Format::from),
-                    progress,
-                )
-            },
-        ),
-        Command::Analyze {
-            analysis: Analysis::Surveillance(args),
-        } => offline(
-            &args.file,
-            args.output.as_ref(),
-            &env,
-            |bytes, config, progress| {
-                surveillance(
-                    bytes,
-                    &Limits::from(config),
-                    args.format.map_or(Format::Json, Format::from),
-                    progress,
-                )
-            },
-        ),
-        Command::Analyze {
-            analysis: Analysis::Lyapunov(args),
-        } => offline(
-            &args.file,
-            args.output.as_ref(),
-            &env,
-            |bytes, config, progress| {
-                lyapunov(
-                    bytes,
-                    &Limits::from(config),
-                    args.format.map_or(Format::Json, Format::from),
-                    progress,
-                )
-            },
-        ),
-        Command::Analyze {
-            analysis: Analysis::Bifurcation(args),
-        } => offline(
-            &args.file,
-            args.output.as_ref(),
-            &env,
-            |bytes, config, progress| {
-                bifurcation(
-                    bytes,
-                    &Limits::from(config),
-                    args.format.map_or(Format::Json, Format::from),
-                    progress,
-                )
-            },
-        ),
+        Command::Simulate(args) => with_limits(&args, &env, simulate),
+        Command::Analyze { analysis } => match analysis {
+            Analysis::Vicinity(args) => with_limits(&args, &env, vicinity),
+            Analysis::Surveillance(args) => with_limits(&args, &env, surveillance),
+            Analysis::Lyapunov(args) => with_limits(&args, &env, lyapunov),
+            Analysis::Bifurcation(args) => with_limits(&args, &env, bifurcation),
+        },
         Command::Openapi => {
             let doc = crate::http::openapi_document()
                 .to_pretty_json()
@@ -274,6 +208,30 @@ fn serve(args: ServeArgs, env: &BTreeMap<String, String>) -> anyhow::Result<()> 
         let app = Application::build(config).await?;
         app.run_until(shutdown_signal()).await
     })
+}
+
+/// An offline command that computes under the service's limits and reports
+/// its progress: `simulate` and the analyses.
+type LimitedCommand =
+    fn(&[u8], &Limits, Format, &mut dyn Progress) -> Result<Rendered, ServiceError>;
+
+/// Runs `command` on `args`, with the limits of the configuration.
+fn with_limits<F>(
+    args: &OfflineArgs<F>,
+    env: &BTreeMap<String, String>,
+    command: LimitedCommand,
+) -> anyhow::Result<()>
+where
+    F: ValueEnum + Clone + Copy + Send + Sync + 'static,
+    Format: From<F>,
+{
+    let format = args.format.map_or(Format::Json, Format::from);
+    offline(
+        &args.file,
+        args.output.as_ref(),
+        env,
+        |bytes, config, progress| command(bytes, &Limits::from(config), format, progress),
+    )
 }
 
 fn offline(
