@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::TestApp;
+use common::{TestApp, grpc_plan};
 use patrol::grpc::pb;
 use pb::patrol_planner_client::PatrolPlannerClient;
 use serde_json::json;
@@ -76,22 +76,6 @@ async fn health_can_require_a_key_too() {
         .await
         .unwrap();
     assert_eq!(r.status(), 200);
-}
-
-fn grpc_plan() -> pb::PlanRequest {
-    pb::PlanRequest {
-        contour: Some(pb::Contour {
-            shape: Some(pb::contour::Shape::Circle(pb::Circle {
-                center: None,
-                radius: 5.0,
-                theta0: 0.0,
-                direction: 0,
-            })),
-        }),
-        sampling: Some(pb::plan_request::Sampling::Samples(40)),
-        extent: Some(pb::plan_request::Extent::Count(10)),
-        ..Default::default()
-    }
 }
 
 async fn channel(app: &TestApp) -> Channel {

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use common::TestApp;
+use common::{TestApp, grpc_plan};
 use http_body_util::{BodyExt as _, Full};
 use hyper::body::Bytes;
 use hyper_util::rt::TokioIo;
@@ -260,22 +260,6 @@ async fn https(
 
 fn plan() -> Value {
     json!({"contour": {"type": "circle", "radius": 5}, "samples": 40, "vicinity": {"diameter": 0.8}, "count": 25})
-}
-
-fn grpc_plan() -> pb::PlanRequest {
-    pb::PlanRequest {
-        contour: Some(pb::Contour {
-            shape: Some(pb::contour::Shape::Circle(pb::Circle {
-                center: None,
-                radius: 5.0,
-                theta0: 0.0,
-                direction: 0,
-            })),
-        }),
-        sampling: Some(pb::plan_request::Sampling::Samples(40)),
-        extent: Some(pb::plan_request::Extent::Count(10)),
-        ..Default::default()
-    }
 }
 
 /// A gRPC channel over TLS to `addr`, trusting `ca`, presenting `identity`.

@@ -4,6 +4,7 @@
 
 use std::net::SocketAddr;
 
+use patrol::grpc::pb;
 use patrol::{Application, Config};
 use serde_json::Value;
 use tokio::sync::oneshot;
@@ -149,4 +150,21 @@ pub fn pointers(problem: &Value) -> Vec<String> {
                 .collect()
         })
         .unwrap_or_default()
+}
+
+/// A gRPC plan request: 10 waypoints on the circle R = 5 with 40 samples.
+pub fn grpc_plan() -> pb::PlanRequest {
+    pb::PlanRequest {
+        contour: Some(pb::Contour {
+            shape: Some(pb::contour::Shape::Circle(pb::Circle {
+                center: None,
+                radius: 5.0,
+                theta0: 0.0,
+                direction: 0,
+            })),
+        }),
+        sampling: Some(pb::plan_request::Sampling::Samples(40)),
+        extent: Some(pb::plan_request::Extent::Count(10)),
+        ..Default::default()
+    }
 }
