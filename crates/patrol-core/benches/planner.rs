@@ -11,9 +11,15 @@ use patrol_core::analysis::lyapunov_spectrum;
 use patrol_core::contour::{
     Boundary, Circle, Contour, Direction, Parametrization, Polygon, Sampling, Spline, SplineSpacing,
 };
-use patrol_core::{Adaptation, ChaosSpec, HenonParams, HenonState, Orientation, Plan, Vicinity};
+use patrol_core::{
+    Adaptation, ChaosSecret, ChaosSpec, HenonParams, HenonState, Orientation, Plan, Reseeding,
+    Vicinity,
+};
 
 const STEPS: u64 = 1_000_000;
+
+/// A secret for the keyed benchmarks (public, so never for a real patrol).
+const BENCH_SECRET: &str = "5a1e2f9c7b3d8e4a6c0f1b2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f708192a3b4c5";
 
 /// Eq. (1) as a plain loop: the floor every other figure is compared with.
 fn bare_recurrence(steps: u64) -> f64 {
@@ -108,6 +114,37 @@ fn planner(c: &mut Criterion) {
     });
     for (name, plan) in &plans {
         group.bench_function(*name, |b| b.iter(|| drain(plan, black_box(STEPS))));
+    }
+    group.finish();
+
+    // Keyed planning beside the paper's planner on the same circle: the
+    // paper's mode, then re-seeding every m = 1, 16 and 256 waypoints.
+    let mut group = c.benchmark_group("keyed");
+    group.throughput(Throughput::Elements(STEPS));
+    let circle_samples = || {
+        Contour::Circle(
+            Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap(),
+        )
+        .sample(Sampling::Count(40))
+        .unwrap()
+    };
+    let vicinity = Vicinity::new(Adaptation::Fit { diameter: 1.6 }, Orientation::Fixed).unwrap();
+    let paper = Plan::new(
+        circle_samples(),
+        vicinity,
+        ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+    );
+    group.bench_function("paper", |b| b.iter(|| drain(&paper, black_box(STEPS))));
+    let secret = ChaosSecret::from_hex(BENCH_SECRET).unwrap();
+    for m in [1u64, 16, 256] {
+        let keyed = Plan::new(
+            circle_samples(),
+            vicinity,
+            ChaosSpec::keyed(HenonParams::CLASSICAL, Reseeding::new(secret, m).unwrap()).unwrap(),
+        );
+        group.bench_function(format!("m_{m}"), |b| {
+            b.iter(|| drain(&keyed, black_box(STEPS)))
+        });
     }
     group.finish();
 

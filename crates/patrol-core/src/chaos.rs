@@ -10,6 +10,7 @@ use sha2::{Digest, Sha256};
 
 use crate::error::ChaosError;
 use crate::henon::{HenonParams, HenonState};
+use crate::keyed::Reseeding;
 use crate::trapping;
 
 /// Steps of the orbit examined when a seed is validated.
@@ -48,13 +49,16 @@ impl BoundingCircle {
     }
 }
 
-/// A Hénon map and a seed whose orbit is bounded and chaotic.
+/// A Hénon map and a seed whose orbit is bounded and chaotic, or, keyed,
+/// the classical map re-seeded from a secret every `m` waypoints
+/// ([`crate::keyed`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChaosSpec {
     params: HenonParams,
     seed: HenonState,
     bound: BoundingCircle,
     bound_is_proven: bool,
+    reseeding: Option<Reseeding>,
 }
 
 impl ChaosSpec {
@@ -108,7 +112,49 @@ impl ChaosSpec {
             seed,
             bound,
             bound_is_proven,
+            reseeding: None,
         })
+    }
+
+    /// The classical map, re-seeded as `reseeding` says: each epoch of
+    /// [`Reseeding::every`] waypoints starts from a point of the attractor
+    /// derived from the secret and the plan ([`crate::keyed`]). The seed
+    /// `h₀` is epoch 0's start, derived when the spec joins a contour and a
+    /// vicinity in [`crate::Plan::new`]; until then [`ChaosSpec::seed`] is
+    /// the origin, a point of Ω, and is never used.
+    ///
+    /// Every epoch's start lies in Ω, which maps into itself, so the bound
+    /// is proven and no orbit validation is needed.
+    ///
+    /// # Errors
+    /// [`ChaosError::KeyedNeedsClassicalMap`] for other parameters.
+    pub fn keyed(params: HenonParams, reseeding: Reseeding) -> Result<Self, ChaosError> {
+        if !params.is_classical() {
+            return Err(ChaosError::KeyedNeedsClassicalMap {
+                a: params.a,
+                b: params.b,
+            });
+        }
+        let (center, radius) = trapping::enclosing_circle();
+        Ok(Self {
+            params,
+            seed: HenonState::new(0.0, 0.0),
+            bound: BoundingCircle { center, radius },
+            bound_is_proven: true,
+            reseeding: Some(reseeding),
+        })
+    }
+
+    /// The re-seeding of a keyed spec; `None` in the paper's mode.
+    pub fn reseeding(&self) -> Option<&Reseeding> {
+        self.reseeding.as_ref()
+    }
+
+    /// The same spec starting from `seed`, which the caller has derived and
+    /// which lies in Ω (a keyed plan's epoch 0).
+    pub(crate) fn with_derived_seed(self, seed: HenonState) -> Self {
+        debug_assert!(trapping::contains(seed));
+        Self { seed, ..self }
     }
 
     /// The classical map seeded from a key string (see [`seed_from_key`]).

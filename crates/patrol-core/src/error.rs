@@ -41,6 +41,30 @@ pub enum ChaosError {
         /// The longest allowed.
         max: usize,
     },
+    /// A chaos secret is not 16 to 64 bytes of hex, or looks typed rather
+    /// than random.
+    #[error("{0}")]
+    InvalidSecret(&'static str),
+    /// `reseed_every` is outside 1 to [`crate::keyed::MAX_RESEED_EVERY`].
+    #[error("reseed_every = {value} is out of range: expected 1 to {max} waypoints")]
+    ReseedEveryOutOfRange {
+        /// The value given.
+        value: u64,
+        /// The largest allowed.
+        max: u32,
+    },
+    /// Keyed re-seeding needs the classical map, whose trapping region is
+    /// proven: every epoch starts at a fresh point, which for another map
+    /// could leave the region its orbit was validated in.
+    #[error(
+        "keyed re-seeding needs the classical map a = 1.4, b = 0.3 (got a = {a}, b = {b}):          only its trapping region is proven for every epoch's starting point"
+    )]
+    KeyedNeedsClassicalMap {
+        /// `a` given.
+        a: f64,
+        /// `b` given.
+        b: f64,
+    },
     /// The orbit left every bounded region: the path would be unbounded.
     #[error("the orbit from this seed escapes to infinity after {after_steps} steps")]
     Escapes {

@@ -1,6 +1,8 @@
 //! The planner: waypoints by relative motion (the paper's step 4, eqs. 3 and
 //! 13), `W_n = C[n mod p] + T(h_{n+1})` with `h_0` the seed and
-//! `h_{k+1} = H(h_k)`.
+//! `h_{k+1} = H(h_k)`. A keyed plan ([`crate::keyed`]) replaces `h_{jm}` by
+//! epoch j's derived start at every multiple of m; between those the
+//! recurrence is the same.
 
 use std::sync::Arc;
 
@@ -8,6 +10,7 @@ use crate::chaos::ChaosSpec;
 use crate::contour::SampledContour;
 use crate::error::PlanError;
 use crate::henon::HenonState;
+use crate::keyed::{EPOCH_BATCH, EpochSeeder, plan_identity};
 use crate::vicinity::{Vicinity, VicinityTransform};
 
 /// Largest index [`Plan::state_at`] seeks to by iterating from the seed
@@ -42,6 +45,8 @@ pub struct Plan {
     vicinity: Vicinity,
     chaos: ChaosSpec,
     transform: VicinityTransform,
+    /// Keyed plans only: the epochs' starting states.
+    epochs: Option<Arc<EpochSeeder>>,
 }
 
 impl Plan {
@@ -60,18 +65,42 @@ impl Plan {
     /// // W_0 = C[0] + h_1 with h_1 = H(0.1, 0.1) = (1.086, 0.03).
     /// assert_eq!((w[0].x, w[0].y), (5.0 + 1.086, 0.03));
     /// ```
+    ///
+    /// A keyed `chaos` ([`ChaosSpec::keyed`]) is bound here to the plan's
+    /// identity ([`plan_identity`]): its seed becomes epoch 0's start.
     pub fn new(
         contour: impl Into<Arc<SampledContour>>,
         vicinity: Vicinity,
         chaos: ChaosSpec,
     ) -> Self {
+        let contour = contour.into();
         let transform = vicinity.transform(chaos.bound());
+        let (chaos, epochs) = match chaos.reseeding() {
+            None => (chaos, None),
+            Some(reseeding) => {
+                let identity = plan_identity(&contour, &vicinity, chaos.params());
+                let seeder = EpochSeeder::new(reseeding, &identity);
+                let seed = seeder.epoch_start(0);
+                (chaos.with_derived_seed(seed), Some(Arc::new(seeder)))
+            }
+        };
         Self {
-            contour: contour.into(),
+            contour,
             vicinity,
             chaos,
             transform,
+            epochs,
         }
+    }
+
+    /// The epoch length m of a keyed plan; `None` in the paper's mode.
+    pub fn reseed_every(&self) -> Option<u64> {
+        self.epochs.as_ref().map(|e| e.every())
+    }
+
+    /// The transform T of this plan's vicinity, with its constants folded.
+    pub fn transform(&self) -> &VicinityTransform {
+        &self.transform
     }
 
     /// The sampled contour `C[0..p)`.
@@ -98,11 +127,19 @@ impl Plan {
     }
 
     /// The state before waypoint `index`, by iterating the map from the seed
-    /// (O(index) time, O(1) memory).
+    /// (O(index) time, O(1) memory), or for a keyed plan from the start of
+    /// its epoch (O(m), any index).
     ///
     /// # Errors
-    /// [`PlanError::StartOutOfRange`] beyond [`MAX_SEEK_INDEX`].
+    /// [`PlanError::StartOutOfRange`] beyond [`MAX_SEEK_INDEX`] (paper's
+    /// mode only).
     pub fn state_at(&self, index: u64) -> Result<PlanState, PlanError> {
+        if let Some(epochs) = &self.epochs {
+            return Ok(PlanState {
+                next_index: index,
+                henon: epochs.state_before(index),
+            });
+        }
         if index > MAX_SEEK_INDEX {
             return Err(PlanError::StartOutOfRange {
                 index,
@@ -121,17 +158,37 @@ impl Plan {
     }
 
     /// Waypoints from the start, lazily.
+    #[inline]
     pub fn waypoints(&self) -> Planner {
         self.waypoints_from(self.initial_state())
     }
 
     /// Waypoints continuing from a saved state, bit-identical to the
     /// uninterrupted sequence.
+    // Inlined, so that the caller's planner stays a local whose address
+    // never escapes: the keyed path's out-of-line refill can then not touch
+    // it, and the recurrence's state stays in registers in both modes.
+    #[inline]
     pub fn waypoints_from(&self, state: PlanState) -> Planner {
         let p = self.contour.len() as u64;
+        let mut state = state;
+        let epochs = self.epochs.clone().map(|seeder| {
+            let every = seeder.every();
+            let mut epochs = Box::new(EpochCursor {
+                until_reseed: every - state.next_index % every,
+                batch: u64::MAX,
+                starts: [HenonState::new(0.0, 0.0); EPOCH_BATCH],
+                seeder,
+            });
+            if state.next_index % every == 0 {
+                state.henon = epochs.epoch_start(state.next_index / every);
+            }
+            epochs
+        });
         Planner {
             plan: self.clone(),
             sample: (state.next_index % p) as usize,
+            epochs,
             state,
             stopped: false,
         }
@@ -149,7 +206,50 @@ pub struct Planner {
     state: PlanState,
     /// `state.next_index mod p`, kept incrementally to avoid a division.
     sample: usize,
+    /// Keyed plans only: where the next epoch starts. `state` is kept ready
+    /// for the next waypoint: at an epoch's end it already holds the next
+    /// epoch's start, so the recurrence in `next` is the paper's in both
+    /// modes and the epoch bookkeeping stays off its dependency chain.
+    epochs: Option<Box<EpochCursor>>,
     stopped: bool,
+}
+
+/// A keyed planner's position among its epochs, with the starts of a batch
+/// of them derived ahead.
+#[derive(Debug, Clone)]
+struct EpochCursor {
+    seeder: Arc<EpochSeeder>,
+    /// Waypoints left in the current epoch, the next one included (1 to m).
+    until_reseed: u64,
+    /// The batch `starts` holds (`u64::MAX`: none yet).
+    batch: u64,
+    starts: [HenonState; EPOCH_BATCH],
+}
+
+impl EpochCursor {
+    /// Counts one waypoint yielded; at the epoch's end, the next epoch's
+    /// start (`next_index` is the index of its first waypoint).
+    #[inline(always)]
+    fn advance(&mut self, next_index: u64) -> Option<HenonState> {
+        self.until_reseed -= 1;
+        if self.until_reseed == 0 {
+            self.until_reseed = self.seeder.every();
+            Some(self.epoch_start(next_index / self.seeder.every()))
+        } else {
+            None
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn epoch_start(&mut self, epoch: u64) -> HenonState {
+        let batch = epoch / EPOCH_BATCH as u64;
+        if batch != self.batch {
+            self.starts = self.seeder.epoch_starts(batch);
+            self.batch = batch;
+        }
+        self.starts[(epoch % EPOCH_BATCH as u64) as usize]
+    }
 }
 
 impl Planner {
@@ -173,8 +273,8 @@ impl Iterator for Planner {
             return None;
         }
         let chaos = &self.plan.chaos;
-        let h = chaos.params().step(self.state.henon);
         let index = self.state.next_index;
+        let h = chaos.params().step(self.state.henon);
         if !chaos.bound_is_proven() && !chaos.bound().contains(h) {
             self.stopped = true;
             return Some(Err(PlanError::OrbitLeftBound { index }));
@@ -190,6 +290,11 @@ impl Iterator for Planner {
             next_index: index + 1,
             henon: h,
         };
+        if let Some(epochs) = &mut self.epochs {
+            if let Some(start) = epochs.advance(index + 1) {
+                self.state.henon = start;
+            }
+        }
         Some(Ok(Waypoint {
             index,
             x: c.point.x + offset.x,
