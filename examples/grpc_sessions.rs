@@ -129,6 +129,7 @@ fn plan() -> pb::PlanRequest {
             seed: Some(pb::Seed {
                 source: Some(pb::seed::Source::State(pb::HenonState { x: 0.1, y: 0.1 })),
             }),
+            reseed_every: None,
         }),
         extent: None,
         resume: None,

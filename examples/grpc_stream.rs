@@ -82,6 +82,7 @@ fn plan() -> pb::PlanRequest {
             seed: Some(pb::Seed {
                 source: Some(pb::seed::Source::State(pb::HenonState { x: 0.1, y: 0.1 })),
             }),
+            reseed_every: None,
         }),
         extent: None,
         resume: None,
@@ -295,7 +296,11 @@ fn time_per_call(mut f: impl FnMut()) -> Duration {
 fn producer_parts(config: &Config, batch_size: usize) -> anyhow::Result<[Duration; 3]> {
     let keys = config.cursor_key_ring()?.context("a cursor key")?;
     let (wire, _) = convert::plan_request(&plan())?;
-    let spec = PlanSpec::parse(&wire, &Limits::from(config), Finiteness::MayBeEndless)?;
+    let spec = PlanSpec::parse(
+        &wire,
+        &Limits::from_config(config).map_err(anyhow::Error::msg)?,
+        Finiteness::MayBeEndless,
+    )?;
     let plan_bytes = session::plan_bytes(&wire);
     let mut planner = spec.plan.waypoints_from(spec.start);
     let mut waypoints = Vec::with_capacity(batch_size);

@@ -323,6 +323,10 @@ settings! {
     tls_client_auth: ClientAuth = ClientAuth::Required, "required", "tls-client-auth", "PATROL_TLS_CLIENT_AUTH";
     /// Most TLS handshakes in progress at once, both listeners together; beyond it new connections are closed at once (and counted as failed handshakes), so a flood of connections that never finish their handshake holds bounded memory.
     tls_max_handshakes: usize = 1024, "1024", "tls-max-handshakes", "PATROL_TLS_MAX_HANDSHAKES";
+    /// Named chaos secrets for keyed plans (`chaos.seed.secret_ref`), comma-separated `NAME:HEX` with HEX 32 to 128 hex digits (`openssl rand -hex 32`). Empty: requests can only send their secret inline.
+    chaos_secrets: Secret = Secret::default(), "", "chaos-secrets", "PATROL_CHAOS_SECRETS";
+    /// A file of named chaos secrets, one `NAME:HEX` a line (`#` starts a comment line), added to `chaos_secrets`.
+    chaos_secrets_file: String = String::new(), "", "chaos-secrets-file", "PATROL_CHAOS_SECRETS_FILE";
     /// Lifetime of sealed cursors, in seconds; 0 means they never expire.
     cursor_ttl_seconds: u64 = 0, "0", "cursor-ttl-seconds", "PATROL_CURSOR_TTL_SECONDS";
     /// Log filter, in `tracing` env-filter syntax (`info`, `patrol=debug,tower_http=info`).
@@ -494,6 +498,13 @@ impl Config {
                 name: "cursor_keys",
                 value: "(secret)".into(),
                 allowed: e.to_string(),
+            });
+        }
+        if let Err(e) = crate::chaos_secrets::ChaosSecrets::from_config(self) {
+            return Err(ConfigError::Invalid {
+                name: "chaos_secrets",
+                value: "(secret)".into(),
+                allowed: e,
             });
         }
         crate::tls::Tls::from_config(self)?;

@@ -8,6 +8,7 @@
 //! ([`render`]). Handlers ([`http`]) are thin; no numerics live here.
 
 pub mod auth;
+pub mod chaos_secrets;
 pub mod cli;
 pub mod config;
 pub mod cursor;

@@ -157,6 +157,7 @@ impl Route {
                         Seed::Key(key) => pb::seed::Source::Key(key.into()),
                     }),
                 }),
+                reseed_every: None,
             }),
             extent: Some(pb::plan_request::Extent::Count(count)),
             resume: None,

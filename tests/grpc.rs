@@ -64,6 +64,7 @@ fn circle_proto(count: Option<u64>) -> pb::PlanRequest {
             seed: Some(pb::Seed {
                 source: Some(pb::seed::Source::State(pb::HenonState { x: 0.1, y: 0.1 })),
             }),
+            reseed_every: None,
         }),
         extent: count.map(pb::plan_request::Extent::Count),
         resume: None,

@@ -230,7 +230,7 @@ where
         &args.file,
         args.output.as_ref(),
         env,
-        |bytes, config, progress| command(bytes, &Limits::from(config), format, progress),
+        |bytes, config, progress| command(bytes, &cli_limits(config)?, format, progress),
     )
 }
 
@@ -304,7 +304,7 @@ pub fn plan_sealed(
         .map_err(|e| ServiceError::invalid("/cursor", e.to_string()))?;
     let (spec, out) = crate::http::plans::compute(
         body,
-        &Limits::from(config),
+        &cli_limits(config)?,
         keys.as_ref(),
         std::time::SystemTime::now(),
     )?;
@@ -422,4 +422,9 @@ mod tests {
         assert_eq!(text.lines().count(), 4);
         assert!(text.starts_with("index,x,y\n0,6.086,0.03\n"), "{text}");
     }
+}
+
+/// The limits and chaos secrets of a validated configuration.
+fn cli_limits(config: &crate::config::Config) -> Result<Limits, ServiceError> {
+    Limits::from_config(config).map_err(ServiceError::Internal)
 }

@@ -111,7 +111,7 @@ impl LyapunovSpec {
                     &mut problems,
                 );
                 let chaos = if parts.is_some() {
-                    problems.part("/chaos", chaos_spec(req.chaos.as_ref()))
+                    problems.part("/chaos", chaos_spec(req.chaos.as_ref(), &limits.secrets))
                 } else {
                     None
                 };

@@ -21,11 +21,17 @@ use patrol_core::{
     Vicinity, VicinityError, seed_from_key,
 };
 
+use std::sync::Arc;
+
+use patrol_core::keyed::{ChaosSecret, DEFAULT_RESEED_EVERY, Reseeding};
+
+use crate::chaos_secrets::ChaosSecrets;
 use crate::config::Config;
 use crate::error::{FieldError, ServiceError};
 use crate::wire::{
     AdaptationWire, BoundaryWire, ChaosWire, ContourWire, DirectionWire, OrientationWire,
-    ParametrizationWire, PointWire, SeedWire, SplineSpacingWire, StateWire, VicinityWire,
+    ParametrizationWire, PointWire, SecretRefWire, SecretWire, SeedWire, SplineSpacingWire,
+    StateWire, VicinityWire,
 };
 
 /// The largest waypoint index a plan may reach: 2⁵³ − 1, so every index is
@@ -35,8 +41,9 @@ pub const MAX_INDEX: u64 = (1 << 53) - 1;
 /// The default seed when a request gives none.
 pub const DEFAULT_SEED: HenonState = HenonState::new(0.1, 0.1);
 
-/// The service limits a request is checked against.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The service limits a request is checked against, and the named chaos
+/// secrets it may refer to.
+#[derive(Debug, Clone)]
 pub struct Limits {
     /// Most waypoints in a finite plan, most points in a diagram.
     pub max_count: u64,
@@ -50,10 +57,22 @@ pub struct Limits {
     pub max_samples_out: u64,
     /// Most RK4 steps one simulation, surveillance analysis or sweep may cost.
     pub max_steps: u64,
+    /// The secrets `chaos.seed.secret_ref` may name.
+    pub secrets: Arc<ChaosSecrets>,
 }
 
-impl From<&Config> for Limits {
-    fn from(c: &Config) -> Self {
+impl Limits {
+    /// The limits `c` sets, and the chaos secrets it names.
+    ///
+    /// # Errors
+    /// As [`ChaosSecrets::from_config`] (which [`Config::validate`] runs
+    /// first, so a validated configuration never fails here).
+    pub fn from_config(c: &Config) -> Result<Self, String> {
+        Ok(Self::new(c, Arc::new(ChaosSecrets::from_config(c)?)))
+    }
+
+    /// The limits `c` sets, with chaos secrets already parsed.
+    pub fn new(c: &Config, secrets: Arc<ChaosSecrets>) -> Self {
         Self {
             max_count: c.max_count,
             max_samples: c.max_samples,
@@ -61,13 +80,15 @@ impl From<&Config> for Limits {
             max_iterations: c.max_iterations,
             max_samples_out: c.max_samples_out,
             max_steps: c.max_steps,
+            secrets,
         }
     }
 }
 
 impl Default for Limits {
+    /// The default limits, holding no named secret.
     fn default() -> Self {
-        Self::from(&Config::default())
+        Self::new(&Config::default(), Arc::default())
     }
 }
 
@@ -224,6 +245,13 @@ pub(crate) fn chaos_error(e: &ChaosError) -> FieldError {
         ChaosError::NonFiniteSeed { axis } => format!("/seed/{axis}"),
         ChaosError::SeedOutsideTrappingRegion { .. } => "/seed".to_owned(),
         ChaosError::InvalidSeedKey { .. } => "/seed/key".to_owned(),
+        ChaosError::InvalidSecret(_) => "/seed/secret".to_owned(),
+        ChaosError::ReseedEveryOutOfRange { .. } => "/reseed_every".to_owned(),
+        // Keyed mode needs a and b left at their defaults.
+        ChaosError::KeyedNeedsClassicalMap { a, .. } if *a != HenonParams::CLASSICAL.a => {
+            "/a".to_owned()
+        }
+        ChaosError::KeyedNeedsClassicalMap { .. } => "/b".to_owned(),
         // The combination of a, b and seed is at fault.
         ChaosError::Escapes { .. }
         | ChaosError::Periodic { .. }
@@ -244,14 +272,66 @@ pub(crate) fn chaos_parts(
         None => DEFAULT_SEED,
         Some(SeedWire::State(StateWire { x, y })) => HenonState::new(*x, *y),
         Some(SeedWire::Key(k)) => seed_from_key(&k.key).map_err(|e| vec![chaos_error(&e)])?,
+        Some(SeedWire::Secret(_) | SeedWire::SecretRef(_)) => {
+            return Err(vec![FieldError::new(
+                "/seed",
+                "a keyed seed (`secret`, `secret_ref`) applies to plans, simulations and their \
+                 analyses; this analysis of the map takes a state (`x`, `y`) or a `key`",
+            )]);
+        }
     };
+    if wire.is_some_and(|w| w.reseed_every.is_some()) {
+        return Err(vec![reseed_without_secret()]);
+    }
     Ok((params, seed))
 }
 
-/// A validated generator: the seed's orbit is bounded and chaotic.
-pub(crate) fn chaos_spec(wire: Option<&ChaosWire>) -> Result<ChaosSpec, Vec<FieldError>> {
-    let (params, seed) = chaos_parts(wire)?;
-    ChaosSpec::new(params, seed).map_err(|e| vec![chaos_error(&e)])
+fn reseed_without_secret() -> FieldError {
+    FieldError::new(
+        "/reseed_every",
+        "reseed_every applies to keyed mode: give `seed.secret` or `seed.secret_ref` with it",
+    )
+}
+
+/// A validated generator: the seed's orbit is bounded and chaotic, or, with
+/// a secret (inline or named in `secrets`), the keyed classical map.
+pub(crate) fn chaos_spec(
+    wire: Option<&ChaosWire>,
+    secrets: &ChaosSecrets,
+) -> Result<ChaosSpec, Vec<FieldError>> {
+    let secret = match wire.and_then(|w| w.seed.as_ref()) {
+        Some(SeedWire::Secret(SecretWire { secret })) => {
+            ChaosSecret::from_hex(&secret.0).map_err(|e| vec![chaos_error(&e)])?
+        }
+        Some(SeedWire::SecretRef(SecretRefWire { secret_ref })) => {
+            let unknown = || {
+                FieldError::new(
+                    "/seed/secret_ref",
+                    if secrets.is_empty() {
+                        "this service holds no named chaos secrets (setting `chaos_secrets`); \
+                         send the secret inline as `secret`"
+                            .to_owned()
+                    } else {
+                        "no chaos secret of this name is configured on the service".to_owned()
+                    },
+                )
+            };
+            crate::chaos_secrets::check_name(secret_ref)
+                .map_err(|e| vec![FieldError::new("/seed/secret_ref", e)])?;
+            *secrets.get(secret_ref).ok_or_else(|| vec![unknown()])?
+        }
+        _ => {
+            let (params, seed) = chaos_parts(wire)?;
+            return ChaosSpec::new(params, seed).map_err(|e| vec![chaos_error(&e)]);
+        }
+    };
+    let wire = wire.expect("a secret seed sits in a chaos object");
+    let a = wire.a.unwrap_or(HenonParams::CLASSICAL.a);
+    let b = wire.b.unwrap_or(HenonParams::CLASSICAL.b);
+    let params = HenonParams::new(a, b).map_err(|e| vec![chaos_error(&e)])?;
+    let every = wire.reseed_every.unwrap_or(u64::from(DEFAULT_RESEED_EVERY));
+    let reseeding = Reseeding::new(secret, every).map_err(|e| vec![chaos_error(&e)])?;
+    ChaosSpec::keyed(params, reseeding).map_err(|e| vec![chaos_error(&e)])
 }
 
 /// A contour, sampled, with its vicinity: the geometry shared by plans and
@@ -382,8 +462,59 @@ mod tests {
         assert_eq!(Vicinity::try_from(&v).unwrap_err()[0].pointer, "/diameter");
     }
 
+    const SECRET: &str = "3f8e1c9a7b5d2e4f6a8c0b1d3e5f7a9c2b4d6e8f0a1c3e5b7d9f1a2c4e6b8d0f";
+
+    fn keyed(json: &str) -> Result<ChaosSpec, Vec<FieldError>> {
+        let w: ChaosWire = serde_json::from_str(json).unwrap();
+        chaos_spec(Some(&w), &ChaosSecrets::default())
+    }
+
+    #[test]
+    fn keyed_chaos_and_its_errors() {
+        let spec = keyed(&format!(r#"{{"seed":{{"secret":"{SECRET}"}}}}"#)).unwrap();
+        assert_eq!(spec.reseeding().map(|r| r.every()), Some(16));
+        let spec = keyed(&format!(
+            r#"{{"seed":{{"secret":"{SECRET}"}},"reseed_every":1}}"#
+        ))
+        .unwrap();
+        assert_eq!(spec.reseeding().map(|r| r.every()), Some(1));
+        let pointer = |json: String| keyed(&json).unwrap_err()[0].pointer.clone();
+        assert_eq!(
+            pointer(r#"{"seed":{"secret":"00ff"}}"#.into()),
+            "/seed/secret"
+        );
+        assert_eq!(
+            pointer(format!(
+                r#"{{"seed":{{"secret":"{SECRET}"}},"reseed_every":0}}"#
+            )),
+            "/reseed_every"
+        );
+        assert_eq!(
+            pointer(format!(
+                r#"{{"seed":{{"secret":"{SECRET}"}},"reseed_every":4097}}"#
+            )),
+            "/reseed_every"
+        );
+        assert_eq!(
+            pointer(format!(r#"{{"seed":{{"secret":"{SECRET}"}},"a":1.3}}"#)),
+            "/a"
+        );
+        assert_eq!(
+            pointer(r#"{"seed":{"secret_ref":"night"}}"#.into()),
+            "/seed/secret_ref"
+        );
+        assert_eq!(pointer(r#"{"reseed_every":16}"#.into()), "/reseed_every");
+        for e in [
+            keyed(r#"{"seed":{"secret":"00ff"}}"#).unwrap_err(),
+            keyed(r#"{"seed":{"secret_ref":"night"}}"#).unwrap_err(),
+        ] {
+            assert!(!e[0].detail.contains("00ff"), "{}", e[0].detail);
+        }
+    }
+
     #[test]
     fn chaos_defaults_and_errors() {
+        let chaos_spec = |w| chaos_spec(w, &ChaosSecrets::default());
         let spec = chaos_spec(None).unwrap();
         assert_eq!(spec.seed(), DEFAULT_SEED);
         assert!(spec.params().is_classical());

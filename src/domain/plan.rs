@@ -59,7 +59,7 @@ impl PlanSpec {
             limits,
             &mut problems,
         );
-        let chaos = problems.part("/chaos", chaos_spec(req.chaos.as_ref()));
+        let chaos = problems.part("/chaos", chaos_spec(req.chaos.as_ref(), &limits.secrets));
         // Each member is checked as far as the others allow, so one answer
         // lists every invalid member.
         let p = geometry
@@ -67,8 +67,13 @@ impl PlanSpec {
             .map(|(_, sampled, _)| sampled.len() as u64);
         let length = parse_length(req, p, limits, finiteness, &mut problems);
         let start = parse_start(req, chaos.as_ref(), limits, &mut problems);
-        if let (Some(Length::Count(n)), Some(Start::Resume(state))) = (length, start) {
-            if state.next_index.saturating_add(n) > MAX_INDEX {
+        let first_index = match start {
+            Some(Start::Resume(state)) => Some(state.next_index),
+            Some(Start::Index(index)) => Some(index),
+            None => None,
+        };
+        if let (Some(Length::Count(n)), Some(first)) = (length, first_index) {
+            if first.saturating_add(n) > MAX_INDEX {
                 problems.push(
                     "/count",
                     format!("the plan would pass the largest index {MAX_INDEX}"),
@@ -249,6 +254,18 @@ fn parse_start(
                 henon: c.seed(),
             })
         }),
+        // A keyed plan seeks from the start of the index's epoch: at most
+        // m + 31 map steps, whatever the index.
+        (None, Some(index)) if chaos.is_some_and(|c| c.reseeding().is_some()) => {
+            if index > MAX_INDEX {
+                problems.push(
+                    "/start_index",
+                    format!("start_index = {index} is beyond the largest index {MAX_INDEX}"),
+                );
+                return None;
+            }
+            Some(Start::Index(index))
+        }
         (None, Some(index)) if index > limits.max_iterations => {
             problems.push(
                 "/start_index",

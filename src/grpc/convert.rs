@@ -17,8 +17,8 @@ use crate::wire::analysis::{
 use crate::wire::plan::{PlanRequest, ResumeWire};
 use crate::wire::{
     AdaptationWire, BoundaryWire, ChaosWire, CircleWire, ContourWire, DirectionWire, KeyWire,
-    OrientationWire, ParametrizationWire, PointWire, PolygonWire, SeedWire, SplineSpacingWire,
-    SplineWire, StateWire, VicinityWire,
+    OrientationWire, ParametrizationWire, PointWire, PolygonWire, SecretHex, SecretRefWire,
+    SecretWire, SeedWire, SplineSpacingWire, SplineWire, StateWire, VicinityWire,
 };
 
 /// Where a plan request starts, beyond what the JSON `PlanRequest` holds: a
@@ -118,7 +118,14 @@ pub fn chaos(c: Option<&pb::Chaos>) -> Option<ChaosWire> {
             .map(|source| match source {
                 Source::State(h) => SeedWire::State(StateWire { x: h.x, y: h.y }),
                 Source::Key(key) => SeedWire::Key(KeyWire { key: key.clone() }),
+                Source::Secret(secret) => SeedWire::Secret(SecretWire {
+                    secret: SecretHex(secret.clone()),
+                }),
+                Source::SecretRef(name) => SeedWire::SecretRef(SecretRefWire {
+                    secret_ref: name.clone(),
+                }),
             }),
+        reseed_every: c.reseed_every,
     })
 }
 
@@ -241,11 +248,12 @@ pub fn batch(waypoints: &[Waypoint]) -> pb::WaypointBatch {
     }
 }
 
-/// A plan state.
-pub fn plan_state(s: patrol_core::PlanState) -> pb::PlanState {
+/// A plan state of `plan`; the Hénon state is left out of keyed plans,
+/// whose state is secret.
+pub fn plan_state(s: patrol_core::PlanState, plan: &patrol_core::Plan) -> pb::PlanState {
     pb::PlanState {
         index: s.next_index,
-        state: Some(pb::HenonState {
+        state: plan.reseed_every().is_none().then_some(pb::HenonState {
             x: s.henon.x,
             y: s.henon.y,
         }),

@@ -101,7 +101,8 @@ async fn open_session(
                 wire.count = None;
             }
             let (spec, wire) =
-                crate::http::parse_plan(wire, *state.limits(), Finiteness::MayBeEndless).await?;
+                crate::http::parse_plan(wire, state.limits().clone(), Finiteness::MayBeEndless)
+                    .await?;
             let cursor = SessionCursor {
                 state: spec.start,
                 remaining: if finished { Some(0) } else { left },

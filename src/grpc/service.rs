@@ -63,7 +63,7 @@ pub(crate) async fn resolve_plan(
     finiteness: Finiteness,
 ) -> Result<ResolvedPlan, ServiceError> {
     let (wire, robot_id) = plan_wire(state, req, robot_id)?;
-    let (spec, wire) = crate::http::parse_plan(wire, *state.limits(), finiteness).await?;
+    let (spec, wire) = crate::http::parse_plan(wire, state.limits().clone(), finiteness).await?;
     Ok(ResolvedPlan {
         spec,
         plan_bytes: session::plan_bytes(&wire),
@@ -127,7 +127,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         let (request, robot_id) = plan_wire(&self.state, &req, &req.robot_id).map_err(status)?;
         let light = is_light(&request);
         let keys_state = self.state.clone();
-        let limits = *self.state.limits();
+        let limits = self.state.limits().clone();
         let work = move || {
             let (spec, out) = crate::http::plans::plan(
                 &request,
@@ -160,7 +160,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
                     mean_distance_to_curve: wire.containment.mean_distance_to_curve,
                 }),
                 next: Some(pb::Continuation {
-                    state: Some(convert::plan_state(out.next)),
+                    state: Some(convert::plan_state(out.next, &spec.plan)),
                     cursor,
                 }),
             })

@@ -207,7 +207,7 @@ pub async fn simulate(
         )));
     }
     let wire = simulation_request(&req).map_err(status)?;
-    let limits = *state.limits();
+    let limits = state.limits().clone();
     let span = Span::current();
     let spec = tokio::task::spawn_blocking(move || {
         span.in_scope(|| SimulationSpec::parse(&wire, &limits, Output::Stream))
@@ -322,7 +322,7 @@ pub async fn vicinity_sweep(
         target_lap_time: req.target_lap_time,
         tolerance: req.tolerance,
     };
-    let limits = *state.limits();
+    let limits = state.limits().clone();
     let out = blocking(move || {
         let out = SweepSpec::parse(&wire, &limits)?.compute()?;
         Ok(render::simulation::sweep_response(&out))
@@ -361,7 +361,7 @@ pub async fn surveillance(
         end: end(req.end.as_ref()),
         surveillance: settings,
     };
-    let limits = *state.limits();
+    let limits = state.limits().clone();
     let out = blocking(move || {
         let out = SurveillanceSpec::parse(&wire, &limits)?.compute()?;
         Ok(render::simulation::surveillance_response(&out))

@@ -41,6 +41,7 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
 use crate::auth::ApiKeys;
+use crate::chaos_secrets::ChaosSecrets;
 use crate::config::Config;
 use crate::cursor::KeyRing;
 use crate::domain::Limits;
@@ -90,7 +91,7 @@ impl AppState {
     fn new(config: &Config, openapi: String) -> Self {
         Self {
             shared: Arc::new(Shared {
-                limits: Limits::from(config),
+                limits: Limits::new(config, Arc::new(chaos_secrets(config))),
                 metrics: Arc::new(Metrics::default()),
                 draining: Arc::new(AtomicBool::new(false)),
                 closing: Arc::new(AtomicBool::new(false)),
@@ -389,6 +390,16 @@ fn api_keys(config: &Config) -> Option<ApiKeys> {
     ApiKeys::from_config(config).unwrap_or_else(|e| {
         tracing::error!(error = %e, "API keys unreadable: refusing every request that needs one");
         Some(ApiKeys::deny_all())
+    })
+}
+
+/// The configured chaos secrets. `Config::validate` has checked them; an
+/// unvalidated config whose secrets do not parse gets none, so every
+/// `secret_ref` is refused (never a default secret).
+fn chaos_secrets(config: &Config) -> ChaosSecrets {
+    ChaosSecrets::from_config(config).unwrap_or_else(|e| {
+        tracing::error!(error = %e, "chaos secrets unreadable: refusing every secret_ref");
+        ChaosSecrets::default()
     })
 }
 

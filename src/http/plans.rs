@@ -54,7 +54,7 @@ pub async fn create(
     let (request, robot_id) = read(body, Some(state.keys()), now)?;
     let light = format == Format::Json && is_light(&request);
     let keys_state = state.clone();
-    let limits = *state.limits();
+    let limits = state.limits().clone();
     let work = move || {
         let (spec, out) = plan(&request, &robot_id, &limits, Some(keys_state.keys()), now)?;
         let count = out.waypoints.len() as u64;

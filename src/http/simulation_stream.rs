@@ -58,7 +58,7 @@ pub async fn create(
     Accept(_ndjson): Accept<{ offers::STREAM }>,
     ApiJson(request): ApiJson<SimulationRequest>,
 ) -> Result<Response, ServiceError> {
-    let limits = *state.limits();
+    let limits = state.limits().clone();
     // Parsing builds the simulation (its boundary monitor can hold 200,000
     // points), so it runs off the async threads too.
     let spec = blocking(move || SimulationSpec::parse(&request, &limits, Output::Stream)).await?;

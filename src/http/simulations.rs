@@ -56,7 +56,7 @@ pub async fn create(
     Accept(format): Accept<{ offers::PLAN }>,
     ApiJson(request): ApiJson<SimulationRequest>,
 ) -> Result<Response, ServiceError> {
-    let limits = *state.limits();
+    let limits = state.limits().clone();
     let metrics = Arc::clone(state.metrics());
     // Parsing builds the simulation (its boundary monitor can hold 200,000
     // points), so it runs off the async threads too.

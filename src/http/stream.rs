@@ -65,7 +65,8 @@ pub async fn create(
     Accept(_ndjson): Accept<{ offers::STREAM }>,
     ApiJson(request): ApiJson<PlanRequest>,
 ) -> Result<Response, ServiceError> {
-    let (spec, _) = super::parse_plan(request, *state.limits(), Finiteness::MayBeEndless).await?;
+    let (spec, _) =
+        super::parse_plan(request, state.limits().clone(), Finiteness::MayBeEndless).await?;
     super::ndjson_stream(&state, move |tx, closing, metrics| {
         produce(&spec, tx, closing, metrics);
     })
@@ -104,7 +105,7 @@ pub fn produce(
         if closing.load(Ordering::Relaxed) {
             let end = StreamEnd {
                 problem: ServiceError::ShuttingDown.problem(),
-                next: Some(NextWire::from(planner.state())),
+                next: Some(NextWire::new(planner.state(), &spec.plan)),
             };
             send_line(tx, &end);
             tracing::info!(

@@ -45,7 +45,7 @@ pub async fn create(
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<SurveillanceRequest>,
 ) -> Result<Response, ServiceError> {
-    let limits = *state.limits();
+    let limits = state.limits().clone();
     let metrics = Arc::clone(state.metrics());
     // Parsing builds the simulation and its boundary monitor (up to 200,000
     // points), so it runs off the async threads too.

@@ -49,7 +49,7 @@ pub async fn create(
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<VicinitySweepRequest>,
 ) -> Result<Response, ServiceError> {
-    let limits = *state.limits();
+    let limits = state.limits().clone();
     let metrics = Arc::clone(state.metrics());
     let rendered = blocking(move || {
         let out = SweepSpec::parse(&request, &limits)?.compute()?;

@@ -28,14 +28,16 @@ impl From<&Waypoint> for WaypointWire {
     }
 }
 
-impl From<PlanState> for NextWire {
-    fn from(s: PlanState) -> Self {
+impl NextWire {
+    /// Where `plan` continues after `s`; the state is left out of keyed
+    /// plans, whose state is secret.
+    pub fn new(s: PlanState, plan: &patrol_core::Plan) -> Self {
         Self {
             index: s.next_index,
-            state: StateWire {
+            state: plan.reseed_every().is_none().then_some(StateWire {
                 x: s.henon.x,
                 y: s.henon.y,
-            },
+            }),
             cursor: None,
         }
     }
@@ -63,7 +65,7 @@ pub fn response(spec: &PlanSpec, out: &PlanOutput) -> PlanResponse {
         },
         next: NextWire {
             cursor: out.cursor.clone(),
-            ..NextWire::from(out.next)
+            ..NextWire::new(out.next, &spec.plan)
         },
     }
 }
@@ -122,7 +124,7 @@ pub fn geojson(spec: &PlanSpec, out: &PlanOutput) -> serde_json::Value {
             "properties": {
                 "role": "path",
                 "first_index": out.waypoints.first().map(|w| w.index),
-                "next": NextWire { cursor: out.cursor.clone(), ..NextWire::from(out.next) },
+                "next": NextWire { cursor: out.cursor.clone(), ..NextWire::new(out.next, &spec.plan) },
             }
         }),
     ];

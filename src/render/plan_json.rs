@@ -72,11 +72,14 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
     w.number(c.mean_distance_to_curve);
     w.raw(b"},\"next\":{\"index\":");
     w.integer(out.next.next_index);
-    w.raw(b",\"state\":{\"x\":");
-    w.number(out.next.henon.x);
-    w.raw(b",\"y\":");
-    w.number(out.next.henon.y);
-    w.raw(b"}");
+    // A keyed plan's state is secret (`NextWire::new`).
+    if spec.plan.reseed_every().is_none() {
+        w.raw(b",\"state\":{\"x\":");
+        w.number(out.next.henon.x);
+        w.raw(b",\"y\":");
+        w.number(out.next.henon.y);
+        w.raw(b"}");
+    }
     if let Some(cursor) = &out.cursor {
         w.raw(b",\"cursor\":");
         w.string(cursor);

@@ -249,23 +249,32 @@ pub enum OrientationWire {
 
 /// The chaotic generator: Hénon parameters and a seed. Omitted: a = 1.4,
 /// b = 0.3 and the seed (0.1, 0.1) — fine for trying the service and for
-/// reproducing the paper, but public: a patrol that must stay unpredictable
-/// supplies its own secret seed or key.
+/// reproducing the paper, but public. A state or key seed is the paper's
+/// mode: an observer holding a few exact waypoints recovers the state and
+/// forecasts the rest of the patrol. A patrol that must stay unpredictable
+/// gives a `secret` (or a `secret_ref`): keyed mode, re-seeded every
+/// `reseed_every` waypoints.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 #[schema(example = json!({"a": 1.4, "b": 0.3, "seed": {"x": 0.1, "y": 0.1}}))]
 pub struct ChaosWire {
-    /// Hénon `a`, within ±10. Default 1.4.
+    /// Hénon `a`, within ±10. Default 1.4 (keyed mode: must be 1.4).
     pub a: Option<f64>,
-    /// Hénon `b`, within ±10. Default 0.3.
+    /// Hénon `b`, within ±10. Default 0.3 (keyed mode: must be 0.3).
     pub b: Option<f64>,
     /// The seed h₀. Default `{"x": 0.1, "y": 0.1}`.
     pub seed: Option<SeedWire>,
+    /// Keyed mode only: the epoch length m, 1 to 4096 waypoints. Default 16.
+    /// An observer without the secret forecasts at most to the end of the
+    /// current epoch: m − (n mod m) waypoints from index n.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reseed_every: Option<u64>,
 }
 
 /// A seed: an explicit state (inside the trapping region Ω for the classical
-/// map) or a key string hashed to a point of Ω (SHA-256, documented in
-/// `patrol_core::seed_from_key`).
+/// map), a key string hashed to a point of Ω (SHA-256, documented in
+/// `patrol_core::seed_from_key`), or, for keyed mode, a secret given inline
+/// or named.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(try_from = "RawSeed", untagged)]
 pub enum SeedWire {
@@ -273,6 +282,42 @@ pub enum SeedWire {
     State(StateWire),
     /// A key, 1 to 1024 bytes of UTF-8.
     Key(KeyWire),
+    /// Keyed mode: a secret of 16 to 64 random bytes.
+    Secret(SecretWire),
+    /// Keyed mode: a secret the service holds, by name.
+    SecretRef(SecretRefWire),
+}
+
+/// A keyed-mode secret, inline.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({"secret": "3f8e1c9a7b5d2e4f6a8c0b1d3e5f7a9c2b4d6e8f0a1c3e5b7d9f1a2c4e6b8d0f"}))]
+pub struct SecretWire {
+    /// 16 to 64 random bytes as 32 to 128 hex digits; make one with
+    /// `openssl rand -hex 32`. Never echoed, logged or counted.
+    #[schema(value_type = String, min_length = 32, max_length = 128, pattern = "^[0-9a-fA-F]+$")]
+    pub secret: SecretHex,
+}
+
+/// A keyed-mode secret, by the name the service's `chaos_secrets` gives it.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({"secret_ref": "fleet/north"}))]
+pub struct SecretRefWire {
+    /// The name: 1 to 64 ASCII letters, digits, `-`, `_`, `.`, `/`.
+    pub secret_ref: String,
+}
+
+/// Secret text from a request: serialised as it is (a sealed cursor holds
+/// it), never shown by `Debug`.
+#[derive(Clone, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(transparent)]
+pub struct SecretHex(pub String);
+
+impl std::fmt::Debug for SecretHex {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("(secret)")
+    }
 }
 
 /// A seed derived from a key.
@@ -290,18 +335,38 @@ struct RawSeed {
     x: Option<f64>,
     y: Option<f64>,
     key: Option<String>,
+    secret: Option<SecretHex>,
+    secret_ref: Option<String>,
 }
 
 impl TryFrom<RawSeed> for SeedWire {
     type Error = String;
 
     fn try_from(raw: RawSeed) -> Result<Self, String> {
-        match (raw.x, raw.y, raw.key) {
-            (Some(x), Some(y), None) => Ok(Self::State(StateWire { x, y })),
-            (None, None, Some(key)) => Ok(Self::Key(KeyWire { key })),
-            (_, _, Some(_)) => Err("unknown field `key`: give either `x` and `y`, or `key`".into()),
-            (None, _, None) => Err("missing field `x`".into()),
-            (_, None, None) => Err("missing field `y`".into()),
+        let state = raw.x.is_some() || raw.y.is_some();
+        let given = [
+            ("x", state),
+            ("key", raw.key.is_some()),
+            ("secret", raw.secret.is_some()),
+            ("secret_ref", raw.secret_ref.is_some()),
+        ];
+        let mut present = given
+            .iter()
+            .filter(|(_, is_set)| *is_set)
+            .map(|(name, _)| *name);
+        if let (Some(_), Some(second)) = (present.next(), present.next()) {
+            return Err(format!(
+                "unknown field `{second}`: give one seed source, either `x` and `y`, `key`, \
+                 `secret` or `secret_ref`"
+            ));
+        }
+        match (raw.x, raw.y, raw.key, raw.secret, raw.secret_ref) {
+            (Some(x), Some(y), ..) => Ok(Self::State(StateWire { x, y })),
+            (_, _, Some(key), ..) => Ok(Self::Key(KeyWire { key })),
+            (.., Some(secret), _) => Ok(Self::Secret(SecretWire { secret })),
+            (.., Some(secret_ref)) => Ok(Self::SecretRef(SecretRefWire { secret_ref })),
+            (None, _, ..) => Err("missing field `x`".into()),
+            (_, None, ..) => Err("missing field `y`".into()),
         }
     }
 }
@@ -363,5 +428,21 @@ mod tests {
         assert_eq!(s, SeedWire::Key(KeyWire { key: "k".into() }));
         assert!(serde_json::from_str::<SeedWire>(r#"{"x":0.1,"key":"k"}"#).is_err());
         assert!(serde_json::from_str::<SeedWire>(r#"{"x":0.1}"#).is_err());
+        let s: SeedWire = serde_json::from_str(r#"{"secret_ref":"fleet/north"}"#).unwrap();
+        assert_eq!(
+            s,
+            SeedWire::SecretRef(SecretRefWire {
+                secret_ref: "fleet/north".into()
+            })
+        );
+        let e = serde_json::from_str::<SeedWire>(r#"{"x":0.1,"y":0.2,"secret":"00"}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("unknown field `secret`: give one seed source"),
+            "{e}"
+        );
+        let s: SeedWire = serde_json::from_str(r#"{"secret":"abcdef"}"#).unwrap();
+        assert_eq!(format!("{s:?}"), "Secret(SecretWire { secret: (secret) })");
     }
 }

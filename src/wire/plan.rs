@@ -138,8 +138,11 @@ pub struct ContainmentWire {
 pub struct NextWire {
     /// Index of the next waypoint.
     pub index: u64,
-    /// Hénon state h_index.
-    pub state: StateWire,
+    /// Hénon state h_index. Absent in keyed mode, whose state is never
+    /// handed out: continue from `cursor`, or with `start_index` set to
+    /// `index` (a seek that costs at most one epoch).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub state: Option<StateWire>,
     /// The same position, sealed: opaque, bound to `robot_id`, and
     /// continued bit for bit by any replica holding the cursor key. Send it
     /// back as `{"cursor": …, "robot_id": …, "count": …}`.
