@@ -44,7 +44,7 @@ pub enum Command {
     /// Compute a finite plan from a JSON request (as for `POST /v1/plans`).
     Plan(OfflineArgs<PlanFormat>),
     /// Simulate the robot following a plan (as for `POST /v1/simulations`).
-    Simulate(OfflineArgs<PlanFormat>),
+    Simulate(OfflineArgs<SimulationFormat>),
     /// Run an analysis from a JSON request.
     Analyze {
         /// Which analysis.
@@ -101,6 +101,31 @@ pub enum PlanFormat {
     Csv,
     /// A plot.
     Svg,
+}
+
+/// Representations of a simulation.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum SimulationFormat {
+    /// The JSON response.
+    Json,
+    /// The trajectory and waypoints as a GeoJSON FeatureCollection.
+    Geojson,
+    /// `t,x,y,theta,v,omega,target_index`, then `omega_left,omega_right`
+    /// when the wheel geometry is given.
+    Csv,
+    /// A plot.
+    Svg,
+}
+
+impl From<SimulationFormat> for Format {
+    fn from(f: SimulationFormat) -> Self {
+        match f {
+            SimulationFormat::Json => Format::Json,
+            SimulationFormat::Geojson => Format::GeoJson,
+            SimulationFormat::Csv => Format::Csv,
+            SimulationFormat::Svg => Format::Svg,
+        }
+    }
 }
 
 /// Representations of an analysis.
@@ -392,6 +417,18 @@ pub fn bifurcation(
 mod tests {
     use super::*;
     use clap::CommandFactory;
+
+    #[test]
+    fn simulate_help_names_the_simulation_columns() {
+        let mut command = Cli::command();
+        let help = command
+            .find_subcommand_mut("simulate")
+            .expect("a simulate command")
+            .render_long_help()
+            .to_string();
+        assert!(help.contains("t,x,y,theta,v,omega,target_index"), "{help}");
+        assert!(!help.contains("index,x,y`"), "{help}");
+    }
 
     #[test]
     fn command_line_is_consistent() {
