@@ -21,7 +21,8 @@ fn analysis_error(e: &AnalysisError, seed_at: &str) -> ServiceError {
     let pointer = match e {
         AnalysisError::CountOutOfRange { field, .. } => format!("/{field}"),
         AnalysisError::InvalidNumber { field, .. } => pointer_from_field(field),
-        AnalysisError::Escapes { .. } => seed_at.to_owned(),
+        // A non-classical orbit left the region it was validated in.
+        AnalysisError::Escapes { .. } | AnalysisError::Plan(_) => seed_at.to_owned(),
     };
     ServiceError::Invalid(vec![FieldError::new(pointer, e.to_string())])
 }

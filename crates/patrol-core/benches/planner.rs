@@ -8,6 +8,7 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::Point2;
 use patrol_core::analysis::lyapunov_spectrum;
+use patrol_core::analysis::predictability::{Observer, predictability};
 use patrol_core::contour::{
     Boundary, Circle, Contour, Direction, Parametrization, Polygon, Sampling, Spline, SplineSpacing,
 };
@@ -144,6 +145,26 @@ fn planner(c: &mut Criterion) {
         );
         group.bench_function(format!("m_{m}"), |b| {
             b.iter(|| drain(&keyed, black_box(STEPS)))
+        });
+    }
+    group.finish();
+
+    // The observer attack's default grid (4 noise levels × 4 observation
+    // counts × 8 trials) on the same circle, in both modes.
+    let mut group = c.benchmark_group("predictability");
+    group.sample_size(10);
+    let keyed16 = Plan::new(
+        circle_samples(),
+        vicinity,
+        ChaosSpec::keyed(HenonParams::CLASSICAL, Reseeding::new(secret, 16).unwrap()).unwrap(),
+    );
+    let grid = Observer::default_grid();
+    for (name, plan) in [
+        ("default_grid_paper", &paper),
+        ("default_grid_keyed_m16", &keyed16),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| predictability(plan, black_box(&grid)).unwrap())
         });
     }
     group.finish();

@@ -196,6 +196,57 @@ impl VicinityTransform {
             ),
         }
     }
+
+    /// The inverse of [`VicinityTransform::offset_in_world`]: the Hénon
+    /// state whose world-frame offset at a sample with unit `tangent` is
+    /// `offset`, so that `h = T⁻¹(W_n − C[n mod p])` recovers the state
+    /// behind a waypoint (eq. 13 read backwards). The rotation of `tangent`
+    /// orientation is undone first (`(t_x·o_x + t_y·o_y, t_x·o_y − t_y·o_x)`),
+    /// then the affine map of eq. (10): `none` returns the offset, `paper`
+    /// `((o_x − 0.0875·d) / (0.3225·d), o_y)`, `fit` `o / s + c`.
+    ///
+    /// Exact up to rounding: the round trip through `offset_in_world` is off
+    /// by a few units in the last place of the offset, divided by the scale
+    /// (for `fit`, `s = d / (2r)`). A waypoint far from the origin carries
+    /// fewer bits of its offset, so the state it gives is correspondingly
+    /// coarser (about `ulp(|W|) / s`).
+    ///
+    /// # Examples
+    /// ```
+    /// use nalgebra::Vector2;
+    /// use patrol_core::{Adaptation, HenonState, Orientation, Vicinity, trapping};
+    /// let (center, radius) = trapping::enclosing_circle();
+    /// let bound = patrol_core::BoundingCircle { center, radius };
+    /// let t = Vicinity::new(Adaptation::Fit { diameter: 1.6 }, Orientation::Tangent)
+    ///     .unwrap()
+    ///     .transform(bound);
+    /// let tangent = Vector2::new(0.6, 0.8);
+    /// let h = HenonState::new(0.631, -0.187);
+    /// let back = t.state_from_offset_in_world(t.offset_in_world(h, tangent), tangent);
+    /// assert!((back.x - h.x).abs() < 1e-15 && (back.y - h.y).abs() < 1e-15);
+    /// ```
+    #[inline]
+    pub fn state_from_offset_in_world(
+        &self,
+        offset: Vector2<f64>,
+        tangent: Vector2<f64>,
+    ) -> HenonState {
+        let o = match self.orientation {
+            Orientation::Fixed => offset,
+            Orientation::Tangent => Vector2::new(
+                tangent.x * offset.x + tangent.y * offset.y,
+                tangent.x * offset.y - tangent.y * offset.x,
+            ),
+        };
+        let a = &self.affine;
+        match a.kind {
+            AffineKind::Identity => HenonState::new(o.x, o.y),
+            AffineKind::Paper => HenonState::new((o.x - a.shift_x) / a.scale_x, o.y),
+            AffineKind::Fit => {
+                HenonState::new(o.x / a.scale_x + a.shift_x, o.y / a.scale_y + a.shift_y)
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -245,6 +296,58 @@ mod tests {
         let o = t.offset_in_world(HenonState::new(1.0, 0.5), up);
         assert_relative_eq!(o.x, -0.5);
         assert_relative_eq!(o.y, 1.0);
+    }
+
+    #[test]
+    fn state_from_offset_inverts_every_adaptation_and_orientation() {
+        let adaptations = [
+            Adaptation::None,
+            Adaptation::Paper { diameter: 1.6 },
+            Adaptation::Fit { diameter: 1.6 },
+            Adaptation::Fit { diameter: 250.0 },
+        ];
+        let tangents = [
+            Vector2::new(1.0, 0.0),
+            Vector2::new(0.0, -1.0),
+            Vector2::new(0.6, 0.8),
+            Vector2::new(-0.8, 0.6),
+        ];
+        let states = [
+            HenonState::new(0.631_354_7, -0.187_2),
+            HenonState::new(-1.284_1, 0.383_9),
+            HenonState::new(1e-3, 2.5e-4),
+        ];
+        for adaptation in adaptations {
+            for orientation in [Orientation::Fixed, Orientation::Tangent] {
+                let t = Vicinity::new(adaptation, orientation)
+                    .unwrap()
+                    .transform(omega_bound());
+                for tangent in tangents {
+                    for h in states {
+                        let offset = t.offset_in_world(h, tangent);
+                        let back = t.state_from_offset_in_world(offset, tangent);
+                        // A few ulps of the offset, divided by the scale.
+                        assert_relative_eq!(back.x, h.x, epsilon = 1e-14);
+                        assert_relative_eq!(back.y, h.y, epsilon = 1e-14);
+                    }
+                }
+            }
+        }
+        // Fixed orientation ignores the tangent, as `offset_in_world` does.
+        let t = Vicinity::new(Adaptation::Fit { diameter: 1.6 }, Orientation::Fixed)
+            .unwrap()
+            .transform(omega_bound());
+        let o = Vector2::new(0.25, -0.5);
+        assert_eq!(
+            t.state_from_offset_in_world(o, Vector2::new(1.0, 0.0)),
+            t.state_from_offset_in_world(o, Vector2::new(0.0, 1.0))
+        );
+        // The identity inverts exactly.
+        let none = Vicinity::NONE.transform(omega_bound());
+        assert_eq!(
+            none.state_from_offset_in_world(o, Vector2::new(1.0, 0.0)),
+            HenonState::new(0.25, -0.5)
+        );
     }
 
     #[test]

@@ -1,12 +1,14 @@
 //! Analyses that check the paper's claims on the planner's own output:
 //! Lyapunov exponents of the map (Benettin/QR) and of the composite system in
-//! the stationary frame (eqs. 4–7), bifurcation diagrams (Figs. 2 and 7), and
-//! containment figures for a plan.
+//! the stationary frame (eqs. 4–7), bifurcation diagrams (Figs. 2 and 7),
+//! containment figures for a plan, and the observer attack: how far an
+//! opponent who sees a plan's waypoints forecasts the rest.
 
 pub mod bifurcation;
 pub mod containment;
 pub mod fixed_frame;
 pub mod lyapunov;
+pub mod predictability;
 
 pub use bifurcation::{
     BifurcationColumn, BifurcationSpec, bifurcation_composite, bifurcation_composite_with_progress,
@@ -17,8 +19,14 @@ pub use fixed_frame::{
     FixedFrameEstimate, fixed_frame_exponent, fixed_frame_exponent_with_progress,
 };
 pub use lyapunov::{LyapunovSpectrum, lyapunov_spectrum, lyapunov_spectrum_with_progress};
+pub use predictability::{
+    Observer, PredictabilityCell, PredictabilityReport, predictability,
+    predictability_with_progress,
+};
 
 use thiserror::Error;
+
+use crate::error::PlanError;
 
 /// Why an analysis could not be carried out.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -51,6 +59,10 @@ pub enum AnalysisError {
         /// Steps taken before the escape.
         after_steps: u64,
     },
+    /// The plan could not continue while the analysis computed its
+    /// waypoints (a non-classical orbit left its validated bound).
+    #[error(transparent)]
+    Plan(#[from] PlanError),
 }
 
 pub(crate) fn check_count(
