@@ -377,6 +377,13 @@ impl PatrolPlanner for Floor {
         Err(Status::unimplemented("baseline server"))
     }
 
+    async fn predictability(
+        &self,
+        _: Request<pb::PredictabilityRequest>,
+    ) -> Result<Response<pb::PredictabilityResponse>, Status> {
+        Err(Status::unimplemented("baseline server"))
+    }
+
     async fn vicinity_sweep(
         &self,
         _: Request<pb::VicinitySweepRequest>,

@@ -347,6 +347,8 @@ settings! {
     max_samples_out: u64 = 100_000, "100000", "max-samples-out", "PATROL_MAX_SAMPLES_OUT";
     /// Most RK4 steps one robot simulation, stream, surveillance analysis or vicinity sweep may cost.
     max_steps: u64 = 10_000_000, "10000000", "max-steps", "PATROL_MAX_STEPS";
+    /// Most work one predictability analysis may cost, in units of one map step with its waypoint (10 to 20 ns), as bounded from its grid before it runs; the default grid's bound is about 5.4e8 (its actual work about 3.5e7).
+    max_attack_cost: u64 = 1_000_000_000, "1000000000", "max-attack-cost", "PATROL_MAX_ATTACK_COST";
     /// Time limit for a client to send a request's headers, in milliseconds; slower connections are closed. With TLS, the handshake has the same limit, on both listeners.
     header_timeout_ms: u64 = 10_000, "10000", "header-timeout-ms", "PATROL_HEADER_TIMEOUT_MS";
     /// Time limit for producing a response's head, in milliseconds (streams run on after it).
@@ -441,6 +443,12 @@ impl Config {
             self.max_samples_out >= 2,
             self.max_samples_out.to_string(),
             "at least 2".into(),
+        )?;
+        check(
+            "max_attack_cost",
+            self.max_attack_cost >= 1,
+            self.max_attack_cost.to_string(),
+            "at least 1".into(),
         )?;
         check(
             "max_steps",

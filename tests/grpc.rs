@@ -6,7 +6,7 @@ mod common;
 
 use std::time::Duration;
 
-use common::TestApp;
+use common::{TestApp, batch_bits};
 use patrol::grpc::pb;
 use pb::patrol_planner_client::PatrolPlannerClient;
 use serde_json::{Value, json};
@@ -89,19 +89,6 @@ async fn http_waypoints(app: &TestApp, count: u64) -> Vec<(u64, u64, u64)> {
                 w["index"].as_u64().unwrap(),
                 w["x"].as_f64().unwrap().to_bits(),
                 w["y"].as_f64().unwrap().to_bits(),
-            )
-        })
-        .collect()
-}
-
-fn batch_bits(batch: &pb::WaypointBatch) -> Vec<(u64, u64, u64)> {
-    assert_eq!(batch.x.len(), batch.y.len());
-    (0..batch.x.len())
-        .map(|k| {
-            (
-                batch.first_index + k as u64,
-                batch.x[k].to_bits(),
-                batch.y[k].to_bits(),
             )
         })
         .collect()

@@ -10,7 +10,7 @@ use std::net::SocketAddr;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{TestApp, pointers, problem};
+use common::{Bits, TestApp, batch_bits, grpc_circle, json_bits, pointers, problem};
 use nalgebra::Point2;
 use patrol::grpc::pb;
 use patrol::grpc::pb::patrol_planner_client::PatrolPlannerClient;
@@ -29,8 +29,6 @@ use tonic::transport::Channel;
 const SECRET: &str = "3f8e1c9a7b5d2e4f6a8c0b1d3e5f7a9c2b4d6e8f0a1c3e5b7d9f1a2c4e6b8d0f";
 const KEYS: &str = "1:MDEyMzQ1Njc4OWFiY2RlZjAxMjM0NTY3ODlhYmNkZWY=";
 const TOTAL: u64 = 300;
-
-type Bits = Vec<(u64, u64, u64)>;
 
 fn keyed_json(seed: Value, extra: Value) -> Value {
     let mut body = json!({
@@ -51,14 +49,7 @@ fn inline(extra: Value) -> Value {
 
 fn keyed_proto(count: Option<u64>) -> pb::PlanRequest {
     pb::PlanRequest {
-        contour: Some(pb::Contour {
-            shape: Some(pb::contour::Shape::Circle(pb::Circle {
-                center: None,
-                radius: 5.0,
-                theta0: 0.0,
-                direction: 0,
-            })),
-        }),
+        contour: Some(grpc_circle()),
         sampling: Some(pb::plan_request::Sampling::Samples(40)),
         vicinity: Some(pb::Vicinity {
             diameter: Some(1.6),
@@ -92,33 +83,6 @@ fn core_bits(count: u64) -> Bits {
         .map(|w| {
             let w = w.unwrap();
             (w.index, w.x.to_bits(), w.y.to_bits())
-        })
-        .collect()
-}
-
-fn json_bits(waypoints: &Value) -> Bits {
-    waypoints
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|w| {
-            (
-                w["index"].as_u64().unwrap(),
-                w["x"].as_f64().unwrap().to_bits(),
-                w["y"].as_f64().unwrap().to_bits(),
-            )
-        })
-        .collect()
-}
-
-fn batch_bits(batch: &pb::WaypointBatch) -> Bits {
-    (0..batch.x.len())
-        .map(|k| {
-            (
-                batch.first_index + k as u64,
-                batch.x[k].to_bits(),
-                batch.y[k].to_bits(),
-            )
         })
         .collect()
 }

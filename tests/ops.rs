@@ -16,6 +16,7 @@ const ROUTES: &[(&str, &str)] = &[
     ("GET", "/readyz"),
     ("POST", "/v1/analysis/bifurcation"),
     ("POST", "/v1/analysis/lyapunov"),
+    ("POST", "/v1/analysis/predictability"),
     ("POST", "/v1/analysis/surveillance"),
     ("POST", "/v1/analysis/vicinity"),
     ("POST", "/v1/plans"),
@@ -190,6 +191,7 @@ async fn openapi_operations_document_bodies_errors_and_examples() {
         ("/v1/simulations", "SimulationRequest"),
         ("/v1/analysis/vicinity", "VicinitySweepRequest"),
         ("/v1/analysis/surveillance", "SurveillanceRequest"),
+        ("/v1/analysis/predictability", "PredictabilityRequest"),
     ] {
         let example = &schemas[schema]["example"];
         assert!(example.is_object(), "{schema} has an example");

@@ -18,6 +18,7 @@ fn limits() -> Limits {
         max_iterations: 200_000,
         max_samples_out: 5_000,
         max_steps: 200_000,
+        max_attack_cost: 10_000_000,
         secrets: Default::default(),
     }
 }

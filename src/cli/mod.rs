@@ -11,13 +11,13 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::config::{CONFIG_FILE_ENV, Config, ConfigLayer};
 use crate::domain::Limits;
-use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec};
+use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec, PredictabilitySpec};
 use crate::domain::simulation::{Output, SimulationSpec, SurveillanceSpec, SweepSpec};
 use crate::error::ServiceError;
 use crate::http::extract::parse_json;
 use crate::render::{self, Format, Rendered};
 use crate::startup::{Application, shutdown_signal};
-use crate::wire::analysis::{BifurcationRequest, LyapunovRequest};
+use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityRequest};
 use crate::wire::simulation::{SimulationRequest, SurveillanceRequest, VicinitySweepRequest};
 
 mod progress;
@@ -76,6 +76,9 @@ pub enum Analysis {
     Vicinity(OfflineArgs<AnalysisFormat>),
     /// Boundary surveillance (as for `POST /v1/analysis/surveillance`).
     Surveillance(OfflineArgs<AnalysisFormat>),
+    /// The observer attack against a plan (as for `POST
+    /// /v1/analysis/predictability`).
+    Predictability(OfflineArgs<AnalysisFormat>),
 }
 
 /// Options of `patrol serve`: a configuration file and per-setting flags,
@@ -201,6 +204,7 @@ pub fn main() -> anyhow::Result<()> {
             Analysis::Surveillance(args) => with_limits(&args, &env, surveillance),
             Analysis::Lyapunov(args) => with_limits(&args, &env, lyapunov),
             Analysis::Bifurcation(args) => with_limits(&args, &env, bifurcation),
+            Analysis::Predictability(args) => with_limits(&args, &env, predictability),
         },
         Command::Openapi => {
             let doc = crate::http::openapi_document()
@@ -413,6 +417,27 @@ pub fn bifurcation(
     render::analysis::bifurcation(format, spec.spec.b, spec.composite.is_some(), &columns)
 }
 
+/// The limits and chaos secrets of a validated configuration.
+fn cli_limits(config: &crate::config::Config) -> Result<Limits, ServiceError> {
+    Limits::from_config(config).map_err(ServiceError::Internal)
+}
+
+/// `patrol analyze predictability`.
+///
+/// # Errors
+/// As the handler's.
+pub fn predictability(
+    bytes: &[u8],
+    limits: &Limits,
+    format: Format,
+    progress: &mut dyn Progress,
+) -> Result<Rendered, ServiceError> {
+    let request: PredictabilityRequest = parse_json(bytes)?;
+    let spec = PredictabilitySpec::parse(&request, limits)?;
+    progress.stage("predictability attack");
+    render::analysis::predictability(format, &spec, &spec.compute_with_progress(progress)?)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -459,9 +484,4 @@ mod tests {
         assert_eq!(text.lines().count(), 4);
         assert!(text.starts_with("index,x,y\n0,6.086,0.03\n"), "{text}");
     }
-}
-
-/// The limits and chaos secrets of a validated configuration.
-fn cli_limits(config: &crate::config::Config) -> Result<Limits, ServiceError> {
-    Limits::from_config(config).map_err(ServiceError::Internal)
 }

@@ -1,6 +1,9 @@
 //! Validated analysis requests, and their results from the core.
 
 use patrol_core::analysis::bifurcation::BifurcationSpec;
+use patrol_core::analysis::predictability::{
+    Observer, PredictabilityReport, predictability_with_progress,
+};
 use patrol_core::analysis::{
     AnalysisError, BifurcationColumn, FixedFrameEstimate, LyapunovSpectrum,
     bifurcation_composite_with_progress, bifurcation_map, bifurcation_map_with_progress,
@@ -13,7 +16,7 @@ use super::{
     DEFAULT_SEED, Limits, Problems, chaos_parts, chaos_spec, geometry, pointer_from_field,
 };
 use crate::error::{FieldError, ServiceError};
-use crate::wire::analysis::{BifurcationRequest, LyapunovRequest};
+use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityRequest};
 
 /// Maps an analysis error to the request member at fault; `seed_at` is the
 /// pointer of the map and seed (`/chaos` or `/seed`).
@@ -325,5 +328,125 @@ mod tests {
             matches!(err, ServiceError::Invalid(ref e) if e[0].pointer == "/a_max"),
             "{err:?}"
         );
+    }
+}
+
+/// The robot speed horizons are converted at when the request gives none,
+/// m/s: the paper's mean speed (§5, the spline case study).
+pub const DEFAULT_ROBOT_SPEED: f64 = 0.3;
+
+/// Largest robot speed accepted, m/s.
+pub const MAX_ROBOT_SPEED: f64 = 1_000.0;
+
+/// A predictability request that cannot be invalid.
+#[derive(Debug, Clone)]
+pub struct PredictabilitySpec {
+    /// The plan attacked.
+    pub plan: Plan,
+    /// What the observer sees.
+    pub observer: Observer,
+    /// For horizons in seconds, m/s.
+    pub robot_speed: f64,
+}
+
+impl PredictabilitySpec {
+    /// Parses a request against the service limits; the bound on the
+    /// attack's work ([`Observer::cost_for`]) counts against
+    /// `max_attack_cost`.
+    ///
+    /// # Errors
+    /// [`ServiceError::Invalid`], every problem with its pointer.
+    pub fn parse(req: &PredictabilityRequest, limits: &Limits) -> Result<Self, ServiceError> {
+        let mut problems = Problems::default();
+        let geometry = geometry(
+            &req.contour,
+            req.samples,
+            req.spacing,
+            req.vicinity.as_ref(),
+            limits,
+            &mut problems,
+        );
+        let chaos = problems.part("/chaos", chaos_spec(req.chaos.as_ref(), &limits.secrets));
+        let defaults = Observer::default_grid();
+        let observer = req
+            .observer
+            .as_ref()
+            .map_or(defaults.clone(), |o| Observer {
+                noise: o.noise.clone().unwrap_or(defaults.noise.clone()),
+                observations: o
+                    .observations
+                    .clone()
+                    .unwrap_or(defaults.observations.clone()),
+                tolerance: o.tolerance.unwrap_or(defaults.tolerance),
+                trials: o.trials.unwrap_or(defaults.trials),
+                horizon_cap: o.horizon_cap.unwrap_or(defaults.horizon_cap),
+                seed: o.seed.unwrap_or(defaults.seed),
+            });
+        let observer_valid = match observer.validate() {
+            Ok(()) => true,
+            Err(e) => {
+                let ServiceError::Invalid(errors) = analysis_error(&e, "/chaos") else {
+                    unreachable!("analysis errors are invalid requests");
+                };
+                for error in errors {
+                    problems.push(format!("/observer{}", error.pointer), error.detail);
+                }
+                false
+            }
+        };
+        let robot_speed = req.robot_speed.unwrap_or(DEFAULT_ROBOT_SPEED);
+        if !(robot_speed.is_finite() && robot_speed > 0.0 && robot_speed <= MAX_ROBOT_SPEED) {
+            problems.push(
+                "/robot_speed",
+                format!(
+                    "robot_speed = {robot_speed} is not allowed: expected a speed in (0, {MAX_ROBOT_SPEED}] m/s"
+                ),
+            );
+        }
+        let plan = geometry
+            .zip(chaos)
+            .map(|((_, sampled, vicinity), chaos)| Plan::new(sampled, vicinity, chaos));
+        if let (Some(plan), true) = (&plan, observer_valid) {
+            let cost = observer.cost_for(plan);
+            if cost > limits.max_attack_cost {
+                problems.push(
+                    "/observer",
+                    format!(
+                        "this grid may cost up to {cost} map steps, beyond the {} allowed here \
+                         (max_attack_cost): fewer trials or observations, or a smaller horizon_cap",
+                        limits.max_attack_cost
+                    ),
+                );
+            }
+        }
+        if !problems.is_empty() {
+            return problems.finish(None);
+        }
+        problems.finish(plan.map(|plan| Self {
+            plan,
+            observer,
+            robot_speed,
+        }))
+    }
+
+    /// Runs the attack. CPU-bound: call it off the async threads.
+    ///
+    /// # Errors
+    /// [`ServiceError::Invalid`] at `/chaos` if a non-classical orbit leaves
+    /// the region it was validated in.
+    pub fn compute_with_progress(
+        &self,
+        progress: &mut dyn Progress,
+    ) -> Result<PredictabilityReport, ServiceError> {
+        predictability_with_progress(&self.plan, &self.observer, progress)
+            .map_err(|e| analysis_error(&e, "/chaos"))
+    }
+
+    /// As [`PredictabilitySpec::compute_with_progress`], reporting nowhere.
+    ///
+    /// # Errors
+    /// As [`PredictabilitySpec::compute_with_progress`].
+    pub fn compute(&self) -> Result<PredictabilityReport, ServiceError> {
+        self.compute_with_progress(&mut NoProgress)
     }
 }

@@ -57,6 +57,9 @@ pub struct Limits {
     pub max_samples_out: u64,
     /// Most RK4 steps one simulation, surveillance analysis or sweep may cost.
     pub max_steps: u64,
+    /// Most work one predictability analysis may cost (its bound, in map
+    /// steps with their waypoints).
+    pub max_attack_cost: u64,
     /// The secrets `chaos.seed.secret_ref` may name.
     pub secrets: Arc<ChaosSecrets>,
 }
@@ -80,6 +83,7 @@ impl Limits {
             max_iterations: c.max_iterations,
             max_samples_out: c.max_samples_out,
             max_steps: c.max_steps,
+            max_attack_cost: c.max_attack_cost,
             secrets,
         }
     }

@@ -12,7 +12,8 @@ use patrol_core::Waypoint;
 use super::pb;
 use crate::error::ServiceError;
 use crate::wire::analysis::{
-    BifurcationRequest, BifurcationResponse, LyapunovRequest, LyapunovResponse,
+    BifurcationRequest, BifurcationResponse, HorizonWire, LyapunovRequest, LyapunovResponse,
+    ObserverWire, PredictabilityRequest, PredictabilityResponse,
 };
 use crate::wire::plan::{PlanRequest, ResumeWire};
 use crate::wire::{
@@ -206,6 +207,67 @@ pub fn lyapunov_request(req: &pb::LyapunovRequest) -> Result<LyapunovRequest, Se
         iterations: req.iterations,
         checkpoints: req.checkpoints,
     })
+}
+
+/// A predictability request.
+///
+/// # Errors
+/// [`ServiceError::Invalid`] for a missing contour or one without a shape.
+pub fn predictability_request(
+    req: &pb::PredictabilityRequest,
+) -> Result<PredictabilityRequest, ServiceError> {
+    use pb::predictability_request::Sampling;
+    let (samples, spacing) = match req.sampling {
+        Some(Sampling::Samples(n)) => (Some(n), None),
+        Some(Sampling::Spacing(d)) => (None, Some(d)),
+        None => (None, None),
+    };
+    Ok(PredictabilityRequest {
+        contour: contour(req.contour.as_ref(), "/contour")?,
+        samples,
+        spacing,
+        vicinity: vicinity(req.vicinity.as_ref()),
+        chaos: chaos(req.chaos.as_ref()),
+        observer: req.observer.as_ref().map(|o| ObserverWire {
+            noise: (!o.noise.is_empty()).then(|| o.noise.clone()),
+            observations: (!o.observations.is_empty()).then(|| o.observations.clone()),
+            tolerance: o.tolerance,
+            trials: o.trials,
+            horizon_cap: o.horizon_cap,
+            seed: o.seed,
+        }),
+        robot_speed: req.robot_speed,
+    })
+}
+
+/// A predictability response.
+pub fn predictability_response(r: &PredictabilityResponse) -> pb::PredictabilityResponse {
+    let horizon = |h: &HorizonWire| pb::Horizon {
+        mean: h.mean,
+        p95: h.p95,
+        max: h.max,
+    };
+    pb::PredictabilityResponse {
+        mode: r.mode.clone(),
+        reseed_every: r.reseed_every,
+        mean_step: r.mean_step,
+        robot_speed: r.robot_speed,
+        cells: r
+            .cells
+            .iter()
+            .map(|c| pb::PredictabilityCell {
+                noise: c.noise,
+                observations: c.observations,
+                trials: c.trials,
+                horizon_waypoints: Some(horizon(&c.horizon_waypoints)),
+                horizon_seconds: Some(horizon(&c.horizon_seconds)),
+                lock_rate: c.lock_rate,
+                exact_forecast_rate: c.exact_forecast_rate,
+                phase_found_rate: c.phase_found_rate,
+                bound: c.bound,
+            })
+            .collect(),
+    }
 }
 
 /// A bifurcation request.

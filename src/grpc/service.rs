@@ -13,7 +13,7 @@ use tracing::Span;
 use super::convert;
 use super::patrol;
 use super::pb;
-use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec};
+use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec, PredictabilitySpec};
 use crate::domain::plan::{Finiteness, Length, PlanSpec, is_light};
 use crate::error::ServiceError;
 use crate::http::{AppState, Phase};
@@ -236,6 +236,24 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
             let out = spec.compute()?;
             Ok(convert::lyapunov_response(
                 &render::analysis::lyapunov_response(&out),
+            ))
+        })
+        .await?;
+        Ok(Response::new(response))
+    }
+
+    #[tracing::instrument(name = "grpc.Predictability", skip_all)]
+    async fn predictability(
+        &self,
+        request: Request<pb::PredictabilityRequest>,
+    ) -> Result<Response<pb::PredictabilityResponse>, Status> {
+        let wire = convert::predictability_request(request.get_ref()).map_err(status)?;
+        let limits = self.state.limits().clone();
+        let response = blocking(move || {
+            let spec = PredictabilitySpec::parse(&wire, &limits)?;
+            let report = spec.compute()?;
+            Ok(convert::predictability_response(
+                &render::analysis::predictability_response(&spec, &report),
             ))
         })
         .await?;

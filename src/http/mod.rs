@@ -16,6 +16,7 @@ pub mod lyapunov;
 pub mod metrics;
 pub mod openapi;
 pub mod plans;
+pub mod predictability;
 pub mod simulation_stream;
 pub mod simulations;
 pub mod stream;
@@ -190,6 +191,7 @@ fn v1_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(bifurcation::create))
         .routes(routes!(vicinity::create))
         .routes(routes!(surveillance::create))
+        .routes(routes!(predictability::create))
 }
 
 fn ops_routes() -> OpenApiRouter<AppState> {

@@ -3,13 +3,15 @@
 use std::fmt::Write as _;
 
 use patrol_core::analysis::BifurcationColumn;
+use patrol_core::analysis::predictability::PredictabilityReport;
 
 use super::svg::{Axis, Plot, Stroke, palette};
 use super::{Format, Rendered, csv_number, json};
-use crate::domain::analysis::LyapunovOutput;
+use crate::domain::analysis::{LyapunovOutput, PredictabilitySpec};
 use crate::error::ServiceError;
 use crate::wire::analysis::{
-    BifurcationColumnWire, BifurcationResponse, ConvergenceWire, FixedFrameWire, LyapunovResponse,
+    BifurcationColumnWire, BifurcationResponse, ConvergenceWire, FixedFrameWire, HorizonWire,
+    LyapunovResponse, PredictabilityCellWire, PredictabilityResponse,
 };
 
 /// Accepted value of λ1 for the classical map (Sprott 2003), drawn for
@@ -216,5 +218,173 @@ fn bifurcation_svg(b: f64, composite: bool, columns: &[BifurcationColumn]) -> St
         points.len()
     ));
     plot.scatter(points, palette::BLUE, 1.0, None);
+    plot.render()
+}
+
+/// The JSON response of a predictability analysis.
+pub fn predictability_response(
+    spec: &PredictabilitySpec,
+    report: &PredictabilityReport,
+) -> PredictabilityResponse {
+    let seconds = report.mean_step / spec.robot_speed;
+    PredictabilityResponse {
+        mode: if report.reseed_every.is_some() {
+            "keyed"
+        } else {
+            "paper"
+        }
+        .to_owned(),
+        reseed_every: report.reseed_every,
+        mean_step: report.mean_step,
+        robot_speed: spec.robot_speed,
+        cells: report
+            .cells
+            .iter()
+            .map(|c| {
+                let p95 = c.horizon_p95 as f64;
+                let max = c.horizon_max as f64;
+                PredictabilityCellWire {
+                    noise: c.noise,
+                    observations: c.observations,
+                    trials: c.trials,
+                    horizon_waypoints: HorizonWire {
+                        mean: c.horizon_mean,
+                        p95,
+                        max,
+                    },
+                    horizon_seconds: HorizonWire {
+                        mean: c.horizon_mean * seconds,
+                        p95: p95 * seconds,
+                        max: max * seconds,
+                    },
+                    lock_rate: c.lock_rate,
+                    exact_forecast_rate: c.exact_forecast_rate,
+                    phase_found_rate: c.phase_found_rate,
+                    bound: c.bound_max,
+                }
+            })
+            .collect(),
+    }
+}
+
+/// Renders a predictability analysis: JSON, CSV (a row per cell), or the
+/// forecast horizon against the observations, a line per noise level.
+///
+/// # Errors
+/// [`ServiceError::Internal`] for a format analyses do not offer.
+pub fn predictability(
+    format: Format,
+    spec: &PredictabilitySpec,
+    report: &PredictabilityReport,
+) -> Result<Rendered, ServiceError> {
+    let response = predictability_response(spec, report);
+    let body = match format {
+        Format::Json => json(&response)?,
+        Format::Csv => {
+            let mut s = String::from(
+                "noise,observations,trials,horizon_mean,horizon_p95,horizon_max,\
+                 horizon_mean_s,horizon_p95_s,horizon_max_s,lock_rate,exact_forecast_rate,\
+                 phase_found_rate,bound\n",
+            );
+            for c in &response.cells {
+                let (w, t) = (c.horizon_waypoints, c.horizon_seconds);
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    csv_number(c.noise),
+                    c.observations,
+                    c.trials,
+                    csv_number(w.mean),
+                    csv_number(w.p95),
+                    csv_number(w.max),
+                    csv_number(t.mean),
+                    csv_number(t.p95),
+                    csv_number(t.max),
+                    csv_number(c.lock_rate),
+                    csv_number(c.exact_forecast_rate),
+                    csv_number(c.phase_found_rate),
+                    c.bound.map(|b| b.to_string()).unwrap_or_default(),
+                );
+            }
+            s.into_bytes()
+        }
+        Format::Svg => predictability_svg(spec, &response).into_bytes(),
+        Format::GeoJson | Format::Ndjson => {
+            return Err(ServiceError::Internal(format!(
+                "analyses are not offered as {}",
+                format.media_type()
+            )));
+        }
+    };
+    Ok(Rendered { format, body })
+}
+
+fn predictability_svg(spec: &PredictabilitySpec, r: &PredictabilityResponse) -> String {
+    // Log scales: horizons of 0 are drawn at 0.5, below the first tick.
+    const FLOOR: f64 = 0.5;
+    let n = r.cells.iter().map(|c| c.observations as f64);
+    let (n_min, n_max) = n.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    let cap = spec.observer.horizon_cap as f64;
+    let mut plot = Plot::new(
+        match r.reseed_every {
+            Some(m) => format!("Forecast horizon of an observer, keyed plan (m = {m})"),
+            None => "Forecast horizon of an observer, paper's mode".to_owned(),
+        },
+        Axis::log("waypoints observed N", n_min / 1.5, n_max * 1.5),
+        Axis::log("forecast horizon (waypoints)", FLOOR / 1.5, cap * 1.5),
+    );
+    let colors = [
+        palette::BLUE,
+        palette::ORANGE,
+        palette::GREEN,
+        palette::RED,
+        palette::SKY,
+        palette::INK,
+    ];
+    for (i, noise) in spec.observer.noise.iter().enumerate() {
+        let color = colors[i % colors.len()];
+        let cells: Vec<&PredictabilityCellWire> =
+            r.cells.iter().filter(|c| c.noise == *noise).collect();
+        let mean: Vec<[f64; 2]> = cells
+            .iter()
+            .map(|c| [c.observations as f64, c.horizon_waypoints.mean.max(FLOOR)])
+            .collect();
+        let max: Vec<[f64; 2]> = cells
+            .iter()
+            .map(|c| [c.observations as f64, c.horizon_waypoints.max.max(FLOOR)])
+            .collect();
+        let label = format!("σ = {} m: mean (line), max (circles)", noise);
+        plot.line(mean.clone(), false, Stroke::solid(color, 2.0), Some(&label));
+        plot.markers(max, color, 3.5, true, None);
+        plot.markers(mean, color, 2.5, false, None);
+    }
+    plot.hline(
+        cap,
+        Stroke {
+            dashed: true,
+            ..Stroke::solid(palette::INK, 1.0)
+        },
+        Some("horizon_cap: the whole future scored"),
+    );
+    if let Some(m) = r.reseed_every {
+        plot.hline(
+            m as f64,
+            Stroke {
+                dashed: true,
+                ..Stroke::solid(palette::RED, 1.5)
+            },
+            Some("m: the keyed bound"),
+        );
+    }
+    plot.note(format!(
+        "{} trials per point, tolerance {} m; a step is {:.3} m, {:.2} s at {} m/s",
+        spec.observer.trials,
+        spec.observer.tolerance,
+        r.mean_step,
+        r.mean_step / r.robot_speed,
+        r.robot_speed
+    ));
     plot.render()
 }

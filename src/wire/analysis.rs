@@ -156,3 +156,116 @@ pub struct BifurcationResponse {
     /// The columns, by increasing a.
     pub columns: Vec<BifurcationColumnWire>,
 }
+
+/// The observer attack run against a plan (`POST
+/// /v1/analysis/predictability`): an adversary who knows the algorithm, the
+/// contour, the vicinity and the map, but not the seed or secret, watches
+/// `N` consecutive waypoints with noise σ and forecasts the rest. The plan
+/// members are those of a plan request; `observer` sets the grid.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "contour": {"type": "circle", "radius": 5},
+    "samples": 40,
+    "vicinity": {"diameter": 1.6},
+    "observer": {"noise": [0, 0.01], "observations": [10, 200], "trials": 4}
+}))]
+pub struct PredictabilityRequest {
+    /// The closed contour the plan patrols.
+    pub contour: ContourWire,
+    /// Samples per lap p.
+    pub samples: Option<u64>,
+    /// Sample spacing in metres.
+    pub spacing: Option<f64>,
+    /// The vicinity. Omitted: adaptation `none`.
+    pub vicinity: Option<VicinityWire>,
+    /// The chaotic generator, in the paper's mode (`seed.x`/`y` or `key`)
+    /// or keyed (`seed.secret` or `secret_ref`, with `reseed_every`).
+    pub chaos: Option<ChaosWire>,
+    /// What the observer sees. Omitted: the default grid.
+    pub observer: Option<ObserverWire>,
+    /// Robot speed for horizons in seconds, m/s, in (0, 1000]. Default 0.3
+    /// (the paper's mean speed, §5).
+    pub robot_speed: Option<f64>,
+}
+
+/// The observer's grid: every noise level against every observation count.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({"noise": [0, 0.001, 0.01, 0.05], "observations": [10, 100, 500, 2000], "tolerance": 0.01, "trials": 8}))]
+pub struct ObserverWire {
+    /// Standard deviations σ of the observer's position noise, metres, 0 to
+    /// 1000 (0: exact binary64 waypoints); 1 to 16 values. Default `[0,
+    /// 0.001, 0.01, 0.05]`.
+    pub noise: Option<Vec<f64>>,
+    /// Numbers N of consecutive waypoints observed, 1 to 100,000 each; 1 to
+    /// 16 values. Default `[10, 100, 500, 2000]`.
+    pub observations: Option<Vec<u64>>,
+    /// A forecast waypoint counts as right within this distance of the real
+    /// one, metres, > 0. Default 0.01.
+    pub tolerance: Option<f64>,
+    /// Windows attacked per (σ, N), 1 to 1000. Default 8.
+    pub trials: Option<u32>,
+    /// Longest forecast scored, waypoints after the window, 1 to 100,000.
+    /// Default 4096.
+    pub horizon_cap: Option<u64>,
+    /// Seeds the windows' placement and the noise. Default 1.
+    pub seed: Option<u64>,
+}
+
+/// What the attack achieved against the plan.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct PredictabilityResponse {
+    /// `paper` (state or key seed) or `keyed`.
+    pub mode: String,
+    /// Keyed plans: the epoch length m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reseed_every: Option<u64>,
+    /// Mean distance between consecutive waypoints, metres: a horizon of h
+    /// waypoints lasts about h × mean_step / robot_speed seconds.
+    pub mean_step: f64,
+    /// The robot speed the seconds are computed at, m/s.
+    pub robot_speed: f64,
+    /// One cell per (noise, observations), noise-major.
+    pub cells: Vec<PredictabilityCellWire>,
+}
+
+/// The attack's result for one noise level and observation count.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct PredictabilityCellWire {
+    /// σ, metres.
+    pub noise: f64,
+    /// N, waypoints observed.
+    pub observations: u64,
+    /// Windows attacked.
+    pub trials: u32,
+    /// How many waypoints after the window the forecast held (within
+    /// `tolerance`), capped at `horizon_cap`.
+    pub horizon_waypoints: HorizonWire,
+    /// The same in seconds at `robot_speed`.
+    pub horizon_seconds: HorizonWire,
+    /// Fraction of windows where the attack locked onto a unique binary64
+    /// state consistent with every observation.
+    pub lock_rate: f64,
+    /// Fraction of windows whose forecast reproduced every waypoint up to
+    /// `horizon_cap` bit for bit: the whole future patrol.
+    pub exact_forecast_rate: f64,
+    /// Fraction of windows whose phase n mod p the attack found without
+    /// using the waypoints' indices.
+    pub phase_found_rate: f64,
+    /// Keyed plans: the largest m − (n mod m) over the windows, the most
+    /// any forecast from index n can hold.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bound: Option<u64>,
+}
+
+/// A horizon's mean, 95th percentile (nearest rank) and maximum.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+pub struct HorizonWire {
+    /// Mean.
+    pub mean: f64,
+    /// 95th percentile, nearest rank.
+    pub p95: f64,
+    /// Maximum.
+    pub max: f64,
+}

@@ -365,7 +365,7 @@ impl TryFrom<RawSeed> for SeedWire {
             (_, _, Some(key), ..) => Ok(Self::Key(KeyWire { key })),
             (.., Some(secret), _) => Ok(Self::Secret(SecretWire { secret })),
             (.., Some(secret_ref)) => Ok(Self::SecretRef(SecretRefWire { secret_ref })),
-            (None, _, ..) => Err("missing field `x`".into()),
+            (None, ..) => Err("missing field `x`".into()),
             (_, None, ..) => Err("missing field `y`".into()),
         }
     }

@@ -152,17 +152,55 @@ pub fn pointers(problem: &Value) -> Vec<String> {
         .unwrap_or_default()
 }
 
+/// Waypoints as `(index, x bits, y bits)`, for bit-for-bit comparisons.
+pub type Bits = Vec<(u64, u64, u64)>;
+
+/// The bits of a JSON array of waypoints `{"index", "x", "y"}`.
+pub fn json_bits(waypoints: &Value) -> Bits {
+    waypoints
+        .as_array()
+        .expect("an array of waypoints")
+        .iter()
+        .map(|w| {
+            (
+                w["index"].as_u64().unwrap(),
+                w["x"].as_f64().unwrap().to_bits(),
+                w["y"].as_f64().unwrap().to_bits(),
+            )
+        })
+        .collect()
+}
+
+/// The bits of a gRPC waypoint batch.
+pub fn batch_bits(batch: &pb::WaypointBatch) -> Bits {
+    assert_eq!(batch.x.len(), batch.y.len());
+    (0..batch.x.len())
+        .map(|k| {
+            (
+                batch.first_index + k as u64,
+                batch.x[k].to_bits(),
+                batch.y[k].to_bits(),
+            )
+        })
+        .collect()
+}
+
+/// The gRPC circle of radius 5 about the origin.
+pub fn grpc_circle() -> pb::Contour {
+    pb::Contour {
+        shape: Some(pb::contour::Shape::Circle(pb::Circle {
+            center: None,
+            radius: 5.0,
+            theta0: 0.0,
+            direction: 0,
+        })),
+    }
+}
+
 /// A gRPC plan request: 10 waypoints on the circle R = 5 with 40 samples.
 pub fn grpc_plan() -> pb::PlanRequest {
     pb::PlanRequest {
-        contour: Some(pb::Contour {
-            shape: Some(pb::contour::Shape::Circle(pb::Circle {
-                center: None,
-                radius: 5.0,
-                theta0: 0.0,
-                direction: 0,
-            })),
-        }),
+        contour: Some(grpc_circle()),
         sampling: Some(pb::plan_request::Sampling::Samples(40)),
         extent: Some(pb::plan_request::Extent::Count(10)),
         ..Default::default()
