@@ -291,7 +291,7 @@ settings! {
     http_addr: SocketAddr = SocketAddr::from(([127, 0, 0, 1], 8080)), "127.0.0.1:8080", "http-addr", "PATROL_HTTP_ADDR";
     /// Address the gRPC server listens on.
     grpc_addr: SocketAddr = SocketAddr::from(([127, 0, 0, 1], 50051)), "127.0.0.1:50051", "grpc-addr", "PATROL_GRPC_ADDR";
-    /// Whether the gRPC server offers server reflection (`grpc.reflection.v1`).
+    /// Whether the gRPC server offers server reflection (`grpc.reflection.v1`, and `v1alpha` for older tools).
     grpc_reflection: bool = true, "true", "grpc-reflection", "PATROL_GRPC_REFLECTION";
     /// Largest gRPC message accepted or sent, in bytes.
     grpc_max_message_bytes: usize = 4 * 1024 * 1024, "4194304", "grpc-max-message-bytes", "PATROL_GRPC_MAX_MESSAGE_BYTES";

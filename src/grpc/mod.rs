@@ -50,16 +50,28 @@ pub async fn serve(
         .set_service_status("", tonic_health::ServingStatus::Serving)
         .await;
 
-    let reflection = if config.grpc_reflection {
-        Some(
-            tonic_reflection::server::Builder::configure()
-                .register_encoded_file_descriptor_set(pb::FILE_DESCRIPTOR_SET)
-                .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
-                .build_v1()
-                .context("building the reflection service")?,
+    // Reflection in both versions: `v1`, and `v1alpha` for the older tools
+    // (grpcurl before 1.9, Postman, grpcui) that only ask for it.
+    let reflection_builder = || {
+        tonic_reflection::server::Builder::configure()
+            .register_encoded_file_descriptor_set(pb::FILE_DESCRIPTOR_SET)
+            .register_encoded_file_descriptor_set(tonic_health::pb::FILE_DESCRIPTOR_SET)
+    };
+    let (reflection, reflection_v1alpha) = if config.grpc_reflection {
+        (
+            Some(
+                reflection_builder()
+                    .build_v1()
+                    .context("building the reflection service")?,
+            ),
+            Some(
+                reflection_builder()
+                    .build_v1alpha()
+                    .context("building the v1alpha reflection service")?,
+            ),
         )
     } else {
-        None
+        (None, None)
     };
     let planner = PatrolPlannerServer::new(PlannerService::new(state.clone()))
         .max_decoding_message_size(config.grpc_max_message_bytes)
@@ -70,6 +82,7 @@ pub async fn serve(
     };
     let planner = InterceptedService::new(planner, auth.clone());
     let reflection = reflection.map(|r| InterceptedService::new(r, auth.clone()));
+    let reflection_v1alpha = reflection_v1alpha.map(|r| InterceptedService::new(r, auth.clone()));
     let health_auth = if config.auth_exempt_health {
         Authenticate {
             keys: None,
@@ -110,6 +123,7 @@ pub async fn serve(
         .concurrency_limit_per_connection(config.grpc_concurrency_per_connection)
         .add_service(health_service)
         .add_optional_service(reflection)
+        .add_optional_service(reflection_v1alpha)
         .add_service(planner);
     match tls {
         // Small frames (a session's batches, its progress reports) go out at
