@@ -394,6 +394,12 @@ impl IntoResponse for ServiceError {
     }
 }
 
+impl From<ServiceError> for tonic::Status {
+    fn from(e: ServiceError) -> Self {
+        e.to_grpc_status()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

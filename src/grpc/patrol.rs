@@ -30,10 +30,6 @@ const OUTBOUND_BUFFER: usize = 4;
 
 type Outbound = mpsc::Sender<Result<pb::PatrolResponse, Status>>;
 
-fn status(e: ServiceError) -> Status {
-    e.to_grpc_status()
-}
-
 fn check_window(window: u32, pointer: &'static str) -> Result<u32, ServiceError> {
     if (1..=MAX_WINDOW).contains(&window) {
         Ok(window)
@@ -134,22 +130,22 @@ pub async fn start(
     mut inbound: Streaming<pb::PatrolRequest>,
 ) -> Result<Response<ReceiverStream<Result<pb::PatrolResponse, Status>>>, Status> {
     if state.is_closing() {
-        return Err(status(ServiceError::ShuttingDown));
+        return Err(Status::from(ServiceError::ShuttingDown));
     }
     let permit = Arc::clone(state.sessions())
         .try_acquire_owned()
         .map_err(|_| {
-            status(ServiceError::Overloaded {
+            Status::from(ServiceError::Overloaded {
                 what: "sessions",
                 limit: state.config().max_sessions,
             })
         })?;
     let first = inbound.message().await?.ok_or_else(|| {
-        status(ServiceError::SessionProtocol(
+        Status::from(ServiceError::SessionProtocol(
             "the session ended before its first message".into(),
         ))
     })?;
-    let (session, robot_id) = open_session(state, first).await.map_err(status)?;
+    let (session, robot_id) = open_session(state, first).await.map_err(Status::from)?;
     let (tx, rx) = mpsc::channel(OUTBOUND_BUFFER);
     let state = state.clone();
     let span = tracing::info_span!("patrol.session", robot_id = %robot_id);
@@ -158,7 +154,7 @@ pub async fn start(
             let _permit = permit;
             let _open = state.metrics().open_stream();
             if let Err(e) = run(&state, session, &robot_id, inbound, &tx).await {
-                let _ = tx.send(Err(status(e))).await;
+                let _ = tx.send(Err(Status::from(e))).await;
             }
         }
         .instrument(span),

@@ -42,10 +42,6 @@ impl PlannerService {
     }
 }
 
-fn status(e: ServiceError) -> Status {
-    e.to_grpc_status()
-}
-
 /// A validated plan, its canonical bytes for cursors, the robot its cursors
 /// are for, and the waypoints a resumed cursor had left.
 pub(crate) struct ResolvedPlan {
@@ -113,7 +109,7 @@ fn plan_wire(
 pub(crate) async fn blocking<T: Send + 'static>(
     work: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
 ) -> Result<T, Status> {
-    crate::http::blocking(work).await.map_err(status)
+    crate::http::blocking(work).await.map_err(Status::from)
 }
 
 #[tonic::async_trait]
@@ -124,7 +120,8 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         request: Request<pb::PlanRequest>,
     ) -> Result<Response<pb::PlanResponse>, Status> {
         let req = request.into_inner();
-        let (request, robot_id) = plan_wire(&self.state, &req, &req.robot_id).map_err(status)?;
+        let (request, robot_id) =
+            plan_wire(&self.state, &req, &req.robot_id).map_err(Status::from)?;
         let light = is_light(&request);
         let keys_state = self.state.clone();
         let limits = self.state.limits().clone();
@@ -167,7 +164,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         };
         let response = crate::http::blocking_unless(light, work)
             .await
-            .map_err(status)?;
+            .map_err(Status::from)?;
         self.state
             .metrics()
             .add_waypoints(response.waypoints.len() as u64);
@@ -184,7 +181,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         let req = request.into_inner();
         let batch_size = req.batch_size.unwrap_or(DEFAULT_BATCH);
         if !(1..=MAX_BATCH).contains(&batch_size) {
-            return Err(status(ServiceError::invalid(
+            return Err(Status::from(ServiceError::invalid(
                 "/batch_size",
                 format!("batch_size = {batch_size} is out of range: expected 1 to {MAX_BATCH}"),
             )));
@@ -192,8 +189,8 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         let plan = req.plan.unwrap_or_default();
         let resolved = resolve_plan(&self.state, &plan, &plan.robot_id, Finiteness::MayBeEndless)
             .await
-            .map_err(status)?;
-        let permit = crate::http::admit_stream(&self.state).map_err(status)?;
+            .map_err(Status::from)?;
+        let permit = crate::http::admit_stream(&self.state).map_err(Status::from)?;
         let (tx, rx) = mpsc::channel(self.state.config().stream_buffer);
         let state = self.state.clone();
         let span = Span::current();
@@ -230,8 +227,8 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         &self,
         request: Request<pb::LyapunovRequest>,
     ) -> Result<Response<pb::LyapunovResponse>, Status> {
-        let wire = convert::lyapunov_request(request.get_ref()).map_err(status)?;
-        let spec = LyapunovSpec::parse(&wire, self.state.limits()).map_err(status)?;
+        let wire = convert::lyapunov_request(request.get_ref()).map_err(Status::from)?;
+        let spec = LyapunovSpec::parse(&wire, self.state.limits()).map_err(Status::from)?;
         let response = blocking(move || {
             let out = spec.compute()?;
             Ok(convert::lyapunov_response(
@@ -247,7 +244,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         &self,
         request: Request<pb::PredictabilityRequest>,
     ) -> Result<Response<pb::PredictabilityResponse>, Status> {
-        let wire = convert::predictability_request(request.get_ref()).map_err(status)?;
+        let wire = convert::predictability_request(request.get_ref()).map_err(Status::from)?;
         let limits = self.state.limits().clone();
         let response = blocking(move || {
             let spec = PredictabilitySpec::parse(&wire, &limits)?;
@@ -265,8 +262,9 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         &self,
         request: Request<pb::BifurcationRequest>,
     ) -> Result<Response<pb::BifurcationResponse>, Status> {
-        let wire = convert::bifurcation_request(request.get_ref()).map_err(status)?;
-        let spec = BifurcationDiagramSpec::parse(&wire, self.state.limits()).map_err(status)?;
+        let wire = convert::bifurcation_request(request.get_ref()).map_err(Status::from)?;
+        let spec =
+            BifurcationDiagramSpec::parse(&wire, self.state.limits()).map_err(Status::from)?;
         let response = blocking(move || {
             let columns = spec.compute()?;
             Ok(convert::bifurcation_response(
@@ -319,7 +317,7 @@ fn produce_batches(
     let phase = state.phase();
     loop {
         if *phase.borrow() == Phase::Closing {
-            let _ = tx.blocking_send(Err(status(ServiceError::ShuttingDown)));
+            let _ = tx.blocking_send(Err(Status::from(ServiceError::ShuttingDown)));
             return;
         }
         let n = remaining.map_or(batch_size, |left| left.min(batch_size as u64) as usize);
@@ -331,7 +329,7 @@ fn produce_batches(
             match w {
                 Ok(w) => waypoints.push(w),
                 Err(e) => {
-                    let _ = tx.blocking_send(Err(status(ServiceError::invalid(
+                    let _ = tx.blocking_send(Err(Status::from(ServiceError::invalid(
                         "/plan/chaos",
                         e.to_string(),
                     ))));
@@ -352,7 +350,7 @@ fn produce_batches(
         ) {
             Ok(c) => c,
             Err(e) => {
-                let _ = tx.blocking_send(Err(status(e)));
+                let _ = tx.blocking_send(Err(Status::from(e)));
                 return;
             }
         };

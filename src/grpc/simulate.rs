@@ -25,10 +25,6 @@ use crate::wire::simulation::{
 /// Default states per streamed message.
 const DEFAULT_SAMPLES_PER_MESSAGE: u32 = 1024;
 
-fn status(e: ServiceError) -> Status {
-    e.to_grpc_status()
-}
-
 fn robot(r: Option<&pb::Robot>) -> Option<RobotWire> {
     r.map(|r| RobotWire {
         k1: r.k1,
@@ -201,21 +197,21 @@ pub async fn simulate(
 ) -> Result<Response<BoxStream<pb::SimulateResponse>>, Status> {
     let per_message = req.batch_size.unwrap_or(DEFAULT_SAMPLES_PER_MESSAGE);
     if !(1..=MAX_BATCH).contains(&per_message) {
-        return Err(status(ServiceError::invalid(
+        return Err(Status::from(ServiceError::invalid(
             "/batch_size",
             format!("batch_size = {per_message} is out of range: expected 1 to {MAX_BATCH}"),
         )));
     }
-    let wire = simulation_request(&req).map_err(status)?;
+    let wire = simulation_request(&req).map_err(Status::from)?;
     let limits = state.limits().clone();
     let span = Span::current();
     let spec = tokio::task::spawn_blocking(move || {
         span.in_scope(|| SimulationSpec::parse(&wire, &limits, Output::Stream))
     })
     .await
-    .map_err(|e| status(ServiceError::Internal(format!("blocking task failed: {e}"))))?
-    .map_err(status)?;
-    let permit = crate::http::admit_stream(state).map_err(status)?;
+    .map_err(|e| Status::from(ServiceError::Internal(format!("blocking task failed: {e}"))))?
+    .map_err(Status::from)?;
+    let permit = crate::http::admit_stream(state).map_err(Status::from)?;
     let (tx, rx) = mpsc::channel(state.config().stream_buffer);
     let state = state.clone();
     let span = Span::current();
@@ -239,7 +235,7 @@ fn produce(
     let mut counted = 0;
     loop {
         if *phase.borrow() == Phase::Closing {
-            let _ = tx.blocking_send(Err(status(ServiceError::ShuttingDown)));
+            let _ = tx.blocking_send(Err(Status::from(ServiceError::ShuttingDown)));
             return;
         }
         let mut samples = Vec::with_capacity(per_message);
@@ -279,7 +275,7 @@ fn produce(
             return;
         }
         if let Some(e) = failed {
-            let _ = tx.blocking_send(Err(status(e)));
+            let _ = tx.blocking_send(Err(Status::from(e)));
         }
         if done {
             return;
@@ -297,7 +293,7 @@ pub async fn vicinity_sweep(
 ) -> Result<Response<pb::VicinitySweepResponse>, Status> {
     let (samples, spacing) = sampling!(vicinity_sweep_request, req.sampling);
     let wire = VicinitySweepRequest {
-        contour: convert::contour(req.contour.as_ref(), "/contour").map_err(status)?,
+        contour: convert::contour(req.contour.as_ref(), "/contour").map_err(Status::from)?,
         samples,
         spacing,
         vicinity: req.vicinity.map(|v| SweepVicinityWire {
@@ -346,13 +342,13 @@ pub async fn surveillance(
 ) -> Result<Response<pb::SurveillanceResponse>, Status> {
     let (samples, spacing) = sampling!(surveillance_request, req.sampling);
     let settings = surveillance_settings(req.surveillance.as_ref()).ok_or_else(|| {
-        status(ServiceError::invalid(
+        Status::from(ServiceError::invalid(
             "/surveillance",
             "missing field `surveillance`: give the sensor_range",
         ))
     })?;
     let wire = SurveillanceRequest {
-        contour: convert::contour(req.contour.as_ref(), "/contour").map_err(status)?,
+        contour: convert::contour(req.contour.as_ref(), "/contour").map_err(Status::from)?,
         samples,
         spacing,
         vicinity: convert::vicinity(req.vicinity.as_ref()),
