@@ -21,13 +21,18 @@ use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityR
 /// Maps an analysis error to the request member at fault; `seed_at` is the
 /// pointer of the map and seed (`/chaos` or `/seed`).
 fn analysis_error(e: &AnalysisError, seed_at: &str) -> ServiceError {
+    ServiceError::Invalid(vec![analysis_field_error(e, seed_at)])
+}
+
+/// The field error of [`analysis_error`], for a caller that collects several.
+fn analysis_field_error(e: &AnalysisError, seed_at: &str) -> FieldError {
     let pointer = match e {
         AnalysisError::CountOutOfRange { field, .. } => format!("/{field}"),
         AnalysisError::InvalidNumber { field, .. } => pointer_from_field(field),
         // A non-classical orbit left the region it was validated in.
         AnalysisError::Escapes { .. } | AnalysisError::Plan(_) => seed_at.to_owned(),
     };
-    ServiceError::Invalid(vec![FieldError::new(pointer, e.to_string())])
+    FieldError::new(pointer, e.to_string())
 }
 
 /// A Lyapunov request that cannot be invalid.
@@ -301,36 +306,6 @@ impl BifurcationDiagramSpec {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lyapunov_defaults_and_limits() {
-        let req: LyapunovRequest = serde_json::from_str(r#"{"iterations": 20000}"#).unwrap();
-        let out = LyapunovSpec::parse(&req, &Limits::default())
-            .unwrap()
-            .compute()
-            .unwrap();
-        assert!((out.spectrum.exponents[0] - 0.42).abs() < 0.02);
-        assert!(out.fixed_frame.is_none());
-        let req: LyapunovRequest = serde_json::from_str(r#"{"iterations": 100000000}"#).unwrap();
-        let err = LyapunovSpec::parse(&req, &Limits::default()).unwrap_err();
-        assert!(matches!(err, ServiceError::Invalid(ref e) if e[0].pointer == "/iterations"));
-    }
-
-    #[test]
-    fn bifurcation_checks_the_range_of_a() {
-        let req: BifurcationRequest =
-            serde_json::from_str(r#"{"a_min": 1.2, "a_max": 1.0}"#).unwrap();
-        let err = BifurcationDiagramSpec::parse(&req, &Limits::default()).unwrap_err();
-        assert!(
-            matches!(err, ServiceError::Invalid(ref e) if e[0].pointer == "/a_max"),
-            "{err:?}"
-        );
-    }
-}
-
 /// The robot speed horizons are converted at when the request gives none,
 /// m/s: the paper's mean speed (§5, the spline case study).
 pub const DEFAULT_ROBOT_SPEED: f64 = 0.3;
@@ -385,12 +360,8 @@ impl PredictabilitySpec {
         let observer_valid = match observer.validate() {
             Ok(()) => true,
             Err(e) => {
-                let ServiceError::Invalid(errors) = analysis_error(&e, "/chaos") else {
-                    unreachable!("analysis errors are invalid requests");
-                };
-                for error in errors {
-                    problems.push(format!("/observer{}", error.pointer), error.detail);
-                }
+                let error = analysis_field_error(&e, "/chaos");
+                problems.push(format!("/observer{}", error.pointer), error.detail);
                 false
             }
         };
@@ -448,5 +419,35 @@ impl PredictabilitySpec {
     /// As [`PredictabilitySpec::compute_with_progress`].
     pub fn compute(&self) -> Result<PredictabilityReport, ServiceError> {
         self.compute_with_progress(&mut NoProgress)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lyapunov_defaults_and_limits() {
+        let req: LyapunovRequest = serde_json::from_str(r#"{"iterations": 20000}"#).unwrap();
+        let out = LyapunovSpec::parse(&req, &Limits::default())
+            .unwrap()
+            .compute()
+            .unwrap();
+        assert!((out.spectrum.exponents[0] - 0.42).abs() < 0.02);
+        assert!(out.fixed_frame.is_none());
+        let req: LyapunovRequest = serde_json::from_str(r#"{"iterations": 100000000}"#).unwrap();
+        let err = LyapunovSpec::parse(&req, &Limits::default()).unwrap_err();
+        assert!(matches!(err, ServiceError::Invalid(ref e) if e[0].pointer == "/iterations"));
+    }
+
+    #[test]
+    fn bifurcation_checks_the_range_of_a() {
+        let req: BifurcationRequest =
+            serde_json::from_str(r#"{"a_min": 1.2, "a_max": 1.0}"#).unwrap();
+        let err = BifurcationDiagramSpec::parse(&req, &Limits::default()).unwrap_err();
+        assert!(
+            matches!(err, ServiceError::Invalid(ref e) if e[0].pointer == "/a_max"),
+            "{err:?}"
+        );
     }
 }

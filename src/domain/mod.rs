@@ -269,9 +269,7 @@ pub(crate) fn chaos_error(e: &ChaosError) -> FieldError {
 pub(crate) fn chaos_parts(
     wire: Option<&ChaosWire>,
 ) -> Result<(HenonParams, HenonState), Vec<FieldError>> {
-    let a = wire.and_then(|w| w.a).unwrap_or(HenonParams::CLASSICAL.a);
-    let b = wire.and_then(|w| w.b).unwrap_or(HenonParams::CLASSICAL.b);
-    let params = HenonParams::new(a, b).map_err(|e| vec![chaos_error(&e)])?;
+    let params = chaos_params(wire)?;
     let seed = match wire.and_then(|w| w.seed.as_ref()) {
         None => DEFAULT_SEED,
         Some(SeedWire::State(StateWire { x, y })) => HenonState::new(*x, *y),
@@ -295,6 +293,13 @@ fn reseed_without_secret() -> FieldError {
         "/reseed_every",
         "reseed_every applies to keyed mode: give `seed.secret` or `seed.secret_ref` with it",
     )
+}
+
+/// The map's `a` and `b`, 1.4 and 0.3 when unset, checked for range.
+fn chaos_params(wire: Option<&ChaosWire>) -> Result<HenonParams, Vec<FieldError>> {
+    let a = wire.and_then(|w| w.a).unwrap_or(HenonParams::CLASSICAL.a);
+    let b = wire.and_then(|w| w.b).unwrap_or(HenonParams::CLASSICAL.b);
+    HenonParams::new(a, b).map_err(|e| vec![chaos_error(&e)])
 }
 
 /// A validated generator: the seed's orbit is bounded and chaotic, or, with
@@ -329,11 +334,10 @@ pub(crate) fn chaos_spec(
             return ChaosSpec::new(params, seed).map_err(|e| vec![chaos_error(&e)]);
         }
     };
-    let wire = wire.expect("a secret seed sits in a chaos object");
-    let a = wire.a.unwrap_or(HenonParams::CLASSICAL.a);
-    let b = wire.b.unwrap_or(HenonParams::CLASSICAL.b);
-    let params = HenonParams::new(a, b).map_err(|e| vec![chaos_error(&e)])?;
-    let every = wire.reseed_every.unwrap_or(u64::from(DEFAULT_RESEED_EVERY));
+    let params = chaos_params(wire)?;
+    let every = wire
+        .and_then(|w| w.reseed_every)
+        .unwrap_or(u64::from(DEFAULT_RESEED_EVERY));
     let reseeding = Reseeding::new(secret, every).map_err(|e| vec![chaos_error(&e)])?;
     ChaosSpec::keyed(params, reseeding).map_err(|e| vec![chaos_error(&e)])
 }
