@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # POST /v1/plans with 1,000 waypoints (circle, `fit`) under load from wrk in
-# a second process, beside POST /bench/precomputed, which answers with the
-# same bytes computed once at start, in the same server and the same run:
-# requests/s, p50, p99 and their ratios. Then the NDJSON stream's throughput
+# a second process, beside two baselines in the same server and the same run:
+# POST /bench/naive (the same response planned once and serialised by
+# serde_json on every request, as a minimal axum handler would) and POST
+# /bench/precomputed (the same bytes computed once at start): requests/s, p50,
+# p99 and their ratios. Then the NDJSON stream's throughput
 # (POST /v1/plans/stream, endless, read by curl for a fixed number of lines).
 # See BENCHMARKS.md.
 #
@@ -35,15 +37,17 @@ echo "load average before: $(loadavg)"
 plan='{"contour":{"type":"circle","center":[0,0],"radius":5,"theta0":0},"samples":40,"vicinity":{"diameter":1.6,"adaptation":"fit","orientation":"fixed"},"chaos":{"a":1.4,"b":0.3,"seed":{"x":0.1,"y":0.1}}'
 export BODY="$bench_dir/plan-1000.json"
 printf '%s,"count":1000}' "$plan" >"$BODY"
-for route in /v1/plans /bench/precomputed; do
+for route in /v1/plans /bench/naive /bench/precomputed; do
   curl -sSf -H 'content-type: application/json' --data-binary @"$BODY" \
     -o "$bench_dir/answer-${route//\//_}.json" "$base$route"
 done
-if ! cmp -s "$bench_dir/answer-_v1_plans.json" "$bench_dir/answer-_bench_precomputed.json"; then
-  echo "POST /v1/plans and POST /bench/precomputed answer differently" >&2
-  exit 1
-fi
-echo "request $(wc -c <"$BODY") bytes; both routes answer the same $(wc -c <"$bench_dir/answer-_v1_plans.json") bytes"
+for baseline in _bench_naive _bench_precomputed; do
+  if ! cmp -s "$bench_dir/answer-_v1_plans.json" "$bench_dir/answer-$baseline.json"; then
+    echo "POST /v1/plans and POST ${baseline//_//} answer differently" >&2
+    exit 1
+  fi
+done
+echo "request $(wc -c <"$BODY") bytes; the three routes answer the same $(wc -c <"$bench_dir/answer-_v1_plans.json") bytes"
 
 # wrk's latency in milliseconds from a value such as 812.00us, 1.52ms or 1.01s.
 to_ms() {
@@ -72,6 +76,7 @@ median() {
 
 echo "warming up: 2 s on each route"
 load /v1/plans 2 >/dev/null
+load /bench/naive 2 >/dev/null
 load /bench/precomputed 2 >/dev/null
 
 results="$bench_dir/http-results.txt"
@@ -82,7 +87,7 @@ echo
 echo "| round | route | requests/s | p50 (ms) | p99 (ms) |"
 echo "|---:|---|---:|---:|---:|"
 for round in $(seq "$rounds"); do
-  for route in /v1/plans /bench/precomputed; do
+  for route in /v1/plans /bench/naive /bench/precomputed; do
     measured=$(load "$route" "$duration")
     read -r rps p50 p99 <<<"$measured"
     echo "$route $rps $p50 $p99" >>"$results"
@@ -95,6 +100,9 @@ column() { awk -v r="$1" -v c="$2" '$1 == r { print $c }' "$results" | median; }
 plan_rps=$(column /v1/plans 2)
 plan_p50=$(column /v1/plans 3)
 plan_p99=$(column /v1/plans 4)
+naive_rps=$(column /bench/naive 2)
+naive_p50=$(column /bench/naive 3)
+naive_p99=$(column /bench/naive 4)
 pre_rps=$(column /bench/precomputed 2)
 pre_p50=$(column /bench/precomputed 3)
 pre_p99=$(column /bench/precomputed 4)
@@ -104,11 +112,16 @@ echo
 echo "| | requests/s | p50 (ms) | p99 (ms) |"
 echo "|---|---:|---:|---:|"
 echo "| \`POST /v1/plans\` (1,000 waypoints) | $plan_rps | $plan_p50 | $plan_p99 |"
+echo "| \`POST /bench/naive\` (the same response, serde_json each time) | $naive_rps | $naive_p50 | $naive_p99 |"
 echo "| \`POST /bench/precomputed\` (the same bytes) | $pre_rps | $pre_p50 | $pre_p99 |"
-awk -v a="$plan_rps" -v b="$pre_rps" -v c="$plan_p50" -v d="$pre_p50" -v e="$plan_p99" -v f="$pre_p99" \
-  'BEGIN { printf "| ratio | %.2f | %.2f | %.2f |\n", a / b, d / c, f / e }'
+ratio() {
+  awk -v a="$plan_rps" -v b="$2" -v c="$plan_p50" -v d="$3" -v e="$plan_p99" -v f="$4" -v name="$1" \
+    'BEGIN { printf "| plans against %s | %.2f | %.2f | %.2f |\n", name, a / b, d / c, f / e }'
+}
+ratio naive "$naive_rps" "$naive_p50" "$naive_p99"
+ratio precomputed "$pre_rps" "$pre_p50" "$pre_p99"
 echo
-echo "(latency ratios are precomputed / plans, so that 1 is parity and lower is worse for every column)"
+echo "(latency ratios are baseline / plans, so that 1 is parity and lower is worse for every column)"
 
 # NDJSON: an endless stream read for a fixed number of lines.
 echo

@@ -233,10 +233,10 @@ pub fn app(config: &Config) -> (Router, AppState) {
 
     // The benchmark's baseline, behind the same layers as `/v1`; never in
     // the OpenAPI document.
-    let v1 = match config.bench_routes.then(|| bench::precomputed_body(&state)) {
-        Some(Ok(body)) => v1.merge(bench::routes(body)),
+    let v1 = match config.bench_routes.then(|| bench::Baselines::plan(&state)) {
+        Some(Ok(baselines)) => v1.merge(bench::routes(baselines)),
         Some(Err(e)) => {
-            tracing::error!(error = %e, "bench_routes: cannot precompute the plan; /bench/precomputed is not served");
+            tracing::error!(error = %e, "bench_routes: cannot plan the baselines; /bench routes are not served");
             v1
         }
         None => v1,
