@@ -17,6 +17,10 @@ use crate::cursor::CursorError;
 /// Media type of problem details.
 pub const PROBLEM_JSON: &str = "application/problem+json";
 
+/// How long a client asked to retry waits: `Retry-After: 1` on HTTP, a
+/// `google.rpc.RetryInfo` of one second on gRPC.
+pub const RETRY_AFTER: Duration = Duration::from_secs(1);
+
 /// One invalid input: where it is in the request and what is wrong with it.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, ToSchema)]
 pub struct FieldError {
@@ -101,12 +105,17 @@ pub enum ServiceError {
     /// The service is shutting down and takes no new work.
     #[error("the service is shutting down")]
     ShuttingDown,
-    /// The request took longer than the configured limit.
+    /// The request took longer than its deadline (the server's
+    /// `request_timeout_ms`, or a gRPC client's shorter `grpc-timeout`).
     #[error("the request took longer than {}", humantime(*.after))]
     Timeout {
         /// The limit.
         after: Duration,
     },
+    /// The work was stopped before it finished, because its deadline
+    /// passed or its caller went away; nobody is usually left to read this.
+    #[error("the work was stopped before it finished: its deadline passed or its caller went away")]
+    Cancelled,
     /// A sealed cursor was refused: malformed, altered, sealed for another
     /// robot, expired, or sealed with a key this replica does not hold.
     #[error("{pointer}: {reason}")]
@@ -239,6 +248,11 @@ impl ServiceError {
                 "timeout",
                 "The request took too long",
             ),
+            Self::Cancelled => (
+                StatusCode::SERVICE_UNAVAILABLE,
+                "cancelled",
+                "The work was stopped before it finished",
+            ),
             Self::Cursor { reason, .. } => match reason {
                 CursorError::Forged => (
                     StatusCode::FORBIDDEN,
@@ -304,6 +318,7 @@ impl ServiceError {
             Self::Overloaded { .. } => Code::ResourceExhausted,
             Self::ShuttingDown => Code::Unavailable,
             Self::Timeout { .. } => Code::DeadlineExceeded,
+            Self::Cancelled => Code::Cancelled,
             Self::Cursor { reason, .. } => match reason {
                 CursorError::Forged => Code::PermissionDenied,
                 CursorError::Expired { .. } | CursorError::UnknownKey(_) => {
@@ -332,6 +347,11 @@ impl ServiceError {
         }
         let problem = self.problem();
         let code = self.grpc_code();
+        if self.is_retryable() {
+            // `google.rpc.RetryInfo`, gRPC's counterpart of Retry-After.
+            let details = ErrorDetails::with_retry_info(Some(RETRY_AFTER));
+            return tonic::Status::with_error_details(code, problem.detail, details);
+        }
         if problem.errors.is_empty() {
             return tonic::Status::new(code, problem.detail);
         }
@@ -340,6 +360,12 @@ impl ServiceError {
             details.add_bad_request_violation(e.pointer.clone(), e.detail.clone());
         }
         tonic::Status::with_error_details(code, problem.detail, details)
+    }
+
+    /// Whether the same request may succeed if sent again shortly, here or
+    /// on another replica: the service was at capacity or shutting down.
+    pub fn is_retryable(&self) -> bool {
+        matches!(self, Self::Overloaded { .. } | Self::ShuttingDown)
     }
 
     /// The problem details for this error.
@@ -381,10 +407,7 @@ impl IntoResponse for ServiceError {
         let mut response = (status, body).into_response();
         let headers = response.headers_mut();
         headers.insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
-        if matches!(
-            self,
-            Self::Overloaded { .. } | Self::Timeout { .. } | Self::ShuttingDown
-        ) {
+        if self.is_retryable() || matches!(self, Self::Timeout { .. }) {
             headers.insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
         }
         if matches!(self, Self::Unauthenticated) {

@@ -19,6 +19,7 @@ pub mod http;
 pub mod metrics;
 pub mod paper;
 pub mod render;
+pub mod service;
 pub mod session;
 pub mod startup;
 pub mod telemetry;

@@ -22,14 +22,66 @@ struct Histogram {
     sum: f64,
 }
 
+impl Histogram {
+    fn observe(&mut self, elapsed: Duration) {
+        let seconds = elapsed.as_secs_f64();
+        for (count, bound) in self.counts.iter_mut().zip(LATENCY_BUCKETS) {
+            if seconds <= bound {
+                *count += 1;
+            }
+        }
+        self.total += 1;
+        self.sum += seconds;
+    }
+
+    /// The histogram's lines for `family`, its series labelled `labels`
+    /// (`key="value"` pairs, already escaped).
+    fn render(&self, out: &mut String, family: &str, labels: &str) {
+        for (count, bound) in self.counts.iter().zip(LATENCY_BUCKETS) {
+            let _ = writeln!(out, "{family}_bucket{{{labels},le=\"{bound}\"}} {count}");
+        }
+        let _ = writeln!(out, "{family}_bucket{{{labels},le=\"+Inf\"}} {}", self.total);
+        let _ = writeln!(out, "{family}_sum{{{labels}}} {}", self.sum);
+        let _ = writeln!(out, "{family}_count{{{labels}}} {}", self.total);
+    }
+}
+
+/// The canonical name of a gRPC status code, as the gRPC specification
+/// spells it (the label value of `code`).
+pub fn grpc_code_name(code: tonic::Code) -> &'static str {
+    use tonic::Code;
+    match code {
+        Code::Ok => "OK",
+        Code::Cancelled => "CANCELLED",
+        Code::Unknown => "UNKNOWN",
+        Code::InvalidArgument => "INVALID_ARGUMENT",
+        Code::DeadlineExceeded => "DEADLINE_EXCEEDED",
+        Code::NotFound => "NOT_FOUND",
+        Code::AlreadyExists => "ALREADY_EXISTS",
+        Code::PermissionDenied => "PERMISSION_DENIED",
+        Code::ResourceExhausted => "RESOURCE_EXHAUSTED",
+        Code::FailedPrecondition => "FAILED_PRECONDITION",
+        Code::Aborted => "ABORTED",
+        Code::OutOfRange => "OUT_OF_RANGE",
+        Code::Unimplemented => "UNIMPLEMENTED",
+        Code::Internal => "INTERNAL",
+        Code::Unavailable => "UNAVAILABLE",
+        Code::DataLoss => "DATA_LOSS",
+        Code::Unauthenticated => "UNAUTHENTICATED",
+    }
+}
+
 /// The service's metrics. Cheap to update from any thread.
 #[derive(Debug, Default)]
 pub struct Metrics {
     requests: Mutex<BTreeMap<(String, String, u16), u64>>,
     latency: Mutex<BTreeMap<String, Histogram>>,
+    grpc_requests: Mutex<BTreeMap<(&'static str, &'static str), u64>>,
+    grpc_latency: Mutex<BTreeMap<&'static str, Histogram>>,
     waypoints: AtomicU64,
     simulation_steps: AtomicU64,
     streams_open: AtomicI64,
+    sessions_open: AtomicI64,
     in_flight: AtomicI64,
     /// Failed TLS handshakes, indexed by [`Listener`].
     tls_handshake_failures: [AtomicU64; 2],
@@ -81,6 +133,16 @@ impl Drop for OpenStream {
     }
 }
 
+/// Decrements the open-sessions gauge when dropped.
+#[derive(Debug)]
+pub struct OpenSession(Arc<Metrics>);
+
+impl Drop for OpenSession {
+    fn drop(&mut self) {
+        self.0.sessions_open.fetch_sub(1, Ordering::Relaxed);
+    }
+}
+
 impl Metrics {
     /// Records one finished request (its head sent).
     pub fn record_request(&self, route: &str, method: &str, status: u16, elapsed: Duration) {
@@ -90,16 +152,19 @@ impl Metrics {
                 .entry((route.to_owned(), method.to_owned(), status))
                 .or_default() += 1;
         }
-        let seconds = elapsed.as_secs_f64();
         let mut latency = self.latency.lock().unwrap_or_else(|e| e.into_inner());
-        let h = latency.entry(route.to_owned()).or_default();
-        for (count, bound) in h.counts.iter_mut().zip(LATENCY_BUCKETS) {
-            if seconds <= bound {
-                *count += 1;
-            }
+        latency.entry(route.to_owned()).or_default().observe(elapsed);
+    }
+
+    /// Records one finished gRPC call of the planner: its method (one of a
+    /// fixed set), its final status code and its time to that status.
+    pub fn record_grpc(&self, method: &'static str, code: tonic::Code, elapsed: Duration) {
+        {
+            let mut requests = self.grpc_requests.lock().unwrap_or_else(|e| e.into_inner());
+            *requests.entry((method, grpc_code_name(code))).or_default() += 1;
         }
-        h.total += 1;
-        h.sum += seconds;
+        let mut latency = self.grpc_latency.lock().unwrap_or_else(|e| e.into_inner());
+        latency.entry(method).or_default().observe(elapsed);
     }
 
     /// Counts waypoints produced (by plans and streams).
@@ -129,13 +194,24 @@ impl Metrics {
         OpenStream(Arc::clone(self))
     }
 
-    /// Counts an admitted `/v1` request as in flight until the guard is dropped.
+    /// Counts a patrol session as open until the guard is dropped.
+    pub fn open_session(self: &Arc<Self>) -> OpenSession {
+        self.sessions_open.fetch_add(1, Ordering::Relaxed);
+        OpenSession(Arc::clone(self))
+    }
+
+    /// Patrol sessions open now.
+    pub fn sessions_open(&self) -> i64 {
+        self.sessions_open.load(Ordering::Relaxed)
+    }
+
+    /// Counts an admitted request as in flight until the guard is dropped.
     pub fn begin_request(self: &Arc<Self>) -> InFlight {
         self.in_flight.fetch_add(1, Ordering::Relaxed);
         InFlight(Arc::clone(self))
     }
 
-    /// Admitted `/v1` requests whose response head is not yet sent.
+    /// Admitted requests holding a permit.
     pub fn in_flight(&self) -> i64 {
         self.in_flight.load(Ordering::Relaxed)
     }
@@ -180,28 +256,32 @@ impl Metrics {
         {
             let latency = self.latency.lock().unwrap_or_else(|e| e.into_inner());
             for (route, h) in latency.iter() {
-                let route = escape(route);
-                for (count, bound) in h.counts.iter().zip(LATENCY_BUCKETS) {
-                    let _ = writeln!(
-                        out,
-                        "patrol_http_request_duration_seconds_bucket{{route=\"{route}\",le=\"{bound}\"}} {count}"
-                    );
-                }
+                let labels = format!("route=\"{}\"", escape(route));
+                h.render(&mut out, "patrol_http_request_duration_seconds", &labels);
+            }
+        }
+        out.push_str(
+            "# HELP patrol_grpc_requests_total gRPC calls of the planner by method and final status code.\n",
+        );
+        out.push_str("# TYPE patrol_grpc_requests_total counter\n");
+        {
+            let requests = self.grpc_requests.lock().unwrap_or_else(|e| e.into_inner());
+            for ((method, code), n) in requests.iter() {
                 let _ = writeln!(
                     out,
-                    "patrol_http_request_duration_seconds_bucket{{route=\"{route}\",le=\"+Inf\"}} {}",
-                    h.total
+                    "patrol_grpc_requests_total{{method=\"{method}\",code=\"{code}\"}} {n}"
                 );
-                let _ = writeln!(
-                    out,
-                    "patrol_http_request_duration_seconds_sum{{route=\"{route}\"}} {}",
-                    h.sum
-                );
-                let _ = writeln!(
-                    out,
-                    "patrol_http_request_duration_seconds_count{{route=\"{route}\"}} {}",
-                    h.total
-                );
+            }
+        }
+        out.push_str(
+            "# HELP patrol_grpc_request_duration_seconds Time to the final status (a stream's whole life), by method.\n",
+        );
+        out.push_str("# TYPE patrol_grpc_request_duration_seconds histogram\n");
+        {
+            let latency = self.grpc_latency.lock().unwrap_or_else(|e| e.into_inner());
+            for (method, h) in latency.iter() {
+                let labels = format!("method=\"{method}\"");
+                h.render(&mut out, "patrol_grpc_request_duration_seconds", &labels);
             }
         }
         out.push_str(
@@ -223,6 +303,9 @@ impl Metrics {
         );
         out.push_str("# TYPE patrol_streams_open gauge\n");
         let _ = writeln!(out, "patrol_streams_open {}", self.streams_open());
+        out.push_str("# HELP patrol_sessions_open gRPC patrol sessions open.\n");
+        out.push_str("# TYPE patrol_sessions_open gauge\n");
+        let _ = writeln!(out, "patrol_sessions_open {}", self.sessions_open());
         out.push_str(
             "# HELP patrol_tls_handshake_failures_total TLS handshakes that failed or timed out, by listener.\n",
         );
@@ -235,9 +318,9 @@ impl Metrics {
                 self.tls_handshake_failures(listener)
             );
         }
-        out.push_str("# HELP patrol_http_requests_in_flight Admitted /v1 requests whose response head is not yet sent.\n");
-        out.push_str("# TYPE patrol_http_requests_in_flight gauge\n");
-        let _ = writeln!(out, "patrol_http_requests_in_flight {}", self.in_flight());
+        out.push_str("# HELP patrol_requests_in_flight Admitted requests (HTTP /v1 and gRPC planner calls) holding a permit: until the response head, or longer while their work stops.\n");
+        out.push_str("# TYPE patrol_requests_in_flight gauge\n");
+        let _ = writeln!(out, "patrol_requests_in_flight {}", self.in_flight());
         out
     }
 }

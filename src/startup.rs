@@ -27,7 +27,8 @@ use tokio::net::{TcpListener, TcpStream};
 use tower::ServiceExt as _;
 
 use crate::config::Config;
-use crate::http::{self, AppState};
+use crate::http;
+use crate::service::AppState;
 use crate::metrics::{Listener, Metrics};
 use crate::tls::{ClientCertified, Tls};
 
@@ -261,6 +262,12 @@ async fn serve_http1<I>(
     if let Err(e) = connection.await {
         tracing::debug!(error = %e, %peer, "connection ended with an error");
     }
+}
+
+/// The OpenAPI document of the HTTP API the service serves, generated from
+/// its handlers and wire types (`patrol openapi` prints it).
+pub fn openapi_document() -> utoipa::openapi::OpenApi {
+    http::openapi_document()
 }
 
 /// Resolves on Ctrl-C or SIGTERM.

@@ -34,7 +34,7 @@ use tokio_rustls::server::TlsStream;
 use tokio_stream::wrappers::ReceiverStream;
 
 use crate::config::{ClientAuth, Config, ConfigError};
-use crate::http::Phase;
+use crate::service::Phase;
 use crate::metrics::{Listener, Metrics};
 
 /// The TLS side of both listeners, built once at start-up.

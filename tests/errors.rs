@@ -348,7 +348,7 @@ async fn overload_is_shed_with_503() {
     // Wait (boundedly) until the slow request holds the only slot.
     let mut admitted = false;
     for _ in 0..10_000 {
-        if app.metric("patrol_http_requests_in_flight").await >= 1.0 {
+        if app.metric("patrol_requests_in_flight").await >= 1.0 {
             admitted = true;
             break;
         }

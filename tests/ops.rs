@@ -63,7 +63,7 @@ async fn metrics_count_requests_latency_and_waypoints() {
         "patrol_http_request_duration_seconds_bucket{route=\"/v1/plans\",le=\"+Inf\"} 3",
         "patrol_waypoints_produced_total 500",
         "patrol_streams_open 0",
-        "patrol_http_requests_in_flight 0",
+        "patrol_requests_in_flight 0",
     ] {
         assert!(
             text.lines().any(|l| l == line),

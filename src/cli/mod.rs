@@ -14,7 +14,7 @@ use crate::domain::Limits;
 use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec, PredictabilitySpec};
 use crate::domain::simulation::{Output, SimulationSpec, SurveillanceSpec, SweepSpec};
 use crate::error::ServiceError;
-use crate::http::extract::parse_json;
+use crate::wire::json::parse_json;
 use crate::render::{self, Format, Rendered};
 use crate::startup::{Application, shutdown_signal};
 use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityRequest};
@@ -207,7 +207,7 @@ pub fn main() -> anyhow::Result<()> {
             Analysis::Predictability(args) => with_limits(&args, &env, predictability),
         },
         Command::Openapi => {
-            let doc = crate::http::openapi_document()
+            let doc = crate::startup::openapi_document()
                 .to_pretty_json()
                 .context("serialising the OpenAPI document")?;
             println!("{doc}");
@@ -312,7 +312,7 @@ fn offline(
 pub fn plan(bytes: &[u8], limits: &Limits, format: Format) -> Result<Rendered, ServiceError> {
     let body: serde_json::Value = parse_json(bytes)?;
     let (spec, out) =
-        crate::http::plans::compute(body, limits, None, std::time::SystemTime::now())?;
+        crate::service::plans::compute(body, limits, None, std::time::SystemTime::now())?;
     render::plan::render(format, &spec, &out)
 }
 
@@ -331,7 +331,7 @@ pub fn plan_sealed(
     let keys = config
         .cursor_key_ring()
         .map_err(|e| ServiceError::invalid("/cursor", e.to_string()))?;
-    let (spec, out) = crate::http::plans::compute(
+    let (spec, out) = crate::service::plans::compute(
         body,
         &cli_limits(config)?,
         keys.as_ref(),

@@ -21,7 +21,10 @@ use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityR
 /// Maps an analysis error to the request member at fault; `seed_at` is the
 /// pointer of the map and seed (`/chaos` or `/seed`).
 fn analysis_error(e: &AnalysisError, seed_at: &str) -> ServiceError {
-    ServiceError::Invalid(vec![analysis_field_error(e, seed_at)])
+    match e {
+        AnalysisError::Stopped(_) => ServiceError::Cancelled,
+        other => ServiceError::Invalid(vec![analysis_field_error(other, seed_at)]),
+    }
 }
 
 /// The field error of [`analysis_error`], for a caller that collects several.
@@ -31,6 +34,8 @@ fn analysis_field_error(e: &AnalysisError, seed_at: &str) -> FieldError {
         AnalysisError::InvalidNumber { field, .. } => pointer_from_field(field),
         // A non-classical orbit left the region it was validated in.
         AnalysisError::Escapes { .. } | AnalysisError::Plan(_) => seed_at.to_owned(),
+        // Only a running analysis is stopped; `analysis_error` maps it.
+        AnalysisError::Stopped(_) => String::new(),
     };
     FieldError::new(pointer, e.to_string())
 }

@@ -106,6 +106,17 @@ fn simulation_error(e: &SimulationError, end: &str) -> FieldError {
             ),
         ),
         SimulationError::Plan(p) => FieldError::new("/chaos", p.to_string()),
+        // Only a running simulation is stopped; `simulation_failure` maps it.
+        SimulationError::Stopped(_) => FieldError::new("", e.to_string()),
+    }
+}
+
+/// A failed run as the service's error: [`ServiceError::Cancelled`] when
+/// its caller stopped it, else the member at fault.
+fn simulation_failure(e: &SimulationError, end: &str) -> ServiceError {
+    match e {
+        SimulationError::Stopped(_) => ServiceError::Cancelled,
+        other => invalid(simulation_error(other, end)),
     }
 }
 
@@ -438,7 +449,7 @@ impl SimulationSpec {
 
     /// Maps a failure of the run to the member at fault.
     pub fn run_error(&self, e: &SimulationError) -> ServiceError {
-        invalid(simulation_error(e, self.end_pointer))
+        simulation_failure(e, self.end_pointer)
     }
 
     /// Runs the simulation, collecting its states, within the output caps.
@@ -473,7 +484,7 @@ impl SimulationSpec {
                 ),
             )
         };
-        while let Some(sample) = sim.next() {
+        while let Some(sample) = sim.next_sample_with_progress(progress) {
             let sample = sample.map_err(|e| self.run_error(&e))?;
             if samples.len() as u64 == self.max_samples {
                 return Err(over(format!(
@@ -492,6 +503,9 @@ impl SimulationSpec {
             if samples.len() % SAMPLES_PER_REPORT == 0 {
                 let (done, total) = sim.progress();
                 progress.report(done, total);
+                if progress.should_stop() {
+                    return Err(ServiceError::Cancelled);
+                }
             }
         }
         let (done, total) = sim.progress();
@@ -582,7 +596,7 @@ impl SurveillanceSpec {
         let mut sim = self.simulation.clone();
         let report = sim
             .run_to_end_with_progress(progress)
-            .map_err(|e| invalid(simulation_error(&e, self.end_pointer)))?;
+            .map_err(|e| simulation_failure(&e, self.end_pointer))?;
         let surveillance = report.surveillance.ok_or_else(|| {
             ServiceError::Internal("a watched run reported no surveillance".into())
         })?;
@@ -629,6 +643,13 @@ pub struct SweepOutput {
 
 /// Maps a sweep error to the member at fault.
 fn sweep_error(e: &SweepError) -> ServiceError {
+    if let SweepError::Simulation {
+        source: SimulationError::Stopped(_),
+        ..
+    } = e
+    {
+        return ServiceError::Cancelled;
+    }
     let budget = "/steps";
     let error = match e {
         SweepError::InvalidParameter {

@@ -12,6 +12,7 @@
 //! connection without one are refused (UNAUTHENTICATED) except the health
 //! service's, when `auth_exempt_health` exempts it.
 
+pub mod admit;
 pub mod convert;
 pub mod patrol;
 pub mod pb;
@@ -27,7 +28,7 @@ use tonic::service::interceptor::InterceptedService;
 use tonic::transport::Server;
 use tonic::transport::server::{TcpConnectInfo, TcpIncoming, TlsConnectInfo};
 
-use crate::http::{AppState, Phase};
+use crate::service::{AppState, Phase};
 use pb::patrol_planner_server::PatrolPlannerServer;
 use service::PlannerService;
 
@@ -80,7 +81,12 @@ pub async fn serve(
         keys: state.api_keys().cloned().map(Arc::new),
         client_certificate: crate::tls::certificate_checked_per_request(&config),
     };
-    let planner = InterceptedService::new(planner, auth.clone());
+    // Authentication first, then admission: an unauthenticated call never
+    // takes a permit.
+    let planner = admit::Admitted::new(
+        InterceptedService::new(planner, auth.clone()),
+        state.clone(),
+    );
     let reflection = reflection.map(|r| InterceptedService::new(r, auth.clone()));
     let reflection_v1alpha = reflection_v1alpha.map(|r| InterceptedService::new(r, auth.clone()));
     let health_auth = if config.auth_exempt_health {

@@ -9,7 +9,6 @@
 //! stream ends once its last waypoint is handed out; on shutdown sessions end
 //! with UNAVAILABLE and the robot resumes elsewhere from its last cursor.
 
-use std::sync::Arc;
 use std::time::SystemTime;
 
 use tokio::sync::mpsc;
@@ -22,7 +21,8 @@ use super::pb;
 use super::service::resolve_plan;
 use crate::domain::plan::{Finiteness, Length, PlanSpec};
 use crate::error::ServiceError;
-use crate::http::{AppState, Phase};
+use crate::service::exec::parse_plan;
+use crate::service::{AppState, Call, Phase};
 use crate::session::{self, MAX_WINDOW, Session, SessionCursor};
 
 /// Messages buffered towards a robot.
@@ -59,6 +59,7 @@ fn check_robot_id(robot_id: &str, pointer: &'static str) -> Result<(), ServiceEr
 /// Opens a session from its first message.
 async fn open_session(
     state: &AppState,
+    call: &Call,
     first: pb::PatrolRequest,
 ) -> Result<(Session, String), ServiceError> {
     use pb::patrol_request::Message;
@@ -68,7 +69,8 @@ async fn open_session(
             let window = check_window(start.window, "/start/window")?;
             let plan = start.plan.unwrap_or_default();
             let resolved =
-                resolve_plan(state, &plan, &start.robot_id, Finiteness::MayBeEndless).await?;
+                resolve_plan(state, call, &plan, &start.robot_id, Finiteness::MayBeEndless)
+                    .await?;
             let cursor = SessionCursor {
                 state: resolved.spec.start,
                 remaining: remaining(&resolved.spec),
@@ -97,8 +99,7 @@ async fn open_session(
                 wire.count = None;
             }
             let (spec, wire) =
-                crate::http::parse_plan(wire, state.limits().clone(), Finiteness::MayBeEndless)
-                    .await?;
+                parse_plan(call, wire, state.limits().clone(), Finiteness::MayBeEndless).await?;
             let cursor = SessionCursor {
                 state: spec.start,
                 remaining: if finished { Some(0) } else { left },
@@ -127,32 +128,31 @@ fn remaining(spec: &PlanSpec) -> Option<u64> {
 /// down; the first message's validation errors.
 pub async fn start(
     state: &AppState,
+    call: &Call,
     mut inbound: Streaming<pb::PatrolRequest>,
 ) -> Result<Response<ReceiverStream<Result<pb::PatrolResponse, Status>>>, Status> {
     if state.is_closing() {
         return Err(Status::from(ServiceError::ShuttingDown));
     }
-    let permit = Arc::clone(state.sessions())
-        .try_acquire_owned()
-        .map_err(|_| {
-            Status::from(ServiceError::Overloaded {
-                what: "sessions",
-                limit: state.config().max_sessions,
-            })
-        })?;
+    let permit = state
+        .admission()
+        .admit_session()
+        .map_err(Status::from)?;
     let first = inbound.message().await?.ok_or_else(|| {
         Status::from(ServiceError::SessionProtocol(
             "the session ended before its first message".into(),
         ))
     })?;
-    let (session, robot_id) = open_session(state, first).await.map_err(Status::from)?;
+    let (session, robot_id) = open_session(state, call, first)
+        .await
+        .map_err(Status::from)?;
     let (tx, rx) = mpsc::channel(OUTBOUND_BUFFER);
     let state = state.clone();
     let span = tracing::info_span!("patrol.session", robot_id = %robot_id);
     tokio::spawn(
         async move {
             let _permit = permit;
-            let _open = state.metrics().open_stream();
+            let _open = state.metrics().open_session();
             if let Err(e) = run(&state, session, &robot_id, inbound, &tx).await {
                 let _ = tx.send(Err(Status::from(e))).await;
             }

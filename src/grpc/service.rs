@@ -16,8 +16,10 @@ use super::pb;
 use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec, PredictabilitySpec};
 use crate::domain::plan::{Finiteness, Length, PlanSpec, is_light};
 use crate::error::ServiceError;
-use crate::http::{AppState, Phase};
+use crate::service::{AppState, Phase};
 use crate::render;
+use crate::service::exec::{self, parse_plan};
+use crate::service::{Call, plans};
 use crate::session::{self, DEFAULT_ROBOT_ID};
 use crate::wire::plan::PlanRequest;
 
@@ -54,12 +56,13 @@ pub(crate) struct ResolvedPlan {
 /// the request resumes from one.
 pub(crate) async fn resolve_plan(
     state: &AppState,
+    call: &Call,
     req: &pb::PlanRequest,
     robot_id: &str,
     finiteness: Finiteness,
 ) -> Result<ResolvedPlan, ServiceError> {
     let (wire, robot_id) = plan_wire(state, req, robot_id)?;
-    let (spec, wire) = crate::http::parse_plan(wire, state.limits().clone(), finiteness).await?;
+    let (spec, wire) = parse_plan(call, wire, state.limits().clone(), finiteness).await?;
     Ok(ResolvedPlan {
         spec,
         plan_bytes: session::plan_bytes(&wire),
@@ -104,12 +107,25 @@ fn plan_wire(
     Ok((wire, robot_id.to_owned()))
 }
 
-/// Runs CPU-bound work on the blocking pool, inside the caller's span (the
-/// HTTP handlers' helper), with its error as a status.
+/// Runs CPU-bound work on the blocking pool under the call (see
+/// [`crate::service::exec::blocking`]), with its error as a status.
 pub(crate) async fn blocking<T: Send + 'static>(
-    work: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
+    call: &Call,
+    work: impl FnOnce(&mut Call) -> Result<T, ServiceError> + Send + 'static,
 ) -> Result<T, Status> {
-    crate::http::blocking(work).await.map_err(Status::from)
+    exec::blocking(call, work).await.map_err(Status::from)
+}
+
+/// The call the admission layer ([`super::admit`]) attached to a request.
+///
+/// # Errors
+/// INTERNAL when the request did not pass the layer.
+pub(crate) fn call_of<T>(request: &Request<T>) -> Result<Call, Status> {
+    request.extensions().get::<Call>().cloned().ok_or_else(|| {
+        Status::from(ServiceError::Internal(
+            "a gRPC call reached the planner without passing admission".into(),
+        ))
+    })
 }
 
 #[tonic::async_trait]
@@ -119,14 +135,15 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         &self,
         request: Request<pb::PlanRequest>,
     ) -> Result<Response<pb::PlanResponse>, Status> {
+        let call = call_of(&request)?;
         let req = request.into_inner();
         let (request, robot_id) =
             plan_wire(&self.state, &req, &req.robot_id).map_err(Status::from)?;
         let light = is_light(&request);
         let keys_state = self.state.clone();
         let limits = self.state.limits().clone();
-        let work = move || {
-            let (spec, out) = crate::http::plans::plan(
+        let work = move |_: &mut Call| {
+            let (spec, out) = plans::plan(
                 &request,
                 &robot_id,
                 &limits,
@@ -162,7 +179,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
                 }),
             })
         };
-        let response = crate::http::blocking_unless(light, work)
+        let response = exec::blocking_unless(light, &call, work)
             .await
             .map_err(Status::from)?;
         self.state
@@ -178,6 +195,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         &self,
         request: Request<pb::StreamWaypointsRequest>,
     ) -> Result<Response<Self::StreamWaypointsStream>, Status> {
+        let call = call_of(&request)?;
         let req = request.into_inner();
         let batch_size = req.batch_size.unwrap_or(DEFAULT_BATCH);
         if !(1..=MAX_BATCH).contains(&batch_size) {
@@ -187,10 +205,16 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
             )));
         }
         let plan = req.plan.unwrap_or_default();
-        let resolved = resolve_plan(&self.state, &plan, &plan.robot_id, Finiteness::MayBeEndless)
+        let resolved = resolve_plan(
+            &self.state,
+            &call,
+            &plan,
+            &plan.robot_id,
+            Finiteness::MayBeEndless,
+        )
             .await
             .map_err(Status::from)?;
-        let permit = crate::http::admit_stream(&self.state).map_err(Status::from)?;
+        let permit = self.state.admit_stream().map_err(Status::from)?;
         let (tx, rx) = mpsc::channel(self.state.config().stream_buffer);
         let state = self.state.clone();
         let span = Span::current();
@@ -209,7 +233,8 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         &self,
         request: Request<pb::SimulateRequest>,
     ) -> Result<Response<Self::SimulateStream>, Status> {
-        super::simulate::simulate(&self.state, request.into_inner()).await
+        let call = call_of(&request)?;
+        super::simulate::simulate(&self.state, &call, request.into_inner()).await
     }
 
     type PatrolStream = ReceiverStream<Result<pb::PatrolResponse, Status>>;
@@ -219,7 +244,8 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         &self,
         request: Request<Streaming<pb::PatrolRequest>>,
     ) -> Result<Response<Self::PatrolStream>, Status> {
-        patrol::start(&self.state, request.into_inner()).await
+        let call = call_of(&request)?;
+        patrol::start(&self.state, &call, request.into_inner()).await
     }
 
     #[tracing::instrument(name = "grpc.Lyapunov", skip_all)]
@@ -227,10 +253,11 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         &self,
         request: Request<pb::LyapunovRequest>,
     ) -> Result<Response<pb::LyapunovResponse>, Status> {
+        let call = call_of(&request)?;
         let wire = convert::lyapunov_request(request.get_ref()).map_err(Status::from)?;
         let spec = LyapunovSpec::parse(&wire, self.state.limits()).map_err(Status::from)?;
-        let response = blocking(move || {
-            let out = spec.compute()?;
+        let response = blocking(&call, move |call| {
+            let out = spec.compute_with_progress(call)?;
             Ok(convert::lyapunov_response(
                 &render::analysis::lyapunov_response(&out),
             ))
@@ -244,11 +271,12 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         &self,
         request: Request<pb::PredictabilityRequest>,
     ) -> Result<Response<pb::PredictabilityResponse>, Status> {
+        let call = call_of(&request)?;
         let wire = convert::predictability_request(request.get_ref()).map_err(Status::from)?;
         let limits = self.state.limits().clone();
-        let response = blocking(move || {
+        let response = blocking(&call, move |call| {
             let spec = PredictabilitySpec::parse(&wire, &limits)?;
-            let report = spec.compute()?;
+            let report = spec.compute_with_progress(call)?;
             Ok(convert::predictability_response(
                 &render::analysis::predictability_response(&spec, &report),
             ))
@@ -262,11 +290,12 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         &self,
         request: Request<pb::BifurcationRequest>,
     ) -> Result<Response<pb::BifurcationResponse>, Status> {
+        let call = call_of(&request)?;
         let wire = convert::bifurcation_request(request.get_ref()).map_err(Status::from)?;
         let spec =
             BifurcationDiagramSpec::parse(&wire, self.state.limits()).map_err(Status::from)?;
-        let response = blocking(move || {
-            let columns = spec.compute()?;
+        let response = blocking(&call, move |call| {
+            let columns = spec.compute_with_progress(call)?;
             Ok(convert::bifurcation_response(
                 &render::analysis::bifurcation_response(
                     spec.spec.b,
@@ -283,14 +312,16 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         &self,
         request: Request<pb::VicinitySweepRequest>,
     ) -> Result<Response<pb::VicinitySweepResponse>, Status> {
-        super::simulate::vicinity_sweep(&self.state, request.into_inner()).await
+        let call = call_of(&request)?;
+        super::simulate::vicinity_sweep(&self.state, &call, request.into_inner()).await
     }
 
     async fn surveillance(
         &self,
         request: Request<pb::SurveillanceRequest>,
     ) -> Result<Response<pb::SurveillanceResponse>, Status> {
-        super::simulate::surveillance(&self.state, request.into_inner()).await
+        let call = call_of(&request)?;
+        super::simulate::surveillance(&self.state, &call, request.into_inner()).await
     }
 }
 

@@ -3,6 +3,8 @@
 //! `POST /v1/simulations`, `/v1/analysis/vicinity` and
 //! `/v1/analysis/surveillance`.
 
+use std::sync::Arc;
+
 use tokio::sync::mpsc;
 use tokio_stream::wrappers::ReceiverStream;
 use tonic::{Response, Status};
@@ -13,7 +15,7 @@ use super::pb;
 use super::service::{BoxStream, MAX_BATCH, blocking};
 use crate::domain::simulation::{Output, SimulationSpec, SurveillanceSpec, SweepSpec};
 use crate::error::ServiceError;
-use crate::http::{AppState, Phase};
+use crate::service::{AppState, Call, Phase};
 use crate::render;
 use crate::wire::OrientationWire;
 use crate::wire::simulation::{
@@ -193,6 +195,7 @@ fn simulation_request(req: &pb::SimulateRequest) -> Result<SimulationRequest, Se
 /// `max_streams`; UNAVAILABLE while shutting down.
 pub async fn simulate(
     state: &AppState,
+    call: &Call,
     req: pb::SimulateRequest,
 ) -> Result<Response<BoxStream<pb::SimulateResponse>>, Status> {
     let per_message = req.batch_size.unwrap_or(DEFAULT_SAMPLES_PER_MESSAGE);
@@ -204,14 +207,13 @@ pub async fn simulate(
     }
     let wire = simulation_request(&req).map_err(Status::from)?;
     let limits = state.limits().clone();
-    let span = Span::current();
-    let spec = tokio::task::spawn_blocking(move || {
-        span.in_scope(|| SimulationSpec::parse(&wire, &limits, Output::Stream))
+    // Parsing builds the simulation (its boundary monitor can hold 200,000
+    // points), so it runs off the async threads too.
+    let spec = blocking(call, move |_| {
+        SimulationSpec::parse(&wire, &limits, Output::Stream)
     })
-    .await
-    .map_err(|e| Status::from(ServiceError::Internal(format!("blocking task failed: {e}"))))?
-    .map_err(Status::from)?;
-    let permit = crate::http::admit_stream(state).map_err(Status::from)?;
+    .await?;
+    let permit = state.admit_stream().map_err(Status::from)?;
     let (tx, rx) = mpsc::channel(state.config().stream_buffer);
     let state = state.clone();
     let span = Span::current();
@@ -289,6 +291,7 @@ fn produce(
 /// INVALID_ARGUMENT naming the field.
 pub async fn vicinity_sweep(
     state: &AppState,
+    call: &Call,
     req: pb::VicinitySweepRequest,
 ) -> Result<Response<pb::VicinitySweepResponse>, Status> {
     let (samples, spacing) = sampling!(vicinity_sweep_request, req.sampling);
@@ -319,8 +322,10 @@ pub async fn vicinity_sweep(
         tolerance: req.tolerance,
     };
     let limits = state.limits().clone();
-    let out = blocking(move || {
-        let out = SweepSpec::parse(&wire, &limits)?.compute()?;
+    let metrics = Arc::clone(state.metrics());
+    let out = blocking(call, move |call| {
+        let out = SweepSpec::parse(&wire, &limits)?.compute_with_progress(call)?;
+        metrics.add_simulation_steps(out.steps);
         Ok(render::simulation::sweep_response(&out))
     })
     .await?;
@@ -338,6 +343,7 @@ pub async fn vicinity_sweep(
 /// INVALID_ARGUMENT naming the field.
 pub async fn surveillance(
     state: &AppState,
+    call: &Call,
     req: pb::SurveillanceRequest,
 ) -> Result<Response<pb::SurveillanceResponse>, Status> {
     let (samples, spacing) = sampling!(surveillance_request, req.sampling);
@@ -358,8 +364,10 @@ pub async fn surveillance(
         surveillance: settings,
     };
     let limits = state.limits().clone();
-    let out = blocking(move || {
-        let out = SurveillanceSpec::parse(&wire, &limits)?.compute()?;
+    let metrics = Arc::clone(state.metrics());
+    let out = blocking(call, move |call| {
+        let out = SurveillanceSpec::parse(&wire, &limits)?.compute_with_progress(call)?;
+        metrics.add_simulation_steps(out.steps);
         Ok(render::simulation::surveillance_response(&out))
     })
     .await?;

@@ -24,7 +24,6 @@ use axum::response::IntoResponse;
 use axum::routing::post;
 
 use super::AppState;
-use super::plans;
 use crate::error::ServiceError;
 use crate::render::{self, Format};
 use crate::wire::plan::PlanResponse;
@@ -52,7 +51,7 @@ impl Baselines {
         let body: serde_json::Value = serde_json::from_str(PLAN_REQUEST)
             .map_err(|e| ServiceError::Internal(format!("the benchmark's plan request: {e}")))?;
         let (spec, out) =
-            plans::compute(body, state.limits(), Some(state.keys()), SystemTime::now())?;
+            crate::service::plans::compute(body, state.limits(), Some(state.keys()), SystemTime::now())?;
         Ok(Self {
             body: Bytes::from(render::plan::render(Format::Json, &spec, &out)?.body),
             response: Arc::new(render::plan::response(&spec, &out)),

@@ -1,11 +1,13 @@
 //! `POST /v1/analysis/bifurcation`: bifurcation diagrams of the map or of
 //! the composite system on a contour.
 
+use axum::Extension;
 use axum::extract::State;
 use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
-use super::{AppState, blocking, respond};
+use super::{AppState, Call, respond};
+use crate::service::exec::blocking;
 use crate::domain::analysis::BifurcationDiagramSpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
@@ -38,12 +40,13 @@ use crate::wire::analysis::{BifurcationRequest, BifurcationResponse};
 )]
 pub async fn create(
     State(state): State<AppState>,
+    Extension(call): Extension<Call>,
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<BifurcationRequest>,
 ) -> Result<Response, ServiceError> {
     let spec = BifurcationDiagramSpec::parse(&request, state.limits())?;
-    let rendered = blocking(move || {
-        let columns = spec.compute()?;
+    let rendered = blocking(&call, move |call| {
+        let columns = spec.compute_with_progress(call)?;
         render::analysis::bifurcation(format, spec.spec.b, spec.composite.is_some(), &columns)
     })
     .await?;

@@ -1,11 +1,13 @@
 //! `POST /v1/analysis/lyapunov`: Lyapunov exponents of the map, and of a
 //! plan's waypoints in the stationary frame.
 
+use axum::Extension;
 use axum::extract::State;
 use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
-use super::{AppState, blocking, respond};
+use super::{AppState, Call, respond};
+use crate::service::exec::blocking;
 use crate::domain::analysis::LyapunovSpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
@@ -39,10 +41,11 @@ use crate::wire::analysis::{LyapunovRequest, LyapunovResponse};
 )]
 pub async fn create(
     State(state): State<AppState>,
+    Extension(call): Extension<Call>,
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<LyapunovRequest>,
 ) -> Result<Response, ServiceError> {
     let spec = LyapunovSpec::parse(&request, state.limits())?;
-    let rendered = blocking(move || render::analysis::lyapunov(format, &spec.compute()?)).await?;
+    let rendered = blocking(&call, move |call| render::analysis::lyapunov(format, &spec.compute_with_progress(call)?)).await?;
     Ok(respond(rendered))
 }

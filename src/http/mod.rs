@@ -24,7 +24,7 @@ pub mod surveillance;
 pub mod vicinity;
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use axum::Router;
@@ -32,7 +32,6 @@ use axum::extract::{DefaultBodyLimit, MatchedPath, Request, State};
 use axum::http::{HeaderName, Method, Uri};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
-use tokio::sync::Semaphore;
 use tower::ServiceBuilder;
 use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
@@ -41,142 +40,13 @@ use tracing::{Level, Span};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use crate::auth::ApiKeys;
-use crate::chaos_secrets::ChaosSecrets;
 use crate::config::Config;
-use crate::cursor::KeyRing;
-use crate::domain::Limits;
-use crate::domain::plan::{Finiteness, PlanSpec, is_light};
 use crate::error::ServiceError;
 use crate::metrics::Metrics;
-use crate::wire::plan::PlanRequest;
+use crate::service::{AppState, Call};
 
 /// The request-id header.
 pub const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
-
-/// Where the service is in its life.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Phase {
-    /// Serving normally.
-    Serving,
-    /// Shutting down: readiness fails, everything is still served.
-    Draining,
-    /// Listeners closing: streams and sessions end with a resume point.
-    Closing,
-}
-
-/// What every handler shares.
-#[derive(Debug, Clone)]
-pub struct AppState {
-    shared: Arc<Shared>,
-}
-
-#[derive(Debug)]
-struct Shared {
-    config: Config,
-    limits: Limits,
-    metrics: Arc<Metrics>,
-    draining: Arc<AtomicBool>,
-    closing: Arc<AtomicBool>,
-    requests: Arc<Semaphore>,
-    streams: Arc<Semaphore>,
-    sessions: Arc<Semaphore>,
-    keys: Arc<KeyRing>,
-    api_keys: Option<Arc<ApiKeys>>,
-    /// Shutdown phase, for tasks that wait on it rather than poll.
-    phase: tokio::sync::watch::Sender<Phase>,
-    openapi: String,
-}
-
-impl AppState {
-    fn new(config: &Config, openapi: String) -> Self {
-        Self {
-            shared: Arc::new(Shared {
-                limits: Limits::new(config, Arc::new(chaos_secrets(config))),
-                metrics: Arc::new(Metrics::default()),
-                draining: Arc::new(AtomicBool::new(false)),
-                closing: Arc::new(AtomicBool::new(false)),
-                requests: Arc::new(Semaphore::new(config.concurrency_limit)),
-                streams: Arc::new(Semaphore::new(config.max_streams)),
-                sessions: Arc::new(Semaphore::new(config.max_sessions)),
-                keys: Arc::new(key_ring(config)),
-                api_keys: api_keys(config).map(Arc::new),
-                phase: tokio::sync::watch::Sender::new(Phase::Serving),
-                config: config.clone(),
-                openapi,
-            }),
-        }
-    }
-
-    /// The API keys, when authentication is on.
-    pub fn api_keys(&self) -> Option<&ApiKeys> {
-        self.shared.api_keys.as_deref()
-    }
-
-    /// The cursor keys.
-    pub fn keys(&self) -> &KeyRing {
-        &self.shared.keys
-    }
-
-    /// Permits for patrol sessions, one per open session.
-    pub fn sessions(&self) -> &Arc<Semaphore> {
-        &self.shared.sessions
-    }
-
-    /// The configuration.
-    pub fn config(&self) -> &Config {
-        &self.shared.config
-    }
-
-    /// The request limits.
-    pub fn limits(&self) -> &Limits {
-        &self.shared.limits
-    }
-
-    /// The metrics.
-    pub fn metrics(&self) -> &Arc<Metrics> {
-        &self.shared.metrics
-    }
-
-    /// Whether the service is shutting down (readiness fails).
-    pub fn is_draining(&self) -> bool {
-        self.shared.draining.load(Ordering::Relaxed)
-    }
-
-    /// Whether the listeners are closing (streams end, new ones are refused).
-    pub fn is_closing(&self) -> bool {
-        self.shared.closing.load(Ordering::Relaxed)
-    }
-
-    /// A receiver of the shutdown phase.
-    pub fn phase(&self) -> tokio::sync::watch::Receiver<Phase> {
-        self.shared.phase.subscribe()
-    }
-
-    /// The flag streams watch to end early.
-    pub(crate) fn closing_flag(&self) -> Arc<AtomicBool> {
-        Arc::clone(&self.shared.closing)
-    }
-
-    /// First phase of a shutdown: readiness fails; everything is still
-    /// served, so requests routed here before load balancers notice succeed.
-    pub fn start_draining(&self) {
-        self.shared.draining.store(true, Ordering::Relaxed);
-        self.shared.phase.send_replace(Phase::Draining);
-    }
-
-    /// Second phase: open streams end at their next chunk with a resume
-    /// point, and new streams are refused.
-    pub fn start_closing(&self) {
-        self.shared.draining.store(true, Ordering::Relaxed);
-        self.shared.closing.store(true, Ordering::Relaxed);
-        self.shared.phase.send_replace(Phase::Closing);
-    }
-
-    pub(crate) fn streams(&self) -> &Arc<Semaphore> {
-        &self.shared.streams
-    }
-}
 
 /// The `/v1` resources. Each is one file with its handler and its OpenAPI
 /// annotation (wire types in `wire/`, specs in `domain/`, renderings in
@@ -286,20 +156,22 @@ pub fn app(config: &Config) -> (Router, AppState) {
     (router, state)
 }
 
-/// Load shedding and the request timeout, for the `/v1` routes.
-async fn guard(State(state): State<AppState>, req: Request, next: Next) -> Response {
-    let Ok(_permit) = state.shared.requests.clone().try_acquire_owned() else {
-        return ServiceError::Overloaded {
-            what: "requests",
-            limit: state.config().concurrency_limit,
-        }
-        .into_response();
+/// Admission for the `/v1` routes: a request permit (or 503 at once: load
+/// shedding), and the request's deadline. The admitted [`Call`] goes to the
+/// handler as a request extension; when the deadline passes first, the
+/// handler's future is dropped, which stops its work (see
+/// [`crate::service::exec`]).
+async fn guard(State(state): State<AppState>, mut req: Request, next: Next) -> Response {
+    let call = match state.admit(None) {
+        Ok(call) => call,
+        Err(e) => return e.into_response(),
     };
-    let _in_flight = state.metrics().begin_request();
-    let limit = state.config().request_timeout();
-    match tokio::time::timeout(limit, next.run(req)).await {
+    let remaining = call.remaining();
+    let budget = call.budget();
+    req.extensions_mut().insert(call);
+    match tokio::time::timeout(remaining, next.run(req)).await {
         Ok(response) => response,
-        Err(_) => ServiceError::Timeout { after: limit }.into_response(),
+        Err(_) => ServiceError::Timeout { after: budget }.into_response(),
     }
 }
 
@@ -385,58 +257,6 @@ async fn method_not_allowed(method: Method) -> ServiceError {
     }
 }
 
-/// The configured API keys; keys that accept nothing if the key file cannot
-/// be read any more (`Config::validate` read it), so the service fails
-/// closed.
-fn api_keys(config: &Config) -> Option<ApiKeys> {
-    ApiKeys::from_config(config).unwrap_or_else(|e| {
-        tracing::error!(error = %e, "API keys unreadable: refusing every request that needs one");
-        Some(ApiKeys::deny_all())
-    })
-}
-
-/// The configured chaos secrets. `Config::validate` has checked them; an
-/// unvalidated config whose secrets do not parse gets none, so every
-/// `secret_ref` is refused (never a default secret).
-fn chaos_secrets(config: &Config) -> ChaosSecrets {
-    ChaosSecrets::from_config(config).unwrap_or_else(|e| {
-        tracing::error!(error = %e, "chaos secrets unreadable: refusing every secret_ref");
-        ChaosSecrets::default()
-    })
-}
-
-/// The configured cursor keys, or a random one with a warning.
-fn key_ring(config: &Config) -> KeyRing {
-    match config.cursor_key_ring() {
-        Ok(Some(keys)) => keys,
-        // `Config::validate` has checked the key list; an unvalidated
-        // config with a bad list gets the random key too.
-        Ok(None) | Err(_) => {
-            tracing::warn!(
-                "no cursor keys configured (PATROL_CURSOR_KEYS): sealing cursors with a random key; \
-                 they will not survive a restart nor open on another replica"
-            );
-            KeyRing::ephemeral(config.cursor_ttl())
-        }
-    }
-}
-
-/// Admits one more stream: refused while closing, and beyond `max_streams`.
-/// The permit is held for the stream's life.
-pub(crate) fn admit_stream(
-    state: &AppState,
-) -> Result<tokio::sync::OwnedSemaphorePermit, ServiceError> {
-    if state.is_closing() {
-        return Err(ServiceError::ShuttingDown);
-    }
-    Arc::clone(state.streams())
-        .try_acquire_owned()
-        .map_err(|_| ServiceError::Overloaded {
-            what: "streams",
-            limit: state.config().max_streams,
-        })
-}
-
 /// An NDJSON response fed by `produce` on the blocking pool, inside the
 /// request's span, through a channel of `stream_buffer` chunks; the stream
 /// counts as open until `produce` returns.
@@ -447,7 +267,7 @@ pub(crate) fn ndjson_stream(
     + 'static,
 ) -> Result<Response, ServiceError> {
     use tokio_stream::StreamExt as _;
-    let permit = admit_stream(state)?;
+    let permit = state.admit_stream()?;
     let (tx, rx) = tokio::sync::mpsc::channel(state.config().stream_buffer);
     let metrics = Arc::clone(state.metrics());
     let closing = state.closing_flag();
@@ -472,47 +292,6 @@ pub(crate) fn ndjson_stream(
         body,
     )
         .into_response())
-}
-
-/// Runs CPU-bound work on the blocking pool, inside the request's span.
-pub(crate) async fn blocking<T: Send + 'static>(
-    work: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
-) -> Result<T, ServiceError> {
-    let span = Span::current();
-    tokio::task::spawn_blocking(move || span.in_scope(work))
-        .await
-        .map_err(|e| ServiceError::Internal(format!("blocking task failed: {e}")))?
-}
-
-/// Validates a plan request: on the calling thread when it
-/// [is light](crate::domain::plan::is_light), else on the blocking pool (a
-/// spline's arc-length sampling may take milliseconds).
-///
-/// # Errors
-/// As [`PlanSpec::parse`](crate::domain::plan::PlanSpec::parse).
-pub(crate) async fn parse_plan(
-    request: PlanRequest,
-    limits: Limits,
-    finiteness: Finiteness,
-) -> Result<(PlanSpec, PlanRequest), ServiceError> {
-    let light = is_light(&request);
-    blocking_unless(light, move || {
-        Ok((PlanSpec::parse(&request, &limits, finiteness)?, request))
-    })
-    .await
-}
-
-/// Runs CPU-bound `work` on the calling thread when `light` (a light plan
-/// costs less than handing it to another thread and back), else on the
-/// blocking pool as [`blocking`] does.
-///
-/// # Errors
-/// `work`'s.
-pub(crate) async fn blocking_unless<T: Send + 'static>(
-    light: bool,
-    work: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
-) -> Result<T, ServiceError> {
-    if light { work() } else { blocking(work).await }
 }
 
 /// A rendered result as a response.

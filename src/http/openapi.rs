@@ -41,6 +41,6 @@ pub(crate) fn base() -> utoipa::openapi::OpenApi {
 pub async fn get(State(state): State<AppState>) -> impl IntoResponse {
     (
         [(header::CONTENT_TYPE, "application/json")],
-        state.shared.openapi.clone(),
+        state.openapi().to_owned(),
     )
 }

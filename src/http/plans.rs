@@ -1,20 +1,19 @@
 //! `POST /v1/plans`: a finite plan.
 
+use axum::Extension;
 use axum::extract::State;
 use axum::response::Response;
 
 use std::time::SystemTime;
 
-use super::extract::{Accept, ApiJson, offers, parse_json};
-use super::{AppState, blocking_unless, respond};
-use crate::cursor::KeyRing;
-use crate::domain::Limits;
-use crate::domain::plan::PlanOutput;
-use crate::domain::plan::{Finiteness, PlanSpec, is_light};
+use super::extract::{Accept, ApiJson, offers};
+use super::{AppState, Call, respond};
+use crate::domain::plan::is_light;
 use crate::error::{Problem, ServiceError};
 use crate::render::{self, Format};
-use crate::session::{self, DEFAULT_ROBOT_ID};
-use crate::wire::plan::{ContinueRequest, PlanBody, PlanRequest, PlanResponse};
+use crate::service::exec::blocking_unless;
+use crate::service::plans::{plan, read};
+use crate::wire::plan::{PlanBody, PlanResponse};
 
 /// Plans a finite patrol: waypoints, the sampled contour, containment
 /// figures and where to continue.
@@ -47,6 +46,7 @@ use crate::wire::plan::{ContinueRequest, PlanBody, PlanRequest, PlanResponse};
 )]
 pub async fn create(
     State(state): State<AppState>,
+    Extension(call): Extension<Call>,
     Accept(format): Accept<{ offers::PLAN }>,
     ApiJson(body): ApiJson<serde_json::Value>,
 ) -> Result<Response, ServiceError> {
@@ -55,102 +55,13 @@ pub async fn create(
     let light = format == Format::Json && is_light(&request);
     let keys_state = state.clone();
     let limits = state.limits().clone();
-    let work = move || {
+    let work = move |_: &mut Call| {
         let (spec, out) = plan(&request, &robot_id, &limits, Some(keys_state.keys()), now)?;
         let count = out.waypoints.len() as u64;
         Ok((render::plan::render(format, &spec, &out)?, count))
     };
-    let (rendered, count) = blocking_unless(light, work).await?;
+    let (rendered, count) = blocking_unless(light, &call, work).await?;
     state.metrics().add_waypoints(count);
     Ok(respond(rendered))
 }
 
-/// What `POST /v1/plans` computes from its body, shared with `patrol plan`:
-/// [`read`] then [`plan`]. CPU-bound.
-///
-/// # Errors
-/// As the handler's.
-pub fn compute(
-    body: serde_json::Value,
-    limits: &Limits,
-    keys: Option<&KeyRing>,
-    now: SystemTime,
-) -> Result<(PlanSpec, PlanOutput), ServiceError> {
-    let (request, robot_id) = read(body, keys, now)?;
-    plan(&request, &robot_id, limits, keys, now)
-}
-
-/// Reads a `POST /v1/plans` body: a body with a `cursor` continues the plan
-/// sealed in it, any other body is a plan request. Returns the request and
-/// the robot it is for (default `anonymous`). Cheap: JSON and, for a cursor,
-/// one decryption.
-///
-/// # Errors
-/// [`ServiceError::Invalid`] for a body that is neither, or a cursor
-/// without keys; the cursor errors of [`session::open_plan_cursor`].
-pub fn read(
-    body: serde_json::Value,
-    keys: Option<&KeyRing>,
-    now: SystemTime,
-) -> Result<(PlanRequest, String), ServiceError> {
-    if body.get("cursor").is_some() {
-        let cont: ContinueRequest = parse_json_value(body)?;
-        let robot_id = cont.robot_id.unwrap_or_else(|| DEFAULT_ROBOT_ID.to_owned());
-        let keys = keys.ok_or_else(|| {
-            ServiceError::invalid(
-                "/cursor",
-                "no cursor keys are configured here (PATROL_CURSOR_KEYS), so no cursor can be opened",
-            )
-        })?;
-        let (mut request, _) =
-            session::open_plan_cursor(keys, &robot_id, &cont.cursor, "/cursor", now)?;
-        request.count = cont.count;
-        request.laps = cont.laps;
-        Ok((request, robot_id))
-    } else {
-        let request: PlanRequest = parse_json_value(body)?;
-        let robot_id = request
-            .robot_id
-            .clone()
-            .unwrap_or_else(|| DEFAULT_ROBOT_ID.to_owned());
-        Ok((request, robot_id))
-    }
-}
-
-/// Validates and computes a plan request; with `keys`, the output carries
-/// `next` sealed for `robot_id`. CPU-bound: see [`is_light`].
-///
-/// # Errors
-/// As the handler's.
-pub fn plan(
-    request: &PlanRequest,
-    robot_id: &str,
-    limits: &Limits,
-    keys: Option<&KeyRing>,
-    now: SystemTime,
-) -> Result<(PlanSpec, PlanOutput), ServiceError> {
-    let spec = PlanSpec::parse(request, limits, Finiteness::Finite)?;
-    let mut out = spec.compute()?;
-    if let Some(keys) = keys {
-        out.cursor = Some(session::seal_plan_cursor(
-            keys,
-            robot_id,
-            &session::plan_bytes(request),
-            out.next,
-            None,
-            now,
-        )?);
-    }
-    Ok((spec, out))
-}
-
-/// Deserialises an already-parsed JSON body, keeping the pointer of the
-/// member at fault (numbers re-read exactly: they are written in shortest
-/// round-trip form).
-fn parse_json_value<T: serde::de::DeserializeOwned>(
-    value: serde_json::Value,
-) -> Result<T, ServiceError> {
-    let bytes = serde_json::to_vec(&value)
-        .map_err(|e| ServiceError::Internal(format!("re-encoding a JSON body: {e}")))?;
-    parse_json(&bytes)
-}

@@ -1,11 +1,13 @@
 //! `POST /v1/analysis/predictability`: the observer attack, run against a
 //! plan.
 
+use axum::Extension;
 use axum::extract::State;
 use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
-use super::{AppState, blocking, respond};
+use super::{AppState, Call, respond};
+use crate::service::exec::blocking;
 use crate::domain::analysis::PredictabilitySpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
@@ -46,13 +48,14 @@ use crate::wire::analysis::{PredictabilityRequest, PredictabilityResponse};
 )]
 pub async fn create(
     State(state): State<AppState>,
+    Extension(call): Extension<Call>,
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<PredictabilityRequest>,
 ) -> Result<Response, ServiceError> {
     let limits = state.limits().clone();
-    let rendered = blocking(move || {
+    let rendered = blocking(&call, move |call| {
         let spec = PredictabilitySpec::parse(&request, &limits)?;
-        render::analysis::predictability(format, &spec, &spec.compute()?)
+        render::analysis::predictability(format, &spec, &spec.compute_with_progress(call)?)
     })
     .await?;
     Ok(respond(rendered))

@@ -12,12 +12,14 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use axum::body::Bytes;
+use axum::Extension;
 use axum::extract::State;
 use axum::response::Response;
 use tokio::sync::mpsc;
 
 use super::extract::{Accept, ApiJson, offers};
-use super::{AppState, blocking};
+use super::{AppState, Call};
+use crate::service::exec::blocking;
 use crate::domain::simulation::{Output, SimulationSpec};
 use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
@@ -55,13 +57,15 @@ pub const CHUNK: usize = 64;
 )]
 pub async fn create(
     State(state): State<AppState>,
+    Extension(call): Extension<Call>,
     Accept(_ndjson): Accept<{ offers::STREAM }>,
     ApiJson(request): ApiJson<SimulationRequest>,
 ) -> Result<Response, ServiceError> {
     let limits = state.limits().clone();
     // Parsing builds the simulation (its boundary monitor can hold 200,000
     // points), so it runs off the async threads too.
-    let spec = blocking(move || SimulationSpec::parse(&request, &limits, Output::Stream)).await?;
+    let spec =
+        blocking(&call, move |_| SimulationSpec::parse(&request, &limits, Output::Stream)).await?;
     super::ndjson_stream(&state, move |tx, closing, metrics| {
         produce(&spec, tx, closing, metrics);
     })

@@ -2,11 +2,13 @@
 
 use std::sync::Arc;
 
+use axum::Extension;
 use axum::extract::State;
 use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
-use super::{AppState, blocking, respond};
+use super::{AppState, Call, respond};
+use crate::service::exec::blocking;
 use crate::domain::simulation::{Output, SimulationSpec};
 use crate::error::{Problem, ServiceError};
 use crate::render;
@@ -53,6 +55,7 @@ use crate::wire::simulation::{SimulationRequest, SimulationResponse};
 )]
 pub async fn create(
     State(state): State<AppState>,
+    Extension(call): Extension<Call>,
     Accept(format): Accept<{ offers::PLAN }>,
     ApiJson(request): ApiJson<SimulationRequest>,
 ) -> Result<Response, ServiceError> {
@@ -60,9 +63,9 @@ pub async fn create(
     let metrics = Arc::clone(state.metrics());
     // Parsing builds the simulation (its boundary monitor can hold 200,000
     // points), so it runs off the async threads too.
-    let rendered = blocking(move || {
+    let rendered = blocking(&call, move |call| {
         let spec = SimulationSpec::parse(&request, &limits, Output::Response)?;
-        let out = spec.compute()?;
+        let out = spec.compute_with_progress(call)?;
         metrics.add_simulation_steps(out.report.steps);
         render::simulation::simulation(format, &spec, &out)
     })

@@ -10,12 +10,14 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use axum::body::Bytes;
+use axum::Extension;
 use axum::extract::State;
 use axum::response::Response;
 use serde::Serialize;
 use tokio::sync::mpsc;
 
-use super::AppState;
+use super::{AppState, Call};
+use crate::service::exec::parse_plan;
 use super::extract::{Accept, ApiJson, offers};
 use crate::domain::MAX_INDEX;
 use crate::domain::plan::{Finiteness, Length, PlanSpec};
@@ -62,11 +64,12 @@ struct StreamEnd {
 )]
 pub async fn create(
     State(state): State<AppState>,
+    Extension(call): Extension<Call>,
     Accept(_ndjson): Accept<{ offers::STREAM }>,
     ApiJson(request): ApiJson<PlanRequest>,
 ) -> Result<Response, ServiceError> {
     let (spec, _) =
-        super::parse_plan(request, state.limits().clone(), Finiteness::MayBeEndless).await?;
+        parse_plan(&call, request, state.limits().clone(), Finiteness::MayBeEndless).await?;
     super::ndjson_stream(&state, move |tx, closing, metrics| {
         produce(&spec, tx, closing, metrics);
     })

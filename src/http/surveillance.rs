@@ -2,11 +2,13 @@
 
 use std::sync::Arc;
 
+use axum::Extension;
 use axum::extract::State;
 use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
-use super::{AppState, blocking, respond};
+use super::{AppState, Call, respond};
+use crate::service::exec::blocking;
 use crate::domain::simulation::SurveillanceSpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
@@ -42,6 +44,7 @@ use crate::wire::simulation::{SurveillanceRequest, SurveillanceResponse};
 )]
 pub async fn create(
     State(state): State<AppState>,
+    Extension(call): Extension<Call>,
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<SurveillanceRequest>,
 ) -> Result<Response, ServiceError> {
@@ -49,8 +52,8 @@ pub async fn create(
     let metrics = Arc::clone(state.metrics());
     // Parsing builds the simulation and its boundary monitor (up to 200,000
     // points), so it runs off the async threads too.
-    let rendered = blocking(move || {
-        let out = SurveillanceSpec::parse(&request, &limits)?.compute()?;
+    let rendered = blocking(&call, move |call| {
+        let out = SurveillanceSpec::parse(&request, &limits)?.compute_with_progress(call)?;
         metrics.add_simulation_steps(out.steps);
         render::simulation::surveillance(format, &out)
     })

@@ -3,11 +3,13 @@
 
 use std::sync::Arc;
 
+use axum::Extension;
 use axum::extract::State;
 use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
-use super::{AppState, blocking, respond};
+use super::{AppState, Call, respond};
+use crate::service::exec::blocking;
 use crate::domain::simulation::SweepSpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
@@ -46,13 +48,14 @@ use crate::wire::simulation::{VicinitySweepRequest, VicinitySweepResponse};
 )]
 pub async fn create(
     State(state): State<AppState>,
+    Extension(call): Extension<Call>,
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<VicinitySweepRequest>,
 ) -> Result<Response, ServiceError> {
     let limits = state.limits().clone();
     let metrics = Arc::clone(state.metrics());
-    let rendered = blocking(move || {
-        let out = SweepSpec::parse(&request, &limits)?.compute()?;
+    let rendered = blocking(&call, move |call| {
+        let out = SweepSpec::parse(&request, &limits)?.compute_with_progress(call)?;
         metrics.add_simulation_steps(out.steps);
         render::simulation::sweep(format, &out)
     })

@@ -51,6 +51,6 @@ pub use error::{ChaosError, ContourError, PlanError, VicinityError};
 pub use henon::{HenonParams, HenonState, Orbit};
 pub use keyed::{ChaosSecret, Reseeding};
 pub use plan::{Plan, PlanState, Planner, Waypoint};
-pub use progress::{NoProgress, Progress};
+pub use progress::{NoProgress, Progress, Stopped};
 pub use robot::{RobotConfig, RobotParams, Simulation, SimulationError, SweepError};
 pub use vicinity::{Adaptation, Orientation, Vicinity};

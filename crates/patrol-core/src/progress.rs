@@ -5,8 +5,10 @@
 //! steps, Lyapunov spectra and fixed-frame exponents their iterations every
 //! [`REPORT_EVERY`], bifurcation diagrams each column; each ends with a
 //! report of its total. The plain forms report to [`NoProgress`]. Reporting
-//! never changes a result: it is a call out of the loop, nothing flows back
-//! in.
+//! never changes a result: the only thing that flows back in is
+//! [`Progress::should_stop`], asked after each report in a loop, which ends
+//! the computation early with its error type's `Stopped` (a service stops
+//! work whose caller has gone or whose deadline has passed).
 
 /// Steps of an inner loop between two reports: rare enough to cost nothing
 /// measurable, frequent enough for a bar that moves several times a second.
@@ -24,6 +26,51 @@ pub trait Progress {
     /// (`done ≤ total`; the units are the computation's own: steps,
     /// waypoints, columns).
     fn report(&mut self, done: u64, total: u64);
+
+    /// Whether the computation should end now, asked after each report in
+    /// its loops: `true` ends it with [`Stopped`] (inside its own error
+    /// type). Never asked by the final report, so a computation that has
+    /// finished returns its result.
+    fn should_stop(&self) -> bool {
+        false
+    }
+}
+
+/// A computation ended early because its [`Progress`] asked it to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the computation was stopped by its caller")]
+pub struct Stopped;
+
+/// Reports `done` of `total` to `progress`, then asks whether to go on.
+///
+/// # Errors
+/// [`Stopped`] when [`Progress::should_stop`] answers `true`.
+pub(crate) fn checkpoint(progress: &mut dyn Progress, done: u64, total: u64) -> Result<(), Stopped> {
+    progress.report(done, total);
+    if progress.should_stop() {
+        Err(Stopped)
+    } else {
+        Ok(())
+    }
+}
+
+/// Forwards reports to `inner` with `offset` added and `total` as the total,
+/// for a computation made of several runs that reports over all of them;
+/// [`Progress::should_stop`] is `inner`'s.
+pub(crate) struct Offset<'a> {
+    pub inner: &'a mut dyn Progress,
+    pub offset: u64,
+    pub total: u64,
+}
+
+impl Progress for Offset<'_> {
+    fn report(&mut self, done: u64, _of_run: u64) {
+        self.inner.report(self.offset + done, self.total);
+    }
+
+    fn should_stop(&self) -> bool {
+        self.inner.should_stop()
+    }
 }
 
 /// Reports nowhere.
@@ -55,5 +102,32 @@ mod tests {
         progress.report(4, 4);
         assert_eq!(seen, [(1, 4), (4, 4)]);
         NoProgress.report(1, 2);
+        assert!(!NoProgress.should_stop());
+    }
+
+    struct StopAfter(u64);
+
+    impl Progress for StopAfter {
+        fn report(&mut self, done: u64, _total: u64) {
+            self.0 = self.0.saturating_sub(done.min(1));
+        }
+
+        fn should_stop(&self) -> bool {
+            self.0 == 0
+        }
+    }
+
+    #[test]
+    fn checkpoints_stop_when_asked() {
+        let mut progress = StopAfter(2);
+        assert_eq!(checkpoint(&mut progress, 1, 10), Ok(()));
+        assert_eq!(checkpoint(&mut progress, 2, 10), Err(Stopped));
+        let mut offset = Offset {
+            inner: &mut progress,
+            offset: 5,
+            total: 20,
+        };
+        assert!(offset.should_stop());
+        offset.report(1, 10);
     }
 }

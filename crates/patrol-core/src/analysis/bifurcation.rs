@@ -8,7 +8,7 @@ use super::{AnalysisError, check_count};
 use crate::chaos::BoundingCircle;
 use crate::contour::SampledContour;
 use crate::henon::{HenonParams, HenonState};
-use crate::progress::{NoProgress, Progress};
+use crate::progress::{NoProgress, Progress, checkpoint};
 use crate::vicinity::{Vicinity, VicinityTransform};
 
 /// Most values of `a` in one diagram.
@@ -115,7 +115,7 @@ pub fn bifurcation_map_with_progress(
 ) -> Result<Vec<BifurcationColumn>, AnalysisError> {
     spec.validate()?;
     progress.stage("bifurcation diagram");
-    Ok(run_columns(spec, progress, |_, h| h.x))
+    run_columns(spec, progress, |_, h| h.x)
 }
 
 /// Fig. 7: the composite system's abscissa `x'_n = x̂'_n + x̃_n` (eq. 3),
@@ -150,10 +150,10 @@ pub fn bifurcation_composite_with_progress(
     let transform: VicinityTransform = vicinity.transform(BoundingCircle { center, radius });
     let samples = contour.samples();
     progress.stage("bifurcation diagram");
-    Ok(run_columns(spec, progress, |n, h| {
+    run_columns(spec, progress, |n, h| {
         let c = &samples[(n % samples.len() as u64) as usize];
         c.point.x + transform.offset_in_world(h, c.tangent).x
-    }))
+    })
 }
 
 /// Runs every column in order, reporting after each one.
@@ -161,12 +161,12 @@ fn run_columns(
     spec: &BifurcationSpec,
     progress: &mut dyn Progress,
     abscissa: impl Fn(u64, HenonState) -> f64,
-) -> Vec<BifurcationColumn> {
+) -> Result<Vec<BifurcationColumn>, AnalysisError> {
     (0..spec.columns)
         .map(|column| {
             let computed = run_column(spec, column, &abscissa);
-            progress.report(column + 1, spec.columns);
-            computed
+            checkpoint(progress, column + 1, spec.columns)?;
+            Ok(computed)
         })
         .collect()
 }

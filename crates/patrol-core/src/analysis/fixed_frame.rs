@@ -10,7 +10,7 @@
 use super::{AnalysisError, check_count};
 use crate::henon::HenonState;
 use crate::plan::Plan;
-use crate::progress::{NoProgress, Progress, REPORT_EVERY};
+use crate::progress::{NoProgress, Progress, REPORT_EVERY, checkpoint};
 
 /// Most steps of one estimate.
 pub const MAX_STEPS: u64 = 100_000_000;
@@ -64,7 +64,7 @@ pub fn fixed_frame_exponent_with_progress(
     let mut h = plan.chaos().seed();
     for step in 0..transient {
         if step % REPORT_EVERY == 0 {
-            progress.report(step, total);
+            checkpoint(progress, step, total)?;
         }
         h = params.step(h);
     }
@@ -81,7 +81,7 @@ pub fn fixed_frame_exponent_with_progress(
     let mut log_sum = 0.0;
     for n in 0..steps {
         if n % REPORT_EVERY == 0 {
-            progress.report(transient + n, total);
+            checkpoint(progress, transient + n, total)?;
         }
         h = params.step(h);
         shadow = params.step(shadow);

@@ -11,7 +11,7 @@ use nalgebra::{Matrix2, Vector2};
 
 use super::{AnalysisError, check_count};
 use crate::henon::{HenonParams, HenonState};
-use crate::progress::{NoProgress, Progress, REPORT_EVERY};
+use crate::progress::{NoProgress, Progress, REPORT_EVERY, checkpoint};
 
 /// Most iterations of one Lyapunov computation.
 pub const MAX_ITERATIONS: u64 = 100_000_000;
@@ -88,7 +88,7 @@ pub fn lyapunov_spectrum_with_progress(
     let mut h = seed;
     for step in 0..transient {
         if step % REPORT_EVERY == 0 {
-            progress.report(step, total);
+            checkpoint(progress, step, total)?;
         }
         h = params.step(h);
         if !h.is_finite() {
@@ -148,7 +148,7 @@ pub fn lyapunov_spectrum_with_progress(
                 next_mark += 1;
             }
             if n == next_report {
-                progress.report(transient + n, total);
+                checkpoint(progress, transient + n, total)?;
                 next_report += REPORT_EVERY;
             }
             stop = next_stop(next_mark, next_report);

@@ -63,6 +63,9 @@ pub enum AnalysisError {
     /// waypoints (a non-classical orbit left its validated bound).
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// The caller's [`Progress`](crate::Progress) asked the analysis to stop.
+    #[error(transparent)]
+    Stopped(#[from] crate::progress::Stopped),
 }
 
 pub(crate) fn check_count(

@@ -98,7 +98,7 @@ use crate::chaos::BoundingCircle;
 use crate::contour::ContourSample;
 use crate::henon::{HenonParams, HenonState};
 use crate::plan::{Plan, PlanState, Planner};
-use crate::progress::{NoProgress, Progress};
+use crate::progress::{NoProgress, Progress, checkpoint};
 use crate::vicinity::VicinityTransform;
 
 /// Most trials per cell.
@@ -476,7 +476,7 @@ pub fn predictability_with_progress(
                 step_count += outcome.step_count;
                 outcomes.push(outcome);
                 done += 1;
-                progress.report(done, total);
+                checkpoint(progress, done, total)?;
             }
             cells.push(cell(sigma, n, &outcomes));
         }

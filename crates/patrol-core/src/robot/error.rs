@@ -67,6 +67,9 @@ pub enum SimulationError {
     /// The plan stopped (a non-classical orbit left its validated bound).
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// The caller's [`Progress`](crate::Progress) asked the run to stop.
+    #[error(transparent)]
+    Stopped(#[from] crate::progress::Stopped),
 }
 
 /// Why a vicinity sweep or recommendation was refused or failed.

@@ -45,7 +45,7 @@ use super::wheels::WheelSpeeds;
 use crate::contour::Contour;
 use crate::geometry::CurveIndex;
 use crate::plan::{Plan, Planner, Waypoint};
-use crate::progress::{Progress, REPORT_EVERY};
+use crate::progress::{Progress, REPORT_EVERY, checkpoint};
 
 /// Most RK4 steps of one simulation (and of one sweep, all runs together):
 /// about 10 to 20 s of one core. With the default `dt` it is 11.6 days of
@@ -368,9 +368,45 @@ impl Simulation {
         while let Some(event) = self.next_event(NonZeroU64::new(REPORT_EVERY)) {
             event?;
             let (done, total) = self.progress();
-            progress.report(done, total);
+            if self.is_done() {
+                progress.report(done, total);
+            } else {
+                checkpoint(progress, done, total)?;
+            }
         }
         self.outcome()
+    }
+
+    /// The next sample, as [`Iterator::next`] gives it, reporting
+    /// [`Simulation::progress`] to `progress` every [`REPORT_EVERY`] steps
+    /// while the next sample is further away than that, so that a sparse
+    /// output (one state a minute, or only the last) can still be stopped.
+    /// The samples are the iterator's, bit for bit.
+    ///
+    /// # Errors
+    /// The iterator's, and [`SimulationError::Stopped`] when `progress`
+    /// asks to stop.
+    pub fn next_sample_with_progress(
+        &mut self,
+        progress: &mut dyn Progress,
+    ) -> Option<Result<RobotSample, SimulationError>> {
+        let every = self.output_every.get();
+        loop {
+            if every - self.step % every <= REPORT_EVERY {
+                return self.next();
+            }
+            // The next multiple of REPORT_EVERY comes before the next sample.
+            match self.next_event(NonZeroU64::new(REPORT_EVERY))? {
+                Err(e) => return Some(Err(e)),
+                Ok(()) if self.is_done() => return Some(Ok(self.sample())),
+                Ok(()) => {
+                    let (done, total) = self.progress();
+                    if let Err(stopped) = checkpoint(progress, done, total) {
+                        return Some(Err(stopped.into()));
+                    }
+                }
+            }
+        }
     }
 
     fn outcome(&self) -> Result<SimulationReport, SimulationError> {

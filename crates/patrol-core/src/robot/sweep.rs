@@ -23,7 +23,7 @@ use super::surveillance::{SurveillanceConfig, SurveillanceReport};
 use crate::chaos::ChaosSpec;
 use crate::contour::{Contour, SampledContour};
 use crate::plan::Plan;
-use crate::progress::{NoProgress, Progress};
+use crate::progress::{NoProgress, Offset, Progress};
 use crate::vicinity::{Adaptation, Orientation, Vicinity};
 
 /// Default laps simulated per diameter.
@@ -332,8 +332,10 @@ impl VicinitySweep {
                 } else {
                     min_diameter + (max_diameter - min_diameter) * (k as f64 / (count - 1) as f64)
                 };
-                let mut overall = |done: u64, _of_run: u64| {
-                    progress.report(k * per_run + done, count * per_run);
+                let mut overall = Offset {
+                    inner: &mut *progress,
+                    offset: k * per_run,
+                    total: count * per_run,
                 };
                 self.evaluate_within(d, &mut budget, &mut overall)
             })

@@ -1,0 +1,131 @@
+//! Execution: light work inline, heavy work on the blocking pool, both
+//! under the request's [`Call`].
+//!
+//! Heavy work receives the call as its [`Progress`](patrol_core::Progress):
+//! the core's long loops ask it whether to go on, and stop soon after the
+//! deadline passes or the caller goes away (the awaiting future is dropped:
+//! a timeout, a cancelled gRPC call, a client that hung up). The work holds
+//! a clone of the call, and with it the request permit, until it returns.
+
+use tracing::Span;
+
+use super::admission::Call;
+use crate::domain::Limits;
+use crate::domain::plan::{Finiteness, PlanSpec, is_light};
+use crate::error::ServiceError;
+use crate::wire::plan::PlanRequest;
+
+/// Runs CPU-bound `work` on the blocking pool, inside the caller's span,
+/// handing it a clone of `call` to report to and to ask whether to stop.
+/// Dropping the returned future stops the work at its next check.
+///
+/// # Errors
+/// `work`'s; [`ServiceError::Internal`] if it panicked.
+pub async fn blocking<T: Send + 'static>(
+    call: &Call,
+    work: impl FnOnce(&mut Call) -> Result<T, ServiceError> + Send + 'static,
+) -> Result<T, ServiceError> {
+    let span = Span::current();
+    let mut held = call.clone();
+    let stop_on_drop = call.stop_on_drop();
+    let joined = tokio::task::spawn_blocking(move || span.in_scope(|| work(&mut held))).await;
+    stop_on_drop.disarm();
+    joined.map_err(|e| ServiceError::Internal(format!("blocking task failed: {e}")))?
+}
+
+/// Runs CPU-bound `work` on the calling thread when `light` (a light plan
+/// costs less than handing it to another thread and back), else on the
+/// blocking pool as [`blocking`] does.
+///
+/// # Errors
+/// `work`'s.
+pub async fn blocking_unless<T: Send + 'static>(
+    light: bool,
+    call: &Call,
+    work: impl FnOnce(&mut Call) -> Result<T, ServiceError> + Send + 'static,
+) -> Result<T, ServiceError> {
+    if light {
+        work(&mut call.clone())
+    } else {
+        blocking(call, work).await
+    }
+}
+
+/// Validates a plan request: on the calling thread when it
+/// [is light](crate::domain::plan::is_light), else on the blocking pool (a
+/// spline's arc-length sampling may take milliseconds).
+///
+/// # Errors
+/// As [`PlanSpec::parse`].
+pub async fn parse_plan(
+    call: &Call,
+    request: PlanRequest,
+    limits: Limits,
+    finiteness: Finiteness,
+) -> Result<(PlanSpec, PlanRequest), ServiceError> {
+    let light = is_light(&request);
+    blocking_unless(light, call, move |_| {
+        Ok((PlanSpec::parse(&request, &limits, finiteness)?, request))
+    })
+    .await
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::time::Duration;
+
+    use patrol_core::Progress as _;
+
+    use super::*;
+    use crate::metrics::Metrics;
+    use crate::service::admission::Admission;
+
+    /// Work that spins until its call says stop, counting its checks.
+    fn spin(checks: Arc<AtomicU64>) -> impl FnOnce(&mut Call) -> Result<(), ServiceError> {
+        move |call| {
+            while !call.should_stop() {
+                checks.fetch_add(1, Ordering::Relaxed);
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            Err(ServiceError::Cancelled)
+        }
+    }
+
+    #[tokio::test]
+    async fn dropping_the_future_stops_the_work_and_frees_the_permit() {
+        let metrics = Arc::new(Metrics::default());
+        let admission = Admission::new(1, 1, 1, Duration::from_secs(60));
+        let call = admission.admit(None, &metrics).unwrap();
+        let checks = Arc::new(AtomicU64::new(0));
+        let timed_out =
+            tokio::time::timeout(Duration::from_millis(20), blocking(&call, spin(Arc::clone(&checks))))
+                .await;
+        assert!(timed_out.is_err());
+        drop(call);
+        // The work still holds the permit until it notices the stop.
+        let mut admitted = admission.admit(None, &metrics);
+        for _ in 0..1000 {
+            if admitted.is_ok() {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(2)).await;
+            admitted = admission.admit(None, &metrics);
+        }
+        assert!(admitted.is_ok(), "the permit came back once the work stopped");
+        let after = checks.load(Ordering::Relaxed);
+        tokio::time::sleep(Duration::from_millis(20)).await;
+        assert_eq!(checks.load(Ordering::Relaxed), after, "the work has stopped");
+    }
+
+    #[tokio::test]
+    async fn finished_work_leaves_the_call_running() {
+        let metrics = Arc::new(Metrics::default());
+        let admission = Admission::new(1, 1, 1, Duration::from_secs(60));
+        let call = admission.admit(None, &metrics).unwrap();
+        assert_eq!(blocking(&call, |_| Ok(7)).await.unwrap(), 7);
+        assert!(!call.is_stopped(), "a second step of the same request may run");
+        assert_eq!(blocking_unless(true, &call, |_| Ok(8)).await.unwrap(), 8);
+    }
+}

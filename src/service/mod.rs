@@ -1,0 +1,23 @@
+//! The transport-neutral layer under HTTP, gRPC and the command line.
+//!
+//! - [`state`]: what every transport shares, and the service's phase in its
+//!   life (serving, draining, closing).
+//! - [`admission`]: the request permits (one concurrency limit for both
+//!   transports, refused at once when spent), deadlines and stop signals,
+//!   and the stream and session permits.
+//! - [`exec`]: light work inline, heavy work on the blocking pool, stopped
+//!   when its caller goes away or its deadline passes.
+//! - [`plans`]: the plan use case, shared by `POST /v1/plans`, gRPC `Plan`
+//!   and `patrol plan`.
+//!
+//! The transports translate their requests into wire types and specs
+//! ([`crate::wire`], [`crate::domain`]), admit them here, run them here, and
+//! render the results ([`crate::render`]); nothing here knows HTTP or gRPC.
+
+pub mod admission;
+pub mod exec;
+pub mod plans;
+pub mod state;
+
+pub use admission::{Admission, Call};
+pub use state::{AppState, Phase};
