@@ -13,8 +13,8 @@ use patrol::cursor::KeyRing;
 use patrol::domain::Limits;
 use patrol::domain::plan::{Finiteness, PlanSpec};
 use patrol::http::bench::PLAN_REQUEST;
-use patrol::service::plans;
 use patrol::render::{self, Format};
+use patrol::service::plans;
 use patrol::session;
 use patrol::wire::plan::PlanRequest;
 

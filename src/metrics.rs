@@ -40,7 +40,11 @@ impl Histogram {
         for (count, bound) in self.counts.iter().zip(LATENCY_BUCKETS) {
             let _ = writeln!(out, "{family}_bucket{{{labels},le=\"{bound}\"}} {count}");
         }
-        let _ = writeln!(out, "{family}_bucket{{{labels},le=\"+Inf\"}} {}", self.total);
+        let _ = writeln!(
+            out,
+            "{family}_bucket{{{labels},le=\"+Inf\"}} {}",
+            self.total
+        );
         let _ = writeln!(out, "{family}_sum{{{labels}}} {}", self.sum);
         let _ = writeln!(out, "{family}_count{{{labels}}} {}", self.total);
     }
@@ -153,7 +157,10 @@ impl Metrics {
                 .or_default() += 1;
         }
         let mut latency = self.latency.lock().unwrap_or_else(|e| e.into_inner());
-        latency.entry(route.to_owned()).or_default().observe(elapsed);
+        latency
+            .entry(route.to_owned())
+            .or_default()
+            .observe(elapsed);
     }
 
     /// Records one finished gRPC call of the planner: its method (one of a

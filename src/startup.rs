@@ -28,8 +28,8 @@ use tower::ServiceExt as _;
 
 use crate::config::Config;
 use crate::http;
-use crate::service::AppState;
 use crate::metrics::{Listener, Metrics};
+use crate::service::AppState;
 use crate::tls::{ClientCertified, Tls};
 
 /// The service, bound and ready to run.

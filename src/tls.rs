@@ -34,8 +34,8 @@ use tokio_rustls::server::TlsStream;
 use tokio_stream::wrappers::ReceiverStream;
 
 use crate::config::{ClientAuth, Config, ConfigError};
-use crate::service::Phase;
 use crate::metrics::{Listener, Metrics};
+use crate::service::Phase;
 
 /// The TLS side of both listeners, built once at start-up.
 #[derive(Clone)]

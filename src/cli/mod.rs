@@ -14,10 +14,10 @@ use crate::domain::Limits;
 use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec, PredictabilitySpec};
 use crate::domain::simulation::{Output, SimulationSpec, SurveillanceSpec, SweepSpec};
 use crate::error::ServiceError;
-use crate::wire::json::parse_json;
 use crate::render::{self, Format, Rendered};
 use crate::startup::{Application, shutdown_signal};
 use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityRequest};
+use crate::wire::json::parse_json;
 use crate::wire::simulation::{SimulationRequest, SurveillanceRequest, VicinitySweepRequest};
 
 mod progress;

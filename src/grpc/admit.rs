@@ -104,9 +104,9 @@ where
             match tokio::time::timeout(remaining, inner.call(req)).await {
                 Ok(Ok(response)) => Ok(record.response(response.map(Body::new))),
                 Ok(Err(never)) => match never {},
-                Err(_) => Ok(record.status(
-                    ServiceError::Timeout { after: budget }.to_grpc_status(),
-                )),
+                Err(_) => {
+                    Ok(record.status(ServiceError::Timeout { after: budget }.to_grpc_status()))
+                }
             }
         })
     }
@@ -281,7 +281,10 @@ mod tests {
         assert_eq!(timeout("3M").unwrap(), Some(Duration::from_secs(180)));
         assert_eq!(timeout("4S").unwrap(), Some(Duration::from_secs(4)));
         assert_eq!(timeout("300m").unwrap(), Some(Duration::from_millis(300)));
-        assert_eq!(timeout("99999999u").unwrap(), Some(Duration::from_micros(99_999_999)));
+        assert_eq!(
+            timeout("99999999u").unwrap(),
+            Some(Duration::from_micros(99_999_999))
+        );
         assert_eq!(timeout("5n").unwrap(), Some(Duration::from_nanos(5)));
         for bad in ["", "m", "100", "100x", "123456789m", "-1m", "1.5S", "m100"] {
             assert!(
@@ -294,7 +297,10 @@ mod tests {
     #[test]
     fn methods_are_a_bounded_set() {
         assert_eq!(method_of("/patrol.v1.PatrolPlanner/Plan"), "Plan");
-        assert_eq!(method_of("/patrol.v1.PatrolPlanner/Predictability"), "Predictability");
+        assert_eq!(
+            method_of("/patrol.v1.PatrolPlanner/Predictability"),
+            "Predictability"
+        );
         assert_eq!(method_of("/patrol.v1.PatrolPlanner/Nope"), "unknown");
         assert_eq!(method_of(""), "unknown");
     }
@@ -308,6 +314,8 @@ mod tests {
         drop(Record::new("Simulate", Arc::clone(&metrics)));
         let text = metrics.render();
         assert!(text.contains("patrol_grpc_requests_total{method=\"Plan\",code=\"OK\"} 1\n"));
-        assert!(text.contains("patrol_grpc_requests_total{method=\"Simulate\",code=\"CANCELLED\"} 1\n"));
+        assert!(
+            text.contains("patrol_grpc_requests_total{method=\"Simulate\",code=\"CANCELLED\"} 1\n")
+        );
     }
 }

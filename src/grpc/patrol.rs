@@ -68,9 +68,14 @@ async fn open_session(
             check_robot_id(&start.robot_id, "/start/robot_id")?;
             let window = check_window(start.window, "/start/window")?;
             let plan = start.plan.unwrap_or_default();
-            let resolved =
-                resolve_plan(state, call, &plan, &start.robot_id, Finiteness::MayBeEndless)
-                    .await?;
+            let resolved = resolve_plan(
+                state,
+                call,
+                &plan,
+                &start.robot_id,
+                Finiteness::MayBeEndless,
+            )
+            .await?;
             let cursor = SessionCursor {
                 state: resolved.spec.start,
                 remaining: remaining(&resolved.spec),
@@ -134,10 +139,7 @@ pub async fn start(
     if state.is_closing() {
         return Err(Status::from(ServiceError::ShuttingDown));
     }
-    let permit = state
-        .admission()
-        .admit_session()
-        .map_err(Status::from)?;
+    let permit = state.admission().admit_session().map_err(Status::from)?;
     let first = inbound.message().await?.ok_or_else(|| {
         Status::from(ServiceError::SessionProtocol(
             "the session ended before its first message".into(),

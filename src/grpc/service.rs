@@ -16,9 +16,9 @@ use super::pb;
 use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec, PredictabilitySpec};
 use crate::domain::plan::{Finiteness, Length, PlanSpec, is_light};
 use crate::error::ServiceError;
-use crate::service::{AppState, Phase};
 use crate::render;
 use crate::service::exec::{self, parse_plan};
+use crate::service::{AppState, Phase};
 use crate::service::{Call, plans};
 use crate::session::{self, DEFAULT_ROBOT_ID};
 use crate::wire::plan::PlanRequest;
@@ -212,8 +212,8 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
             &plan.robot_id,
             Finiteness::MayBeEndless,
         )
-            .await
-            .map_err(Status::from)?;
+        .await
+        .map_err(Status::from)?;
         let permit = self.state.admit_stream().map_err(Status::from)?;
         let (tx, rx) = mpsc::channel(self.state.config().stream_buffer);
         let state = self.state.clone();

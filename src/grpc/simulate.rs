@@ -15,8 +15,8 @@ use super::pb;
 use super::service::{BoxStream, MAX_BATCH, blocking};
 use crate::domain::simulation::{Output, SimulationSpec, SurveillanceSpec, SweepSpec};
 use crate::error::ServiceError;
-use crate::service::{AppState, Call, Phase};
 use crate::render;
+use crate::service::{AppState, Call, Phase};
 use crate::wire::OrientationWire;
 use crate::wire::simulation::{
     EndWire, LapSummaryWire, LapWire, PoseWire, RecommendationWire, RobotSampleWire, RobotWire,

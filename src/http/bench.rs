@@ -50,8 +50,12 @@ impl Baselines {
     pub fn plan(state: &AppState) -> Result<Self, ServiceError> {
         let body: serde_json::Value = serde_json::from_str(PLAN_REQUEST)
             .map_err(|e| ServiceError::Internal(format!("the benchmark's plan request: {e}")))?;
-        let (spec, out) =
-            crate::service::plans::compute(body, state.limits(), Some(state.keys()), SystemTime::now())?;
+        let (spec, out) = crate::service::plans::compute(
+            body,
+            state.limits(),
+            Some(state.keys()),
+            SystemTime::now(),
+        )?;
         Ok(Self {
             body: Bytes::from(render::plan::render(Format::Json, &spec, &out)?.body),
             response: Arc::new(render::plan::response(&spec, &out)),

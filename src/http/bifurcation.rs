@@ -7,10 +7,10 @@ use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call, respond};
-use crate::service::exec::blocking;
 use crate::domain::analysis::BifurcationDiagramSpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
+use crate::service::exec::blocking;
 use crate::wire::analysis::{BifurcationRequest, BifurcationResponse};
 
 /// Computes a bifurcation diagram: the abscissa against `a` at fixed `b`,

@@ -7,10 +7,10 @@ use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call, respond};
-use crate::service::exec::blocking;
 use crate::domain::analysis::LyapunovSpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
+use crate::service::exec::blocking;
 use crate::wire::analysis::{LyapunovRequest, LyapunovResponse};
 
 /// Computes the Lyapunov spectrum (Benettin's QR method) with its
@@ -46,6 +46,9 @@ pub async fn create(
     ApiJson(request): ApiJson<LyapunovRequest>,
 ) -> Result<Response, ServiceError> {
     let spec = LyapunovSpec::parse(&request, state.limits())?;
-    let rendered = blocking(&call, move |call| render::analysis::lyapunov(format, &spec.compute_with_progress(call)?)).await?;
+    let rendered = blocking(&call, move |call| {
+        render::analysis::lyapunov(format, &spec.compute_with_progress(call)?)
+    })
+    .await?;
     Ok(respond(rendered))
 }

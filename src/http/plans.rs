@@ -64,4 +64,3 @@ pub async fn create(
     state.metrics().add_waypoints(count);
     Ok(respond(rendered))
 }
-

@@ -7,10 +7,10 @@ use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call, respond};
-use crate::service::exec::blocking;
 use crate::domain::analysis::PredictabilitySpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
+use crate::service::exec::blocking;
 use crate::wire::analysis::{PredictabilityRequest, PredictabilityResponse};
 
 /// Runs the real attack on the plan: for every noise level σ and

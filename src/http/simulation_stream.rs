@@ -11,19 +11,19 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use axum::body::Bytes;
 use axum::Extension;
+use axum::body::Bytes;
 use axum::extract::State;
 use axum::response::Response;
 use tokio::sync::mpsc;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call};
-use crate::service::exec::blocking;
 use crate::domain::simulation::{Output, SimulationSpec};
 use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
 use crate::render::simulation::stream_end;
+use crate::service::exec::blocking;
 use crate::wire::simulation::{RobotSampleWire, SimulationRequest, SimulationStreamLine};
 
 /// Sampled states per chunk sent to the client.
@@ -64,8 +64,10 @@ pub async fn create(
     let limits = state.limits().clone();
     // Parsing builds the simulation (its boundary monitor can hold 200,000
     // points), so it runs off the async threads too.
-    let spec =
-        blocking(&call, move |_| SimulationSpec::parse(&request, &limits, Output::Stream)).await?;
+    let spec = blocking(&call, move |_| {
+        SimulationSpec::parse(&request, &limits, Output::Stream)
+    })
+    .await?;
     super::ndjson_stream(&state, move |tx, closing, metrics| {
         produce(&spec, tx, closing, metrics);
     })

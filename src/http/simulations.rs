@@ -8,10 +8,10 @@ use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call, respond};
-use crate::service::exec::blocking;
 use crate::domain::simulation::{Output, SimulationSpec};
 use crate::error::{Problem, ServiceError};
 use crate::render;
+use crate::service::exec::blocking;
 use crate::wire::simulation::{SimulationRequest, SimulationResponse};
 
 /// Simulates a differential-drive robot following the plan's waypoints

@@ -9,20 +9,20 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use axum::body::Bytes;
 use axum::Extension;
+use axum::body::Bytes;
 use axum::extract::State;
 use axum::response::Response;
 use serde::Serialize;
 use tokio::sync::mpsc;
 
-use super::{AppState, Call};
-use crate::service::exec::parse_plan;
 use super::extract::{Accept, ApiJson, offers};
+use super::{AppState, Call};
 use crate::domain::MAX_INDEX;
 use crate::domain::plan::{Finiteness, Length, PlanSpec};
 use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
+use crate::service::exec::parse_plan;
 use crate::wire::plan::{NextWire, PlanRequest, WaypointWire};
 
 /// Waypoints per chunk sent to the client.
@@ -68,8 +68,13 @@ pub async fn create(
     Accept(_ndjson): Accept<{ offers::STREAM }>,
     ApiJson(request): ApiJson<PlanRequest>,
 ) -> Result<Response, ServiceError> {
-    let (spec, _) =
-        parse_plan(&call, request, state.limits().clone(), Finiteness::MayBeEndless).await?;
+    let (spec, _) = parse_plan(
+        &call,
+        request,
+        state.limits().clone(),
+        Finiteness::MayBeEndless,
+    )
+    .await?;
     super::ndjson_stream(&state, move |tx, closing, metrics| {
         produce(&spec, tx, closing, metrics);
     })

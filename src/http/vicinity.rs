@@ -9,10 +9,10 @@ use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call, respond};
-use crate::service::exec::blocking;
 use crate::domain::simulation::SweepSpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
+use crate::service::exec::blocking;
 use crate::wire::simulation::{VicinitySweepRequest, VicinitySweepResponse};
 
 /// Simulates the plan at `steps` diameters evenly spaced over

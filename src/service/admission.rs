@@ -44,7 +44,12 @@ pub struct Admission {
 impl Admission {
     /// Permits for `requests` requests at once, `streams` streams and
     /// `sessions` sessions; requests get `request_timeout` at most.
-    pub fn new(requests: usize, streams: usize, sessions: usize, request_timeout: Duration) -> Self {
+    pub fn new(
+        requests: usize,
+        streams: usize,
+        sessions: usize,
+        request_timeout: Duration,
+    ) -> Self {
         Self {
             requests: Arc::new(Semaphore::new(requests)),
             request_limit: requests,
@@ -146,7 +151,9 @@ impl Call {
 
     /// The time left before the deadline (zero once past it).
     pub fn remaining(&self) -> Duration {
-        self.inner.deadline.saturating_duration_since(Instant::now())
+        self.inner
+            .deadline
+            .saturating_duration_since(Instant::now())
     }
 
     /// Asks the request's work to stop at its next check.
@@ -217,7 +224,10 @@ mod tests {
         let _second = a.admit(None, &metrics).unwrap();
         assert!(matches!(
             a.admit(None, &metrics),
-            Err(ServiceError::Overloaded { what: "requests", limit: 2 })
+            Err(ServiceError::Overloaded {
+                what: "requests",
+                limit: 2
+            })
         ));
         assert_eq!(metrics.in_flight(), 2);
         // A clone held by running work keeps the permit.
@@ -258,12 +268,18 @@ mod tests {
         let stream = a.admit_stream().unwrap();
         assert!(matches!(
             a.admit_stream(),
-            Err(ServiceError::Overloaded { what: "streams", .. })
+            Err(ServiceError::Overloaded {
+                what: "streams",
+                ..
+            })
         ));
         let _session = a.admit_session().unwrap();
         assert!(matches!(
             a.admit_session(),
-            Err(ServiceError::Overloaded { what: "sessions", .. })
+            Err(ServiceError::Overloaded {
+                what: "sessions",
+                ..
+            })
         ));
         drop(stream);
         assert!(a.admit_stream().is_ok());

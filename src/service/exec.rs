@@ -30,7 +30,20 @@ pub async fn blocking<T: Send + 'static>(
     let stop_on_drop = call.stop_on_drop();
     let joined = tokio::task::spawn_blocking(move || span.in_scope(|| work(&mut held))).await;
     stop_on_drop.disarm();
-    joined.map_err(|e| ServiceError::Internal(format!("blocking task failed: {e}")))?
+    let result =
+        joined.map_err(|e| ServiceError::Internal(format!("blocking task failed: {e}")))?;
+    timed_out(call, result)
+}
+
+/// Work that stopped because its deadline passed (it may notice before the
+/// transport's timer does) answers as a timeout.
+fn timed_out<T>(call: &Call, result: Result<T, ServiceError>) -> Result<T, ServiceError> {
+    match result {
+        Err(ServiceError::Cancelled) if call.remaining().is_zero() => Err(ServiceError::Timeout {
+            after: call.budget(),
+        }),
+        other => other,
+    }
 }
 
 /// Runs CPU-bound `work` on the calling thread when `light` (a light plan
@@ -45,7 +58,7 @@ pub async fn blocking_unless<T: Send + 'static>(
     work: impl FnOnce(&mut Call) -> Result<T, ServiceError> + Send + 'static,
 ) -> Result<T, ServiceError> {
     if light {
-        work(&mut call.clone())
+        timed_out(call, work(&mut call.clone()))
     } else {
         blocking(call, work).await
     }
@@ -99,9 +112,11 @@ mod tests {
         let admission = Admission::new(1, 1, 1, Duration::from_secs(60));
         let call = admission.admit(None, &metrics).unwrap();
         let checks = Arc::new(AtomicU64::new(0));
-        let timed_out =
-            tokio::time::timeout(Duration::from_millis(20), blocking(&call, spin(Arc::clone(&checks))))
-                .await;
+        let timed_out = tokio::time::timeout(
+            Duration::from_millis(20),
+            blocking(&call, spin(Arc::clone(&checks))),
+        )
+        .await;
         assert!(timed_out.is_err());
         drop(call);
         // The work still holds the permit until it notices the stop.
@@ -113,10 +128,17 @@ mod tests {
             tokio::time::sleep(Duration::from_millis(2)).await;
             admitted = admission.admit(None, &metrics);
         }
-        assert!(admitted.is_ok(), "the permit came back once the work stopped");
+        assert!(
+            admitted.is_ok(),
+            "the permit came back once the work stopped"
+        );
         let after = checks.load(Ordering::Relaxed);
         tokio::time::sleep(Duration::from_millis(20)).await;
-        assert_eq!(checks.load(Ordering::Relaxed), after, "the work has stopped");
+        assert_eq!(
+            checks.load(Ordering::Relaxed),
+            after,
+            "the work has stopped"
+        );
     }
 
     #[tokio::test]
@@ -125,7 +147,10 @@ mod tests {
         let admission = Admission::new(1, 1, 1, Duration::from_secs(60));
         let call = admission.admit(None, &metrics).unwrap();
         assert_eq!(blocking(&call, |_| Ok(7)).await.unwrap(), 7);
-        assert!(!call.is_stopped(), "a second step of the same request may run");
+        assert!(
+            !call.is_stopped(),
+            "a second step of the same request may run"
+        );
         assert_eq!(blocking_unless(true, &call, |_| Ok(8)).await.unwrap(), 8);
     }
 }

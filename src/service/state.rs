@@ -91,7 +91,9 @@ impl AppState {
     /// # Errors
     /// [`ServiceError::Overloaded`] when every request permit is taken.
     pub fn admit(&self, client_timeout: Option<std::time::Duration>) -> Result<Call, ServiceError> {
-        self.shared.admission.admit(client_timeout, &self.shared.metrics)
+        self.shared
+            .admission
+            .admit(client_timeout, &self.shared.metrics)
     }
 
     /// Admits one more stream: refused while closing, and beyond
@@ -197,4 +199,3 @@ fn key_ring(config: &Config) -> KeyRing {
         }
     }
 }
-

@@ -45,7 +45,11 @@ pub struct Stopped;
 ///
 /// # Errors
 /// [`Stopped`] when [`Progress::should_stop`] answers `true`.
-pub(crate) fn checkpoint(progress: &mut dyn Progress, done: u64, total: u64) -> Result<(), Stopped> {
+pub(crate) fn checkpoint(
+    progress: &mut dyn Progress,
+    done: u64,
+    total: u64,
+) -> Result<(), Stopped> {
     progress.report(done, total);
     if progress.should_stop() {
         Err(Stopped)

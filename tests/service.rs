@@ -1,0 +1,349 @@
+//! The service layer's rules on both transports: heavy calls beyond the
+//! concurrency limit are shed, work past its deadline or left by its caller
+//! stops (the process's CPU time stops growing, read from `/proc`), and
+//! gRPC calls are counted by method and status code.
+
+mod common;
+
+use std::time::Duration;
+
+use common::{TestApp, problem};
+use patrol::grpc::pb;
+use patrol::grpc::pb::patrol_planner_client::PatrolPlannerClient;
+use serde_json::{Value, json};
+use tonic::Code;
+use tonic::transport::Channel;
+
+/// The most iterations of a Lyapunov spectrum: seconds of work alone.
+const ENDLESS: u64 = 100_000_000;
+
+fn lyapunov(iterations: u64) -> Value {
+    json!({"iterations": iterations, "transient": 0, "checkpoints": 0})
+}
+
+fn grpc_lyapunov(iterations: u64) -> pb::LyapunovRequest {
+    pb::LyapunovRequest {
+        iterations: Some(iterations),
+        transient: Some(0),
+        checkpoints: Some(0),
+        ..Default::default()
+    }
+}
+
+async fn heavy_app(adjust: impl FnOnce(&mut patrol::Config)) -> TestApp {
+    TestApp::spawn_with(|c| {
+        c.max_iterations = ENDLESS;
+        adjust(c);
+    })
+    .await
+}
+
+async fn grpc_client(app: &TestApp) -> PatrolPlannerClient<Channel> {
+    PatrolPlannerClient::connect(format!("http://{}", app.grpc_addr))
+        .await
+        .expect("gRPC connection")
+}
+
+/// CPU time this process has used (user and system), from
+/// `/proc/self/stat`, in clock ticks of 10 ms (`CLK_TCK` = 100 on Linux).
+fn cpu_ticks() -> u64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").expect("/proc/self/stat");
+    // Fields after the command name, which is in parentheses.
+    let after = &stat[stat.rfind(')').expect("a command name") + 2..];
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    // utime and stime are fields 14 and 15 of the whole line: 11 and 12 here.
+    fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap()
+}
+
+/// CPU milliseconds used over `window`, starting `settle` from now.
+async fn cpu_ms_over(settle: Duration, window: Duration) -> u64 {
+    tokio::time::sleep(settle).await;
+    let before = cpu_ticks();
+    tokio::time::sleep(window).await;
+    (cpu_ticks() - before) * 10
+}
+
+/// The work of a stopped request is gone: within 100 ms, the process uses
+/// less than 5 % of a core over the next second (a running Lyapunov loop
+/// takes a whole one).
+async fn assert_work_stopped(what: &str) {
+    let used = cpu_ms_over(Duration::from_millis(100), Duration::from_secs(1)).await;
+    assert!(
+        used <= 50,
+        "{what}: {used} ms of CPU in the second after the request ended"
+    );
+}
+
+/// Sanity check of the measurement: a running computation shows.
+#[tokio::test]
+async fn the_cpu_measurement_sees_running_work() {
+    let app = heavy_app(|_| {}).await;
+    let url = app.url("/v1/analysis/lyapunov");
+    let client = app.client.clone();
+    let running =
+        tokio::spawn(async move { client.post(url).json(&lyapunov(ENDLESS)).send().await });
+    let used = cpu_ms_over(Duration::from_millis(200), Duration::from_millis(500)).await;
+    assert!(
+        used >= 300,
+        "{used} ms of CPU over 500 ms of a running analysis"
+    );
+    running.abort();
+    assert_work_stopped("an HTTP client that hung up").await;
+}
+
+#[tokio::test]
+async fn http_work_past_its_deadline_stops() {
+    let app = heavy_app(|c| c.request_timeout_ms = 300).await;
+    let started = std::time::Instant::now();
+    let (status, p) = problem(app.post("/v1/analysis/lyapunov", &lyapunov(ENDLESS)).await).await;
+    assert_eq!(status, 503);
+    assert_eq!(p["type"], "urn:patrol:problem:timeout");
+    assert!(started.elapsed() < Duration::from_secs(5));
+    assert_work_stopped("HTTP past its 300 ms deadline").await;
+    // The permit came back with the work: a new request is admitted.
+    let r = app.post("/v1/analysis/lyapunov", &lyapunov(1000)).await;
+    assert_eq!(r.status(), 200);
+}
+
+#[tokio::test]
+async fn http_simulations_past_their_deadline_stop() {
+    let app = heavy_app(|c| {
+        c.request_timeout_ms = 300;
+        c.max_steps = 100_000_000;
+    })
+    .await;
+    // 9·10⁷ RK4 steps, one state at the end only: the run returns no
+    // sample on its way.
+    let body = json!({
+        "contour": {"type": "circle", "radius": 5},
+        "samples": 40,
+        "robot": {"output_interval": 1e6},
+        "end": {"duration": 9e5}
+    });
+    let (status, p) = problem(
+        app.post(
+            "/v1/analysis/surveillance",
+            &json!({
+                "contour": {"type": "circle", "radius": 5},
+                "samples": 40,
+                "end": {"duration": 9e5},
+                "surveillance": {"sensor_range": 0.5}
+            }),
+        )
+        .await,
+    )
+    .await;
+    assert_eq!(
+        (status, p["type"].as_str()),
+        (503, Some("urn:patrol:problem:timeout"))
+    );
+    assert_work_stopped("a surveillance run past its deadline").await;
+    let (status, p) = problem(app.post("/v1/simulations", &body).await).await;
+    assert_eq!(
+        (status, p["type"].as_str()),
+        (503, Some("urn:patrol:problem:timeout"))
+    );
+    assert_work_stopped("a sparse simulation past its deadline").await;
+}
+
+#[tokio::test]
+async fn grpc_work_past_the_clients_deadline_stops() {
+    let app = heavy_app(|_| {}).await;
+    let mut grpc = grpc_client(&app).await;
+    let mut request = tonic::Request::new(grpc_lyapunov(ENDLESS));
+    request.set_timeout(Duration::from_millis(300));
+    let status = grpc.lyapunov(request).await.unwrap_err();
+    // The service answers DEADLINE_EXCEEDED; tonic's own timer on the same
+    // header may end the call first, as CANCELLED "Timeout expired".
+    assert!(
+        status.code() == Code::DeadlineExceeded
+            || (status.code() == Code::Cancelled && status.message() == "Timeout expired"),
+        "{status:?}"
+    );
+    assert_work_stopped("gRPC past the client's 300 ms deadline").await;
+    let metrics = metrics(&app).await;
+    assert!(
+        metrics.contains(
+            "patrol_grpc_requests_total{method=\"Lyapunov\",code=\"DEADLINE_EXCEEDED\"} 1\n"
+        ),
+        "{metrics}"
+    );
+}
+
+#[tokio::test]
+async fn grpc_work_past_the_servers_deadline_stops() {
+    let app = heavy_app(|c| c.request_timeout_ms = 300).await;
+    let mut grpc = grpc_client(&app).await;
+    // A client deadline longer than the server's is capped.
+    let mut request = tonic::Request::new(grpc_lyapunov(ENDLESS));
+    request.set_timeout(Duration::from_secs(60));
+    let status = grpc.lyapunov(request).await.unwrap_err();
+    assert_eq!(status.code(), Code::DeadlineExceeded, "{status:?}");
+    assert_work_stopped("gRPC past the server's 300 ms deadline").await;
+    let metrics = metrics(&app).await;
+    assert!(
+        metrics.contains(
+            "patrol_grpc_requests_total{method=\"Lyapunov\",code=\"DEADLINE_EXCEEDED\"} 1\n"
+        ),
+        "{metrics}"
+    );
+}
+
+#[tokio::test]
+async fn a_cancelled_grpc_call_stops_its_work() {
+    let app = heavy_app(|_| {}).await;
+    let mut grpc = grpc_client(&app).await;
+    let call = tokio::spawn(async move { grpc.lyapunov(grpc_lyapunov(ENDLESS)).await });
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    call.abort();
+    assert_work_stopped("a cancelled gRPC call").await;
+}
+
+async fn metrics(app: &TestApp) -> String {
+    app.client
+        .get(app.url("/metrics"))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap()
+}
+
+/// Twelve heavy calls at a limit of two: ten are shed at once, with the
+/// transport's overload answer and a retry hint, none as an internal error.
+#[tokio::test]
+async fn heavy_calls_beyond_the_limit_are_shed_on_both_transports() {
+    const CALLS: usize = 12;
+    let app = heavy_app(|c| c.concurrency_limit = 2).await;
+    // Long enough that all twelve overlap, short enough to finish.
+    let iterations = 20_000_000;
+
+    let mut http = Vec::new();
+    for _ in 0..CALLS {
+        let client = app.client.clone();
+        let url = app.url("/v1/analysis/lyapunov");
+        http.push(tokio::spawn(async move {
+            let r = client
+                .post(url)
+                .json(&lyapunov(iterations))
+                .send()
+                .await
+                .unwrap();
+            if r.status() == 200 {
+                return (200, None, None);
+            }
+            let retry = r
+                .headers()
+                .get("retry-after")
+                .map(|v| v.to_str().unwrap().to_owned());
+            let (status, p) = problem(r).await;
+            (status, p["type"].as_str().map(str::to_owned), retry)
+        }));
+    }
+    let mut ok = 0;
+    let mut shed = 0;
+    for task in http {
+        match task.await.unwrap() {
+            (200, _, _) => ok += 1,
+            (503, Some(kind), Some(retry)) if kind == "urn:patrol:problem:overloaded" => {
+                assert_eq!(retry, "1");
+                shed += 1;
+            }
+            other => panic!("HTTP answered {other:?}"),
+        }
+    }
+    assert!(
+        shed >= CALLS - 2 - 2 && ok >= 2,
+        "HTTP: {ok} ran, {shed} shed"
+    );
+
+    let mut grpc = Vec::new();
+    for _ in 0..CALLS {
+        let mut client = grpc_client(&app).await;
+        grpc.push(tokio::spawn(async move {
+            client.lyapunov(grpc_lyapunov(iterations)).await.map(|_| ())
+        }));
+    }
+    let (mut ok, mut shed) = (0, 0);
+    for task in grpc {
+        match task.await.unwrap() {
+            Ok(()) => ok += 1,
+            Err(status) => {
+                assert!(
+                    matches!(status.code(), Code::ResourceExhausted | Code::Unavailable),
+                    "gRPC answered {status:?}"
+                );
+                use tonic_types::StatusExt as _;
+                let retry = status.get_details_retry_info().expect("a RetryInfo detail");
+                assert_eq!(retry.retry_delay, Some(Duration::from_secs(1)));
+                shed += 1;
+            }
+        }
+    }
+    assert!(
+        shed >= CALLS - 2 - 2 && ok >= 2,
+        "gRPC: {ok} ran, {shed} shed"
+    );
+
+    let metrics = metrics(&app).await;
+    let line = |code: &str, n: usize| {
+        format!("patrol_grpc_requests_total{{method=\"Lyapunov\",code=\"{code}\"}} {n}\n")
+    };
+    assert!(metrics.contains(&line("OK", ok)), "{metrics}");
+    assert!(
+        metrics.contains(&line("RESOURCE_EXHAUSTED", shed)),
+        "{metrics}"
+    );
+    assert!(
+        metrics.contains(&format!(
+            "patrol_grpc_request_duration_seconds_count{{method=\"Lyapunov\"}} {CALLS}\n"
+        )),
+        "{metrics}"
+    );
+}
+
+#[tokio::test]
+async fn grpc_calls_appear_in_the_metrics_by_method_and_code() {
+    let app = heavy_app(|_| {}).await;
+    let mut grpc = grpc_client(&app).await;
+    grpc.plan(pb::PlanRequest {
+        extent: Some(pb::plan_request::Extent::Count(10)),
+        ..common::grpc_plan()
+    })
+    .await
+    .unwrap();
+    let status = grpc
+        .lyapunov(pb::LyapunovRequest {
+            iterations: Some(0),
+            ..Default::default()
+        })
+        .await
+        .unwrap_err();
+    assert_eq!(status.code(), Code::InvalidArgument);
+    let mut stream = grpc
+        .stream_waypoints(pb::StreamWaypointsRequest {
+            plan: Some(pb::PlanRequest {
+                extent: Some(pb::plan_request::Extent::Count(100)),
+                ..common::grpc_plan()
+            }),
+            batch_size: Some(10),
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    while stream.message().await.unwrap().is_some() {}
+    let text = metrics(&app).await;
+    for line in [
+        "patrol_grpc_requests_total{method=\"Plan\",code=\"OK\"} 1\n",
+        "patrol_grpc_requests_total{method=\"Lyapunov\",code=\"INVALID_ARGUMENT\"} 1\n",
+        "patrol_grpc_requests_total{method=\"StreamWaypoints\",code=\"OK\"} 1\n",
+        "patrol_grpc_request_duration_seconds_count{method=\"Plan\"} 1\n",
+        "patrol_sessions_open 0\n",
+        "patrol_requests_in_flight 0\n",
+    ] {
+        assert!(text.contains(line), "{line:?} missing from\n{text}");
+    }
+    // Health checks and reflection are not planner calls.
+    assert!(!text.contains("method=\"unknown\""), "{text}");
+}
