@@ -60,14 +60,6 @@ impl ApiKeys {
         }))
     }
 
-    /// Keys that accept nothing: what a replica whose key file vanished after
-    /// start-up uses, so that it fails closed.
-    pub fn deny_all() -> Self {
-        Self {
-            digests: Vec::new(),
-        }
-    }
-
     /// Whether an `Authorization` value (`Bearer KEY`) carries an accepted
     /// key.
     pub fn accepts_authorization(&self, authorization: Option<&[u8]>) -> bool {
@@ -119,7 +111,6 @@ mod tests {
         assert!(!k.accepts_authorization(Some(b"alpha")));
         assert!(!k.accepts_authorization(None));
         assert!(!k.accepts_authorization(Some(&[0xff, 0xfe])));
-        assert!(!ApiKeys::deny_all().accepts_authorization(Some(b"Bearer alpha")));
     }
 
     #[test]

@@ -156,6 +156,24 @@ pub enum ConfigError {
         /// What is wrong with it.
         detail: String,
     },
+    /// Several of the above, all found in one pass.
+    #[error("{} configuration errors:\n{}", .0.len(), .0.iter().map(|e| format!("  - {e}")).collect::<Vec<_>>().join("\n"))]
+    Several(Vec<ConfigError>),
+}
+
+impl ConfigError {
+    /// One error for `errors`: `Ok` when there is none, the error itself
+    /// when there is one, [`ConfigError::Several`] beyond.
+    ///
+    /// # Errors
+    /// As described.
+    pub fn from_all(mut errors: Vec<ConfigError>) -> Result<(), ConfigError> {
+        match errors.len() {
+            0 => Ok(()),
+            1 => Err(errors.remove(0)),
+            _ => Err(ConfigError::Several(errors)),
+        }
+    }
 }
 
 /// One documented setting: its name, environment variable, default and
@@ -387,25 +405,23 @@ impl Config {
         Ok(config)
     }
 
-    /// Checks every setting's range, and that the files the settings name
-    /// can be used (API keys, TLS certificates and keys).
+    /// Checks every setting's range: the settings alone, without the files
+    /// they name (which [`crate::service::Settings::parse`] reads, once, into
+    /// the runtime types).
     ///
     /// # Errors
-    /// [`ConfigError::Invalid`] naming the first setting out of range,
-    /// [`ConfigError::Missing`] for a TLS setting without the one it needs,
-    /// [`ConfigError::Unusable`] for a TLS file that is missing, unreadable
-    /// or wrong.
+    /// [`ConfigError::Invalid`] naming the setting out of range, or
+    /// [`ConfigError::Several`] naming every one.
     pub fn validate(&self) -> Result<(), ConfigError> {
         use patrol_core::contour::{MAX_POINTS, MAX_SAMPLES, MIN_SAMPLES};
-        let check = |name: &'static str, ok: bool, value: String, allowed: String| {
-            if ok {
-                Ok(())
-            } else {
-                Err(ConfigError::Invalid {
+        let mut errors = Vec::new();
+        let mut check = |name: &'static str, ok: bool, value: String, allowed: String| {
+            if !ok {
+                errors.push(ConfigError::Invalid {
                     name,
                     value,
                     allowed,
-                })
+                });
             }
         };
         check(
@@ -413,54 +429,54 @@ impl Config {
             self.body_limit >= 1024,
             self.body_limit.to_string(),
             "at least 1024 bytes".into(),
-        )?;
+        );
         check(
             "max_count",
             (1..=patrol_core::analysis::containment::MAX_WAYPOINTS).contains(&self.max_count),
             self.max_count.to_string(),
             format!("1 to {}", patrol_core::analysis::containment::MAX_WAYPOINTS),
-        )?;
+        );
         check(
             "max_samples",
             (MIN_SAMPLES..=MAX_SAMPLES).contains(&self.max_samples),
             self.max_samples.to_string(),
             format!("{MIN_SAMPLES} to {MAX_SAMPLES}"),
-        )?;
+        );
         check(
             "max_points",
             (3..=MAX_POINTS).contains(&self.max_points),
             self.max_points.to_string(),
             format!("3 to {MAX_POINTS}"),
-        )?;
+        );
         check(
             "max_iterations",
             (1..=patrol_core::analysis::lyapunov::MAX_ITERATIONS).contains(&self.max_iterations),
             self.max_iterations.to_string(),
             format!("1 to {}", patrol_core::analysis::lyapunov::MAX_ITERATIONS),
-        )?;
+        );
         check(
             "max_samples_out",
             self.max_samples_out >= 2,
             self.max_samples_out.to_string(),
             "at least 2".into(),
-        )?;
+        );
         check(
             "max_attack_cost",
             self.max_attack_cost >= 1,
             self.max_attack_cost.to_string(),
             "at least 1".into(),
-        )?;
+        );
         check(
             "max_steps",
             (1..=patrol_core::robot::MAX_STEPS).contains(&self.max_steps),
             self.max_steps.to_string(),
             format!("1 to {}", patrol_core::robot::MAX_STEPS),
-        )?;
+        );
         for (name, value) in [
             ("header_timeout_ms", self.header_timeout_ms),
             ("request_timeout_ms", self.request_timeout_ms),
         ] {
-            check(name, value >= 1, value.to_string(), "at least 1".into())?;
+            check(name, value >= 1, value.to_string(), "at least 1".into());
         }
         for (name, value) in [
             ("concurrency_limit", self.concurrency_limit),
@@ -477,14 +493,14 @@ impl Config {
                 self.grpc_max_concurrent_streams as usize,
             ),
         ] {
-            check(name, value >= 1, value.to_string(), "at least 1".into())?;
+            check(name, value >= 1, value.to_string(), "at least 1".into());
         }
         check(
             "grpc_max_message_bytes",
             self.grpc_max_message_bytes >= 1024,
             self.grpc_max_message_bytes.to_string(),
             "at least 1024 bytes".into(),
-        )?;
+        );
         for (name, value) in [
             (
                 "grpc_keepalive_interval_ms",
@@ -492,37 +508,15 @@ impl Config {
             ),
             ("grpc_keepalive_timeout_ms", self.grpc_keepalive_timeout_ms),
         ] {
-            check(name, value >= 1, value.to_string(), "at least 1".into())?;
+            check(name, value >= 1, value.to_string(), "at least 1".into());
         }
-        if let Err(e) = crate::auth::ApiKeys::from_config(self) {
-            return Err(ConfigError::Invalid {
-                name: "api_keys_file",
-                value: self.api_keys_file.clone(),
-                allowed: e,
-            });
-        }
-        if let Err(e) = self.cursor_key_ring() {
-            return Err(ConfigError::Invalid {
-                name: "cursor_keys",
-                value: "(secret)".into(),
-                allowed: e.to_string(),
-            });
-        }
-        if let Err(e) = crate::chaos_secrets::ChaosSecrets::from_config(self) {
-            return Err(ConfigError::Invalid {
-                name: "chaos_secrets",
-                value: "(secret)".into(),
-                allowed: e,
-            });
-        }
-        crate::tls::Tls::from_config(self)?;
         check(
             "log_level",
             tracing_subscriber::EnvFilter::try_new(&self.log_level).is_ok(),
             self.log_level.clone(),
             "a tracing env-filter directive such as `info` or `patrol=debug`".into(),
-        )?;
-        Ok(())
+        );
+        ConfigError::from_all(errors)
     }
 
     /// The cursor key ring from [`Config::cursor_keys`] and
@@ -618,6 +612,25 @@ mod tests {
             assert!(s.env.starts_with(ENV_PREFIX), "{}", s.env);
             assert_eq!(s.env, format!("PATROL_{}", s.name.to_uppercase()));
             assert_eq!(s.flag, format!("--{}", s.name.replace('_', "-")));
+        }
+    }
+
+    /// Every documented default (the README's table is made of them) is the
+    /// real one: each, given as its environment variable, changes nothing.
+    #[test]
+    fn every_documented_default_is_the_real_one() {
+        for s in SETTINGS {
+            let layer = ConfigLayer::from_env(&env(&[(s.env, s.default)]))
+                .unwrap_or_else(|e| panic!("{}'s documented default does not parse: {e}", s.name));
+            let mut c = Config::default();
+            c.apply(layer);
+            assert_eq!(
+                c,
+                Config::default(),
+                "{} is documented as {:?}, which is not its default",
+                s.name,
+                s.default
+            );
         }
     }
 

@@ -29,7 +29,7 @@ use tower::ServiceExt as _;
 use crate::config::Config;
 use crate::http;
 use crate::metrics::{Listener, Metrics};
-use crate::service::AppState;
+use crate::service::{AppState, Settings};
 use crate::tls::{ClientCertified, Tls};
 
 /// The service, bound and ready to run.
@@ -46,14 +46,17 @@ pub struct Application {
 }
 
 impl Application {
-    /// Loads the TLS certificates, if any, and binds `config.http_addr` and
-    /// `config.grpc_addr`.
+    /// Parses `config` into the runtime types ([`Settings::parse`]: TLS, API
+    /// keys, cursor keys, chaos secrets, limits), then binds
+    /// `config.http_addr` and `config.grpc_addr`.
     ///
     /// # Errors
-    /// When a TLS file cannot be used (the error names the setting) or an
-    /// address cannot be bound.
+    /// Every configuration problem at once (each error names its setting),
+    /// or an address that cannot be bound.
     pub async fn build(config: Config) -> anyhow::Result<Self> {
-        let tls = Tls::from_config(&config)?.map(Arc::new);
+        let settings = Settings::parse(config)?;
+        let tls = settings.tls.clone();
+        let config = settings.config.clone();
         let listener = TcpListener::bind(config.http_addr)
             .await
             .with_context(|| format!("binding {}", config.http_addr))?;
@@ -64,7 +67,7 @@ impl Application {
         let grpc_addr = grpc_listener
             .local_addr()
             .context("reading the bound gRPC address")?;
-        let (router, state) = http::app(&config);
+        let (router, state) = http::app(settings);
         Ok(Self {
             listener,
             local_addr,

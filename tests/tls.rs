@@ -804,7 +804,7 @@ async fn shutdown_closes_tls_connections_gracefully() {
 }
 
 fn load(config: Config) -> ConfigError {
-    config.validate().expect_err("a bad TLS configuration")
+    patrol::service::Settings::parse(config).expect_err("a bad TLS configuration")
 }
 
 #[test]

@@ -40,10 +40,9 @@ use tracing::{Level, Span};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use crate::config::Config;
 use crate::error::ServiceError;
 use crate::metrics::Metrics;
-use crate::service::{AppState, Call};
+use crate::service::{AppState, Call, Settings};
 
 /// The request-id header.
 pub const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
@@ -92,14 +91,15 @@ fn split() -> (
 }
 
 /// The service as a router, and its shared state.
-pub fn app(config: &Config) -> (Router, AppState) {
+pub fn app(settings: Settings) -> (Router, AppState) {
     let ((v1, ops), doc) = split();
     // The document is generated from static types: serialising it cannot fail.
     let doc_json = doc.to_pretty_json().unwrap_or_else(|e| {
         tracing::error!(error = %e, "serialising the OpenAPI document");
         String::from("{}")
     });
-    let state = AppState::new(config, doc_json);
+    let state = AppState::new(settings, doc_json);
+    let config = state.config().clone();
 
     // The benchmark's baseline, behind the same layers as `/v1`; never in
     // the OpenAPI document.

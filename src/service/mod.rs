@@ -1,5 +1,7 @@
 //! The transport-neutral layer under HTTP, gRPC and the command line.
 //!
+//! - [`settings`]: the configuration, parsed once into the runtime types,
+//!   every error reported at start-up.
 //! - [`state`]: what every transport shares, and the service's phase in its
 //!   life (serving, draining, closing).
 //! - [`admission`]: the request permits (one concurrency limit for both
@@ -17,7 +19,9 @@
 pub mod admission;
 pub mod exec;
 pub mod plans;
+pub mod settings;
 pub mod state;
 
 pub use admission::{Admission, Call};
+pub use settings::Settings;
 pub use state::{AppState, Phase};

@@ -5,8 +5,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::admission::{Admission, Call};
+use super::settings::Settings;
 use crate::auth::ApiKeys;
-use crate::chaos_secrets::ChaosSecrets;
 use crate::config::Config;
 use crate::cursor::KeyRing;
 use crate::domain::Limits;
@@ -46,12 +46,19 @@ struct Shared {
 }
 
 impl AppState {
-    /// The state of a service running `config`, serving `openapi` as its
-    /// API description.
-    pub fn new(config: &Config, openapi: String) -> Self {
+    /// The state of a service running on `settings`, serving `openapi` as
+    /// its API description.
+    pub fn new(settings: Settings, openapi: String) -> Self {
+        let Settings {
+            config,
+            limits,
+            cursor_keys,
+            api_keys,
+            tls: _,
+        } = settings;
         Self {
             shared: Arc::new(Shared {
-                limits: Limits::new(config, Arc::new(chaos_secrets(config))),
+                limits,
                 metrics: Arc::new(Metrics::default()),
                 draining: Arc::new(AtomicBool::new(false)),
                 closing: Arc::new(AtomicBool::new(false)),
@@ -61,10 +68,10 @@ impl AppState {
                     config.max_sessions,
                     config.request_timeout(),
                 ),
-                keys: Arc::new(key_ring(config)),
-                api_keys: api_keys(config).map(Arc::new),
+                keys: Arc::new(cursor_keys),
+                api_keys: api_keys.map(Arc::new),
                 phase: tokio::sync::watch::Sender::new(Phase::Serving),
-                config: config.clone(),
+                config,
                 openapi,
             }),
         }
@@ -161,41 +168,5 @@ impl AppState {
         self.shared.draining.store(true, Ordering::Relaxed);
         self.shared.closing.store(true, Ordering::Relaxed);
         self.shared.phase.send_replace(Phase::Closing);
-    }
-}
-
-/// The configured API keys; keys that accept nothing if the key file cannot
-/// be read any more (`Config::validate` read it), so the service fails
-/// closed.
-fn api_keys(config: &Config) -> Option<ApiKeys> {
-    ApiKeys::from_config(config).unwrap_or_else(|e| {
-        tracing::error!(error = %e, "API keys unreadable: refusing every request that needs one");
-        Some(ApiKeys::deny_all())
-    })
-}
-
-/// The configured chaos secrets. `Config::validate` has checked them; an
-/// unvalidated config whose secrets do not parse gets none, so every
-/// `secret_ref` is refused (never a default secret).
-fn chaos_secrets(config: &Config) -> ChaosSecrets {
-    ChaosSecrets::from_config(config).unwrap_or_else(|e| {
-        tracing::error!(error = %e, "chaos secrets unreadable: refusing every secret_ref");
-        ChaosSecrets::default()
-    })
-}
-
-/// The configured cursor keys, or a random one with a warning.
-fn key_ring(config: &Config) -> KeyRing {
-    match config.cursor_key_ring() {
-        Ok(Some(keys)) => keys,
-        // `Config::validate` has checked the key list; an unvalidated
-        // config with a bad list gets the random key too.
-        Ok(None) | Err(_) => {
-            tracing::warn!(
-                "no cursor keys configured (PATROL_CURSOR_KEYS): sealing cursors with a random key; \
-                 they will not survive a restart nor open on another replica"
-            );
-            KeyRing::ephemeral(config.cursor_ttl())
-        }
     }
 }
