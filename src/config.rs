@@ -369,9 +369,9 @@ settings! {
     max_attack_cost: u64 = 1_000_000_000, "1000000000", "max-attack-cost", "PATROL_MAX_ATTACK_COST";
     /// Time limit for a client to send a request's headers, in milliseconds; slower connections are closed. With TLS, the handshake has the same limit, on both listeners.
     header_timeout_ms: u64 = 10_000, "10000", "header-timeout-ms", "PATROL_HEADER_TIMEOUT_MS";
-    /// Time limit for producing a response's head, in milliseconds (streams run on after it).
+    /// Time limit for producing a response's head, in milliseconds (streams run on after it); a gRPC client's shorter `grpc-timeout` applies instead. Work past it stops.
     request_timeout_ms: u64 = 30_000, "30000", "request-timeout-ms", "PATROL_REQUEST_TIMEOUT_MS";
-    /// Most requests served at once; beyond it requests are shed with 503.
+    /// Most requests served at once, HTTP and gRPC together (a request holds its slot until its work has stopped); beyond it requests are shed with 503 or RESOURCE_EXHAUSTED.
     concurrency_limit: usize = 64, "64", "concurrency-limit", "PATROL_CONCURRENCY_LIMIT";
     /// Most streams (of waypoints or of robot states) open at once; beyond it new streams are shed with 503.
     max_streams: usize = 64, "64", "max-streams", "PATROL_MAX_STREAMS";
@@ -379,7 +379,7 @@ settings! {
     stream_buffer: usize = 16, "16", "stream-buffer", "PATROL_STREAM_BUFFER";
     /// On shutdown, time spent reporting not-ready while still serving, in milliseconds, so load balancers stop routing here first.
     drain_delay_ms: u64 = 0, "0", "drain-delay-ms", "PATROL_DRAIN_DELAY_MS";
-    /// Whether to serve `POST /bench/precomputed`, the baseline of the HTTP benchmark (a plan response computed once at start); for benchmarks only, never documented in the API.
+    /// Whether to serve `POST /bench/precomputed` and `POST /bench/naive`, the baselines of the HTTP benchmark (a plan response computed once at start, sent as bytes or serialised by serde_json on every request); for benchmarks only, never documented in the API.
     bench_routes: bool = false, "false", "bench-routes", "PATROL_BENCH_ROUTES";
 }
 
