@@ -14,14 +14,16 @@ use super::convert;
 use super::patrol;
 use super::pb;
 use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec, PredictabilitySpec};
-use crate::domain::plan::{Finiteness, Length, PlanSpec, is_light};
+use crate::domain::plan::{Finiteness, PlanSpec, is_light};
 use crate::error::ServiceError;
 use crate::render;
+use crate::service::AppState;
 use crate::service::exec::{self, parse_plan};
-use crate::service::{AppState, Phase};
+use crate::service::stream::{Ending, Gone, PlanSource, Sink, drive};
 use crate::service::{Call, plans};
 use crate::session::{self, DEFAULT_ROBOT_ID};
 use crate::wire::plan::PlanRequest;
+use patrol_core::Waypoint;
 
 /// Default waypoints per streamed batch.
 pub const DEFAULT_BATCH: u32 = 1024;
@@ -325,6 +327,58 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
     }
 }
 
+/// Turns waypoint batches into `StreamWaypointsResponse`s, each with a
+/// cursor sealed for its robot at the position after it.
+struct WaypointBatches<'a> {
+    state: &'a AppState,
+    plan_bytes: Vec<u8>,
+    robot_id: String,
+    tx: &'a mpsc::Sender<Result<pb::StreamWaypointsResponse, Status>>,
+}
+
+impl Sink<PlanSource> for WaypointBatches<'_> {
+    fn batch(
+        &mut self,
+        source: &PlanSource,
+        waypoints: &[Waypoint],
+        ending: Option<&Ending>,
+    ) -> Result<(), Gone> {
+        if !waypoints.is_empty() {
+            let cursor = match session::seal_plan_cursor(
+                self.state.keys(),
+                &self.robot_id,
+                &self.plan_bytes,
+                source.planner().state(),
+                source.remaining(),
+                SystemTime::now(),
+            ) {
+                Ok(c) => c,
+                Err(e) => {
+                    let _ = self.tx.blocking_send(Err(Status::from(e)));
+                    return Err(Gone);
+                }
+            };
+            self.state.metrics().add_waypoints(waypoints.len() as u64);
+            let message = pb::StreamWaypointsResponse {
+                batch: Some(convert::batch(waypoints)),
+                cursor,
+            };
+            self.tx.blocking_send(Ok(message)).map_err(|_| Gone)?;
+        }
+        if let Some(Ending::Failed(e)) = ending {
+            let _ = self.tx.blocking_send(Err(e.to_grpc_status()));
+        }
+        Ok(())
+    }
+
+    fn closing(&mut self, _: &PlanSource) {
+        // The last batch's cursor resumes the stream elsewhere.
+        let _ = self
+            .tx
+            .blocking_send(Err(Status::from(ServiceError::ShuttingDown)));
+    }
+}
+
 /// The producer of a waypoint stream: batches into `tx` until the plan ends,
 /// the client goes away (the send fails) or the service closes (the stream
 /// then ends with UNAVAILABLE, after a batch whose cursor resumes it).
@@ -339,60 +393,16 @@ fn produce_batches(
         plan_bytes,
         robot_id,
     } = resolved;
-    let mut remaining = match spec.length {
-        Length::Count(n) => Some(n),
-        Length::Endless => None,
+    let mut sink = WaypointBatches {
+        state,
+        plan_bytes,
+        robot_id,
+        tx,
     };
-    let mut planner = spec.plan.waypoints_from(spec.start);
-    let mut waypoints = Vec::with_capacity(batch_size);
-    let phase = state.phase();
-    loop {
-        if *phase.borrow() == Phase::Closing {
-            let _ = tx.blocking_send(Err(Status::from(ServiceError::ShuttingDown)));
-            return;
-        }
-        let n = remaining.map_or(batch_size, |left| left.min(batch_size as u64) as usize);
-        if n == 0 {
-            return;
-        }
-        waypoints.clear();
-        for w in planner.by_ref().take(n) {
-            match w {
-                Ok(w) => waypoints.push(w),
-                Err(e) => {
-                    let _ = tx.blocking_send(Err(Status::from(ServiceError::invalid(
-                        "/plan/chaos",
-                        e.to_string(),
-                    ))));
-                    return;
-                }
-            }
-        }
-        if let Some(left) = remaining.as_mut() {
-            *left -= waypoints.len() as u64;
-        }
-        let cursor = match session::seal_plan_cursor(
-            state.keys(),
-            &robot_id,
-            &plan_bytes,
-            planner.state(),
-            remaining,
-            SystemTime::now(),
-        ) {
-            Ok(c) => c,
-            Err(e) => {
-                let _ = tx.blocking_send(Err(Status::from(e)));
-                return;
-            }
-        };
-        state.metrics().add_waypoints(waypoints.len() as u64);
-        let message = pb::StreamWaypointsResponse {
-            batch: Some(convert::batch(&waypoints)),
-            cursor,
-        };
-        if tx.blocking_send(Ok(message)).is_err() {
-            // The client went away.
-            return;
-        }
-    }
+    drive(
+        &mut PlanSource::new(&spec),
+        &mut sink,
+        batch_size,
+        &state.closing_flag(),
+    );
 }

@@ -16,13 +16,15 @@ use super::service::{BoxStream, MAX_BATCH, blocking};
 use crate::domain::simulation::{Output, SimulationSpec, SurveillanceSpec, SweepSpec};
 use crate::error::ServiceError;
 use crate::render;
-use crate::service::{AppState, Call, Phase};
+use crate::service::stream::{Ending, Gone, SimulationSource, Sink, drive};
+use crate::service::{AppState, Call};
 use crate::wire::OrientationWire;
 use crate::wire::simulation::{
     EndWire, LapSummaryWire, LapWire, PoseWire, RecommendationWire, RobotSampleWire, RobotWire,
     RunReportWire, SimulationRequest, SurveillanceReportWire, SurveillanceRequest,
     SurveillanceWire, SweepAdaptationWire, SweepPointWire, SweepVicinityWire, VicinitySweepRequest,
 };
+use patrol_core::robot::RobotSample;
 
 /// Default states per streamed message.
 const DEFAULT_SAMPLES_PER_MESSAGE: u32 = 1024;
@@ -226,63 +228,79 @@ pub async fn simulate(
     Ok(Response::new(Box::pin(ReceiverStream::new(rx))))
 }
 
+/// Turns batches of robot states into `SimulateResponse`s, the last with
+/// the run's laps and report; counts the simulation's steps as they are
+/// taken.
+struct SampleBatches<'a> {
+    state: &'a AppState,
+    tx: &'a mpsc::Sender<Result<pb::SimulateResponse, Status>>,
+    counted: u64,
+}
+
+impl Sink<SimulationSource<'_>> for SampleBatches<'_> {
+    fn batch(
+        &mut self,
+        source: &SimulationSource<'_>,
+        samples: &[RobotSample],
+        ending: Option<&Ending>,
+    ) -> Result<(), Gone> {
+        let sim = source.simulation();
+        self.state
+            .metrics()
+            .add_simulation_steps(sim.steps() - self.counted);
+        self.counted = sim.steps();
+        let end = matches!(ending, Some(Ending::Finished)).then(|| {
+            let wire = render::simulation::stream_end(
+                sim.laps(),
+                sim.lap_summary().as_ref(),
+                &sim.report(),
+                sim.output_interval(),
+            );
+            pb::SimulationSummary {
+                laps: wire.laps.iter().map(lap).collect(),
+                summary: wire.summary.as_ref().map(summary),
+                report: Some(run_report(&wire.report)),
+            }
+        });
+        if !samples.is_empty() || end.is_some() {
+            let samples = samples
+                .iter()
+                .map(|s| sample(&RobotSampleWire::from(s)))
+                .collect();
+            self.tx
+                .blocking_send(Ok(pb::SimulateResponse { samples, end }))
+                .map_err(|_| Gone)?;
+        }
+        if let Some(Ending::Failed(e)) = ending {
+            let _ = self.tx.blocking_send(Err(e.to_grpc_status()));
+        }
+        Ok(())
+    }
+
+    fn closing(&mut self, _: &SimulationSource<'_>) {
+        let _ = self
+            .tx
+            .blocking_send(Err(Status::from(ServiceError::ShuttingDown)));
+    }
+}
+
 fn produce(
     state: &AppState,
     spec: &SimulationSpec,
     per_message: usize,
     tx: &mpsc::Sender<Result<pb::SimulateResponse, Status>>,
 ) {
-    let mut sim = spec.simulation.clone();
-    let phase = state.phase();
-    let mut counted = 0;
-    loop {
-        if *phase.borrow() == Phase::Closing {
-            let _ = tx.blocking_send(Err(Status::from(ServiceError::ShuttingDown)));
-            return;
-        }
-        let mut samples = Vec::with_capacity(per_message);
-        let mut end = None;
-        let mut failed = None;
-        while samples.len() < per_message {
-            match sim.next() {
-                Some(Ok(s)) => samples.push(sample(&RobotSampleWire::from(&s))),
-                Some(Err(e)) => {
-                    failed = Some(spec.run_error(&e));
-                    break;
-                }
-                None => {
-                    let wire = render::simulation::stream_end(
-                        sim.laps(),
-                        sim.lap_summary().as_ref(),
-                        &sim.report(),
-                        sim.output_interval(),
-                    );
-                    end = Some(pb::SimulationSummary {
-                        laps: wire.laps.iter().map(lap).collect(),
-                        summary: wire.summary.as_ref().map(summary),
-                        report: Some(run_report(&wire.report)),
-                    });
-                    break;
-                }
-            }
-        }
-        state.metrics().add_simulation_steps(sim.steps() - counted);
-        counted = sim.steps();
-        let done = end.is_some() || failed.is_some();
-        if (!samples.is_empty() || end.is_some())
-            && tx
-                .blocking_send(Ok(pb::SimulateResponse { samples, end }))
-                .is_err()
-        {
-            return;
-        }
-        if let Some(e) = failed {
-            let _ = tx.blocking_send(Err(Status::from(e)));
-        }
-        if done {
-            return;
-        }
-    }
+    let mut sink = SampleBatches {
+        state,
+        tx,
+        counted: 0,
+    };
+    drive(
+        &mut SimulationSource::new(spec),
+        &mut sink,
+        per_message,
+        &state.closing_flag(),
+    );
 }
 
 /// `VicinitySweep`.

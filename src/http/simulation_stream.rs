@@ -9,7 +9,7 @@
 //! stream holds the simulation's O(1) state, one chunk and the channel,
 //! whatever its length; its cost is capped by `max_steps`.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use axum::Extension;
 use axum::body::Bytes;
@@ -24,7 +24,10 @@ use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
 use crate::render::simulation::stream_end;
 use crate::service::exec::blocking;
+use crate::service::stream::{EndReason, Ending, Gone, SimulationSource, Sink, drive};
 use crate::wire::simulation::{RobotSampleWire, SimulationRequest, SimulationStreamLine};
+use patrol_core::Simulation;
+use patrol_core::robot::RobotSample;
 
 /// Sampled states per chunk sent to the client.
 pub const CHUNK: usize = 64;
@@ -73,79 +76,91 @@ pub async fn create(
     })
 }
 
-/// Why a producer stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Stopped {
-    /// The run reached its end; the last line is the lap metrics.
-    Finished,
-    /// The client went away.
-    ClientGone,
-    /// The service is shutting down; the last line says so.
-    Closing,
-    /// The run failed (a stall, the step budget); the last line says why.
-    Failed,
+/// Turns batches of robot states into NDJSON chunks on the response's
+/// channel, counting the simulation's steps as they are taken.
+struct NdjsonStates<'a> {
+    tx: &'a mpsc::Sender<Bytes>,
+    metrics: &'a Metrics,
+    chunk: Vec<u8>,
+    counted: u64,
 }
 
-/// Runs the simulation into `tx` until it ends, the receiver is gone, or
-/// `closing` is set.
+impl NdjsonStates<'_> {
+    fn count_steps(&mut self, sim: &Simulation) {
+        self.metrics
+            .add_simulation_steps(sim.steps() - self.counted);
+        self.counted = sim.steps();
+    }
+}
+
+impl Sink<SimulationSource<'_>> for NdjsonStates<'_> {
+    fn batch(
+        &mut self,
+        source: &SimulationSource<'_>,
+        samples: &[RobotSample],
+        ending: Option<&Ending>,
+    ) -> Result<(), Gone> {
+        let sim = source.simulation();
+        self.chunk.clear();
+        for sample in samples {
+            self.chunk
+                .extend_from_slice(&line(&SimulationStreamLine::Sample(RobotSampleWire::from(
+                    sample,
+                ))));
+            self.chunk.push(b'\n');
+        }
+        let last = match ending {
+            None => None,
+            Some(Ending::Finished) => Some(SimulationStreamLine::End(stream_end(
+                sim.laps(),
+                sim.lap_summary().as_ref(),
+                &sim.report(),
+                sim.output_interval(),
+            ))),
+            Some(Ending::Failed(e)) => Some(SimulationStreamLine::Stopped(e.problem())),
+        };
+        if let Some(last) = last {
+            self.chunk.extend_from_slice(&line(&last));
+            self.chunk.push(b'\n');
+        }
+        self.count_steps(sim);
+        self.tx
+            .blocking_send(Bytes::copy_from_slice(&self.chunk))
+            .map_err(|_| Gone)
+    }
+
+    fn closing(&mut self, source: &SimulationSource<'_>) {
+        let sim = source.simulation();
+        self.count_steps(sim);
+        let mut line = line(&SimulationStreamLine::Stopped(
+            ServiceError::ShuttingDown.problem(),
+        ));
+        line.push(b'\n');
+        let _ = self.tx.blocking_send(Bytes::from(line));
+        tracing::info!(time = sim.time(), "simulation stream ended: shutting down");
+    }
+}
+
+/// Streams `spec`'s sampled states into `tx` in chunks of [`CHUNK`], then
+/// its lap metrics, until the run ends or fails, the client goes away, or
+/// the service closes (the stream then ends with a problem).
 pub fn produce(
     spec: &SimulationSpec,
     tx: &mpsc::Sender<Bytes>,
     closing: &AtomicBool,
     metrics: &Metrics,
-) -> Stopped {
-    let mut sim = spec.simulation.clone();
-    let mut chunk = Vec::with_capacity(CHUNK * 160);
-    let mut counted = 0;
-    let mut count_steps = |steps: u64| {
-        metrics.add_simulation_steps(steps - counted);
-        counted = steps;
+) -> EndReason {
+    let mut sink = NdjsonStates {
+        tx,
+        metrics,
+        chunk: Vec::with_capacity(CHUNK * 160),
+        counted: 0,
     };
-    loop {
-        if closing.load(Ordering::Relaxed) {
-            count_steps(sim.steps());
-            let mut line = line(&SimulationStreamLine::Stopped(
-                ServiceError::ShuttingDown.problem(),
-            ));
-            line.push(b'\n');
-            let _ = tx.blocking_send(Bytes::from(line));
-            tracing::info!(time = sim.time(), "simulation stream ended: shutting down");
-            return Stopped::Closing;
-        }
-        chunk.clear();
-        let mut stop = None;
-        for _ in 0..CHUNK {
-            let last = match sim.next() {
-                Some(Ok(sample)) => SimulationStreamLine::Sample(RobotSampleWire::from(&sample)),
-                Some(Err(e)) => {
-                    stop = Some(Stopped::Failed);
-                    SimulationStreamLine::Stopped(spec.run_error(&e).problem())
-                }
-                None => {
-                    stop = Some(Stopped::Finished);
-                    SimulationStreamLine::End(stream_end(
-                        sim.laps(),
-                        sim.lap_summary().as_ref(),
-                        &sim.report(),
-                        sim.output_interval(),
-                    ))
-                }
-            };
-            chunk.extend_from_slice(&line(&last));
-            chunk.push(b'\n');
-            if stop.is_some() {
-                break;
-            }
-        }
-        count_steps(sim.steps());
-        if tx.blocking_send(Bytes::copy_from_slice(&chunk)).is_err() {
-            tracing::debug!("simulation stream ended: client gone");
-            return Stopped::ClientGone;
-        }
-        if let Some(stop) = stop {
-            return stop;
-        }
+    let end = drive(&mut SimulationSource::new(spec), &mut sink, CHUNK, closing);
+    if end == EndReason::ClientGone {
+        tracing::debug!("simulation stream ended: client gone");
     }
+    end
 }
 
 fn line(value: &SimulationStreamLine) -> Vec<u8> {
@@ -181,7 +196,7 @@ mod tests {
         let (tx, mut rx) = mpsc::channel(1024);
         let metrics = Metrics::default();
         let stopped = produce(&spec, &tx, &AtomicBool::new(false), &metrics);
-        assert_eq!(stopped, Stopped::Finished);
+        assert_eq!(stopped, EndReason::Finished);
         let lines = lines(&mut rx);
         let (end, samples) = lines.split_last().unwrap();
         assert_eq!(end["laps"].as_array().unwrap().len(), 1);
@@ -202,7 +217,7 @@ mod tests {
         let metrics = Metrics::default();
         assert_eq!(
             produce(&spec, &tx, &AtomicBool::new(false), &metrics),
-            Stopped::ClientGone
+            EndReason::ClientGone
         );
         // One chunk of states every 0.1 s: 63 intervals of 10 steps.
         assert_eq!(metrics.simulation_steps(), 630);
@@ -214,7 +229,7 @@ mod tests {
         let (tx, mut rx) = mpsc::channel(4);
         assert_eq!(
             produce(&spec, &tx, &AtomicBool::new(true), &Metrics::default()),
-            Stopped::Closing
+            EndReason::Closing
         );
         let lines = lines(&mut rx);
         assert_eq!(lines.len(), 1);
@@ -235,7 +250,7 @@ mod tests {
         let (tx, mut rx) = mpsc::channel(64);
         assert_eq!(
             produce(&spec, &tx, &AtomicBool::new(false), &Metrics::default()),
-            Stopped::Failed
+            EndReason::Failed
         );
         let lines = lines(&mut rx);
         let last = lines.last().unwrap();

@@ -7,7 +7,7 @@
 //! the producer stops at its next send. Each stream holds one chunk being
 //! built plus the channel: O(1) memory, whatever its length.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use axum::Extension;
 use axum::body::Bytes;
@@ -18,12 +18,13 @@ use tokio::sync::mpsc;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call};
-use crate::domain::MAX_INDEX;
-use crate::domain::plan::{Finiteness, Length, PlanSpec};
+use crate::domain::plan::{Finiteness, PlanSpec};
 use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
 use crate::service::exec::parse_plan;
+use crate::service::stream::{EndReason, Ending, Gone, PlanSource, Sink, drive};
 use crate::wire::plan::{NextWire, PlanRequest, WaypointWire};
+use patrol_core::Waypoint;
 
 /// Waypoints per chunk sent to the client.
 pub const CHUNK: usize = 64;
@@ -80,94 +81,75 @@ pub async fn create(
     })
 }
 
-/// Why a producer stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Stopped {
-    /// Every waypoint asked for was sent.
-    Finished,
-    /// The client went away.
-    ClientGone,
-    /// The service is shutting down; the stream ended with a resume point.
-    Closing,
-    /// The orbit left its validated region; the stream ended with a problem.
-    OrbitLeft,
-    /// The largest index was reached.
-    IndexLimit,
+/// Turns waypoint batches into NDJSON chunks on the response's channel.
+struct NdjsonWaypoints<'a> {
+    spec: &'a PlanSpec,
+    tx: &'a mpsc::Sender<Bytes>,
+    metrics: &'a Metrics,
+    chunk: Vec<u8>,
 }
 
-/// Produces the stream's chunks into `tx` until done, the receiver is gone,
-/// or `closing` is set.
+impl Sink<PlanSource> for NdjsonWaypoints<'_> {
+    fn batch(
+        &mut self,
+        _: &PlanSource,
+        waypoints: &[Waypoint],
+        ending: Option<&Ending>,
+    ) -> Result<(), Gone> {
+        self.chunk.clear();
+        for w in waypoints {
+            // Writing to a Vec cannot fail; a waypoint always serialises.
+            let _ = serde_json::to_writer(&mut self.chunk, &WaypointWire::from(w));
+            self.chunk.push(b'\n');
+        }
+        if let Some(Ending::Failed(e)) = ending {
+            let end = StreamEnd {
+                problem: e.problem(),
+                next: None,
+            };
+            let _ = serde_json::to_writer(&mut self.chunk, &end);
+            self.chunk.push(b'\n');
+        }
+        self.metrics.add_waypoints(waypoints.len() as u64);
+        if self.chunk.is_empty() {
+            return Ok(());
+        }
+        self.tx
+            .blocking_send(Bytes::copy_from_slice(&self.chunk))
+            .map_err(|_| Gone)
+    }
+
+    fn closing(&mut self, source: &PlanSource) {
+        let state = source.planner().state();
+        let end = StreamEnd {
+            problem: ServiceError::ShuttingDown.problem(),
+            next: Some(NextWire::new(state, &self.spec.plan)),
+        };
+        send_line(self.tx, &end);
+        tracing::info!(next_index = state.next_index, "stream ended: shutting down");
+    }
+}
+
+/// Streams `spec`'s waypoints into `tx` in chunks of [`CHUNK`] until the
+/// plan ends, the client goes away or the service closes (the stream then
+/// ends with a resume point).
 pub fn produce(
     spec: &PlanSpec,
     tx: &mpsc::Sender<Bytes>,
     closing: &AtomicBool,
     metrics: &Metrics,
-) -> Stopped {
-    let mut planner = spec.plan.waypoints_from(spec.start);
-    let mut remaining = match spec.length {
-        Length::Count(n) => Some(n),
-        Length::Endless => None,
+) -> EndReason {
+    let mut sink = NdjsonWaypoints {
+        spec,
+        tx,
+        metrics,
+        chunk: Vec::with_capacity(CHUNK * 64),
     };
-    let mut chunk = Vec::with_capacity(CHUNK * 64);
-    loop {
-        if closing.load(Ordering::Relaxed) {
-            let end = StreamEnd {
-                problem: ServiceError::ShuttingDown.problem(),
-                next: Some(NextWire::new(planner.state(), &spec.plan)),
-            };
-            send_line(tx, &end);
-            tracing::info!(
-                next_index = planner.state().next_index,
-                "stream ended: shutting down"
-            );
-            return Stopped::Closing;
-        }
-        chunk.clear();
-        let mut produced = 0u64;
-        let mut stop = None;
-        while produced < CHUNK as u64 && remaining != Some(0) {
-            if planner.state().next_index > MAX_INDEX {
-                stop = Some(Stopped::IndexLimit);
-                break;
-            }
-            match planner.next() {
-                Some(Ok(w)) => {
-                    // Writing to a Vec cannot fail; a waypoint always serialises.
-                    let _ = serde_json::to_writer(&mut chunk, &WaypointWire::from(&w));
-                    chunk.push(b'\n');
-                    produced += 1;
-                    if let Some(r) = remaining.as_mut() {
-                        *r -= 1;
-                    }
-                }
-                Some(Err(e)) => {
-                    let end = StreamEnd {
-                        problem: ServiceError::invalid("/chaos", e.to_string()).problem(),
-                        next: None,
-                    };
-                    let _ = serde_json::to_writer(&mut chunk, &end);
-                    chunk.push(b'\n');
-                    stop = Some(Stopped::OrbitLeft);
-                    break;
-                }
-                None => {
-                    stop = Some(Stopped::Finished);
-                    break;
-                }
-            }
-        }
-        metrics.add_waypoints(produced);
-        if !chunk.is_empty() && tx.blocking_send(Bytes::copy_from_slice(&chunk)).is_err() {
-            tracing::debug!("stream ended: client gone");
-            return Stopped::ClientGone;
-        }
-        if let Some(stop) = stop {
-            return stop;
-        }
-        if remaining == Some(0) {
-            return Stopped::Finished;
-        }
+    let end = drive(&mut PlanSource::new(spec), &mut sink, CHUNK, closing);
+    if end == EndReason::ClientGone {
+        tracing::debug!("stream ended: client gone");
     }
+    end
 }
 
 fn send_line<T: Serialize>(tx: &mpsc::Sender<Bytes>, value: &T) {
@@ -192,7 +174,7 @@ mod tests {
         let (tx, mut rx) = mpsc::channel(64);
         let metrics = Metrics::default();
         let stopped = produce(&spec, &tx, &AtomicBool::new(false), &metrics);
-        assert_eq!(stopped, Stopped::Finished);
+        assert_eq!(stopped, EndReason::Finished);
         drop(tx);
         let mut lines = Vec::new();
         while let Ok(chunk) = rx.try_recv() {
@@ -217,7 +199,7 @@ mod tests {
         let metrics = Metrics::default();
         assert_eq!(
             produce(&spec, &tx, &AtomicBool::new(false), &metrics),
-            Stopped::ClientGone
+            EndReason::ClientGone
         );
         assert_eq!(metrics.waypoints(), CHUNK as u64);
     }
@@ -229,7 +211,7 @@ mod tests {
         let metrics = Metrics::default();
         assert_eq!(
             produce(&spec, &tx, &AtomicBool::new(true), &metrics),
-            Stopped::Closing
+            EndReason::Closing
         );
         let line = rx.try_recv().unwrap();
         let end: serde_json::Value = serde_json::from_slice(&line).unwrap();

@@ -21,6 +21,7 @@ pub mod exec;
 pub mod plans;
 pub mod settings;
 pub mod state;
+pub mod stream;
 
 pub use admission::{Admission, Call};
 pub use settings::Settings;

@@ -1,0 +1,318 @@
+//! The one streaming engine under every stream of the service: NDJSON
+//! waypoints and robot states on HTTP, waypoint batches and simulation
+//! batches on gRPC.
+//!
+//! A [`BatchSource`] fills batches (waypoints from a planner, states from a
+//! simulation) and says when it has ended; a [`Sink`] turns each batch into
+//! the transport's bytes or messages and sends them. [`drive`] runs the
+//! loop on a blocking thread: before each batch it checks the service's
+//! closing flag (the stream then ends with the sink's resume point), and it
+//! stops as soon as a send fails (the client went away). It returns why the
+//! stream ended. The transports differ only in their sinks.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use patrol_core::Planner;
+
+use crate::domain::MAX_INDEX;
+use crate::domain::plan::{Length, PlanSpec};
+use crate::domain::simulation::SimulationSpec;
+use crate::error::ServiceError;
+use patrol_core::Waypoint;
+use patrol_core::robot::{RobotSample, Simulation};
+
+/// How a source ended, with its last batch.
+#[derive(Debug)]
+pub enum Ending {
+    /// Everything asked for was produced.
+    Finished,
+    /// The source cannot go on; the error says why, naming the member at
+    /// fault.
+    Failed(ServiceError),
+}
+
+/// Why a stream ended.
+#[derive(Debug, PartialEq, Eq)]
+pub enum EndReason {
+    /// The source finished.
+    Finished,
+    /// The source failed, after telling the client.
+    Failed,
+    /// A send failed: the client went away.
+    ClientGone,
+    /// The service is closing; the client was told where to resume.
+    Closing,
+}
+
+/// A send that failed because the receiver is gone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Gone;
+
+/// Where a stream's items come from.
+pub trait BatchSource {
+    /// One item of a batch.
+    type Item;
+
+    /// Appends up to `max` items to `batch` (empty on entry); `Some` when
+    /// the source has ended with them.
+    fn fill(&mut self, batch: &mut Vec<Self::Item>, max: usize) -> Option<Ending>;
+}
+
+/// Where a stream's batches go.
+pub trait Sink<S: BatchSource> {
+    /// Sends one batch; `ending` is set on the last one (which may hold no
+    /// item), so that the transport can close the stream with it.
+    ///
+    /// # Errors
+    /// [`Gone`] when the client has gone away.
+    fn batch(&mut self, source: &S, items: &[S::Item], ending: Option<&Ending>)
+    -> Result<(), Gone>;
+
+    /// The service is closing: tells the client, if it can, where to
+    /// resume.
+    fn closing(&mut self, source: &S);
+}
+
+/// Runs a stream to its end: batches of up to `batch_size` items from
+/// `source` into `sink`, until the source ends, a send fails, or `closing`
+/// is set.
+pub fn drive<S: BatchSource, K: Sink<S>>(
+    source: &mut S,
+    sink: &mut K,
+    batch_size: usize,
+    closing: &AtomicBool,
+) -> EndReason {
+    let mut items = Vec::with_capacity(batch_size);
+    loop {
+        if closing.load(Ordering::Relaxed) {
+            sink.closing(source);
+            return EndReason::Closing;
+        }
+        items.clear();
+        let ending = source.fill(&mut items, batch_size);
+        if items.is_empty() && ending.is_none() {
+            // A source with nothing to give has ended.
+            return EndReason::Finished;
+        }
+        if sink.batch(source, &items, ending.as_ref()).is_err() {
+            return EndReason::ClientGone;
+        }
+        match ending {
+            None => {}
+            Some(Ending::Finished) => return EndReason::Finished,
+            Some(Ending::Failed(_)) => return EndReason::Failed,
+        }
+    }
+}
+
+/// Waypoints of a plan from its start, `count` of them or endless.
+#[derive(Debug)]
+pub struct PlanSource {
+    planner: Planner,
+    remaining: Option<u64>,
+}
+
+impl PlanSource {
+    /// The waypoints `spec` asks for.
+    pub fn new(spec: &PlanSpec) -> Self {
+        Self {
+            planner: spec.plan.waypoints_from(spec.start),
+            remaining: match spec.length {
+                Length::Count(n) => Some(n),
+                Length::Endless => None,
+            },
+        }
+    }
+
+    /// The planner, positioned after the last waypoint produced.
+    pub fn planner(&self) -> &Planner {
+        &self.planner
+    }
+
+    /// The waypoints still to produce (`None`: endless).
+    pub fn remaining(&self) -> Option<u64> {
+        self.remaining
+    }
+}
+
+impl BatchSource for PlanSource {
+    type Item = Waypoint;
+
+    fn fill(&mut self, batch: &mut Vec<Waypoint>, max: usize) -> Option<Ending> {
+        let n = self
+            .remaining
+            .map_or(max, |left| left.min(max as u64) as usize);
+        for _ in 0..n {
+            if self.planner.state().next_index > MAX_INDEX {
+                return Some(Ending::Failed(ServiceError::invalid(
+                    "/start_index",
+                    format!(
+                        "the stream reached waypoint index {MAX_INDEX}, the largest a plan numbers exactly; start a new plan"
+                    ),
+                )));
+            }
+            match self.planner.next() {
+                Some(Ok(w)) => batch.push(w),
+                Some(Err(e)) => {
+                    return Some(Ending::Failed(ServiceError::invalid(
+                        "/chaos",
+                        e.to_string(),
+                    )));
+                }
+                None => return Some(Ending::Finished),
+            }
+        }
+        if let Some(left) = self.remaining.as_mut() {
+            *left -= batch.len() as u64;
+            if *left == 0 {
+                return Some(Ending::Finished);
+            }
+        }
+        None
+    }
+}
+
+/// The sampled states of a robot simulation, to its end condition.
+#[derive(Debug)]
+pub struct SimulationSource<'a> {
+    spec: &'a SimulationSpec,
+    simulation: Simulation,
+}
+
+impl<'a> SimulationSource<'a> {
+    /// The run `spec` describes.
+    pub fn new(spec: &'a SimulationSpec) -> Self {
+        Self {
+            spec,
+            simulation: spec.simulation.clone(),
+        }
+    }
+
+    /// The simulation, after the last state produced.
+    pub fn simulation(&self) -> &Simulation {
+        &self.simulation
+    }
+}
+
+impl BatchSource for SimulationSource<'_> {
+    type Item = RobotSample;
+
+    fn fill(&mut self, batch: &mut Vec<RobotSample>, max: usize) -> Option<Ending> {
+        while batch.len() < max {
+            match self.simulation.next() {
+                Some(Ok(sample)) => batch.push(sample),
+                Some(Err(e)) => return Some(Ending::Failed(self.spec.run_error(&e))),
+                None => return Some(Ending::Finished),
+            }
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::Limits;
+    use crate::domain::plan::Finiteness;
+    use crate::wire::plan::PlanRequest;
+
+    fn spec(json: &str) -> PlanSpec {
+        let req: PlanRequest = serde_json::from_str(json).unwrap();
+        PlanSpec::parse(&req, &Limits::default(), Finiteness::MayBeEndless).unwrap()
+    }
+
+    /// Records what the engine sends; gone after `accept` batches.
+    #[derive(Default)]
+    struct Recorder {
+        batches: Vec<(usize, bool)>,
+        accept: Option<usize>,
+        closed: bool,
+    }
+
+    impl<S: BatchSource> Sink<S> for Recorder {
+        fn batch(&mut self, _: &S, items: &[S::Item], ending: Option<&Ending>) -> Result<(), Gone> {
+            if self.accept == Some(self.batches.len()) {
+                return Err(Gone);
+            }
+            self.batches.push((items.len(), ending.is_some()));
+            Ok(())
+        }
+
+        fn closing(&mut self, _: &S) {
+            self.closed = true;
+        }
+    }
+
+    #[test]
+    fn a_finite_plan_ends_with_its_last_batch() {
+        let spec = spec(r#"{"contour":{"type":"circle","radius":5},"samples":40,"count":130}"#);
+        let mut source = PlanSource::new(&spec);
+        let mut sink = Recorder::default();
+        let end = drive(&mut source, &mut sink, 64, &AtomicBool::new(false));
+        assert_eq!(end, EndReason::Finished);
+        assert_eq!(sink.batches, [(64, false), (64, false), (2, true)]);
+        assert_eq!(source.planner().state().next_index, 130);
+        assert_eq!(source.remaining(), Some(0));
+    }
+
+    #[test]
+    fn a_count_of_whole_batches_ends_on_its_last_one() {
+        let spec = spec(r#"{"contour":{"type":"circle","radius":5},"samples":40,"count":128}"#);
+        let mut sink = Recorder::default();
+        drive(
+            &mut PlanSource::new(&spec),
+            &mut sink,
+            64,
+            &AtomicBool::new(false),
+        );
+        assert_eq!(sink.batches, [(64, false), (64, true)]);
+    }
+
+    #[test]
+    fn streams_stop_when_the_client_goes_or_the_service_closes() {
+        let spec = spec(r#"{"contour":{"type":"circle","radius":5},"samples":40}"#);
+        let mut sink = Recorder {
+            accept: Some(3),
+            ..Recorder::default()
+        };
+        let end = drive(
+            &mut PlanSource::new(&spec),
+            &mut sink,
+            16,
+            &AtomicBool::new(false),
+        );
+        assert_eq!(end, EndReason::ClientGone);
+        assert_eq!(sink.batches.len(), 3);
+
+        let mut sink = Recorder::default();
+        let end = drive(
+            &mut PlanSource::new(&spec),
+            &mut sink,
+            16,
+            &AtomicBool::new(true),
+        );
+        assert_eq!(end, EndReason::Closing);
+        assert!(sink.closed && sink.batches.is_empty());
+    }
+
+    #[test]
+    fn the_batches_are_the_plan() {
+        let spec = spec(r#"{"contour":{"type":"circle","radius":5},"samples":40,"count":100}"#);
+        let mut source = PlanSource::new(&spec);
+        let mut all = Vec::new();
+        let mut batch = Vec::new();
+        while {
+            batch.clear();
+            let end = source.fill(&mut batch, 7);
+            all.extend(batch.iter().copied());
+            end.is_none()
+        } {}
+        let direct: Vec<Waypoint> = spec
+            .plan
+            .waypoints()
+            .take(100)
+            .map(Result::unwrap)
+            .collect();
+        assert_eq!(all, direct);
+    }
+}
