@@ -20,6 +20,7 @@ fn limits() -> Limits {
         max_steps: 200_000,
         max_attack_cost: 10_000_000,
         secrets: Default::default(),
+        seeds: Default::default(),
     }
 }
 

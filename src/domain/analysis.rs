@@ -125,7 +125,7 @@ impl LyapunovSpec {
                     &mut problems,
                 );
                 let chaos = if parts.is_some() {
-                    problems.part("/chaos", chaos_spec(req.chaos.as_ref(), &limits.secrets))
+                    problems.part("/chaos", chaos_spec(req.chaos.as_ref(), limits))
                 } else {
                     None
                 };
@@ -346,7 +346,7 @@ impl PredictabilitySpec {
             limits,
             &mut problems,
         );
-        let chaos = problems.part("/chaos", chaos_spec(req.chaos.as_ref(), &limits.secrets));
+        let chaos = problems.part("/chaos", chaos_spec(req.chaos.as_ref(), limits));
         let defaults = Observer::default_grid();
         let observer = req
             .observer

@@ -23,6 +23,7 @@ use patrol_core::{
 
 use std::sync::Arc;
 
+use patrol_core::ValidatedSeeds;
 use patrol_core::keyed::{ChaosSecret, DEFAULT_RESEED_EVERY, Reseeding};
 
 use crate::chaos_secrets::ChaosSecrets;
@@ -62,6 +63,9 @@ pub struct Limits {
     pub max_attack_cost: u64,
     /// The secrets `chaos.seed.secret_ref` may name.
     pub secrets: Arc<ChaosSecrets>,
+    /// The seeds whose orbits passed validation, so that a plan continued
+    /// or asked again is not examined again.
+    pub seeds: Arc<ValidatedSeeds>,
 }
 
 impl Limits {
@@ -85,6 +89,7 @@ impl Limits {
             max_steps: c.max_steps,
             max_attack_cost: c.max_attack_cost,
             secrets,
+            seeds: Arc::default(),
         }
     }
 }
@@ -306,8 +311,9 @@ fn chaos_params(wire: Option<&ChaosWire>) -> Result<HenonParams, Vec<FieldError>
 /// a secret (inline or named in `secrets`), the keyed classical map.
 pub(crate) fn chaos_spec(
     wire: Option<&ChaosWire>,
-    secrets: &ChaosSecrets,
+    limits: &Limits,
 ) -> Result<ChaosSpec, Vec<FieldError>> {
+    let secrets = &limits.secrets;
     let secret = match wire.and_then(|w| w.seed.as_ref()) {
         Some(SeedWire::Secret(SecretWire { secret })) => {
             ChaosSecret::from_hex(&secret.0).map_err(|e| vec![chaos_error(&e)])?
@@ -331,7 +337,8 @@ pub(crate) fn chaos_spec(
         }
         _ => {
             let (params, seed) = chaos_parts(wire)?;
-            return ChaosSpec::new(params, seed).map_err(|e| vec![chaos_error(&e)]);
+            return ChaosSpec::new_remembered(params, seed, &limits.seeds)
+                .map_err(|e| vec![chaos_error(&e)]);
         }
     };
     let params = chaos_params(wire)?;
@@ -474,7 +481,7 @@ mod tests {
 
     fn keyed(json: &str) -> Result<ChaosSpec, Vec<FieldError>> {
         let w: ChaosWire = serde_json::from_str(json).unwrap();
-        chaos_spec(Some(&w), &ChaosSecrets::default())
+        chaos_spec(Some(&w), &Limits::default())
     }
 
     #[test]
@@ -522,7 +529,7 @@ mod tests {
 
     #[test]
     fn chaos_defaults_and_errors() {
-        let chaos_spec = |w| chaos_spec(w, &ChaosSecrets::default());
+        let chaos_spec = |w| chaos_spec(w, &Limits::default());
         let spec = chaos_spec(None).unwrap();
         assert_eq!(spec.seed(), DEFAULT_SEED);
         assert!(spec.params().is_classical());

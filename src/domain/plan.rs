@@ -59,7 +59,7 @@ impl PlanSpec {
             limits,
             &mut problems,
         );
-        let chaos = problems.part("/chaos", chaos_spec(req.chaos.as_ref(), &limits.secrets));
+        let chaos = problems.part("/chaos", chaos_spec(req.chaos.as_ref(), limits));
         // Each member is checked as far as the others allow, so one answer
         // lists every invalid member.
         let p = geometry

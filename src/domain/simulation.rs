@@ -291,7 +291,7 @@ fn build_run(
         limits,
         &mut problems,
     );
-    let chaos = problems.part("/chaos", chaos_spec(req.chaos, &limits.secrets));
+    let chaos = problems.part("/chaos", chaos_spec(req.chaos, limits));
     let robot = robot_params(req.robot, req.samples_states, &mut problems);
     let end = end_condition(req.end, &mut problems);
     let (Some((curve, sampled, vicinity)), Some(chaos), Some(robot), Some((end, end_pointer))) =
@@ -726,7 +726,7 @@ impl SweepSpec {
             limits,
             &mut problems,
         );
-        let chaos = problems.part("/chaos", chaos_spec(req.chaos.as_ref(), &limits.secrets));
+        let chaos = problems.part("/chaos", chaos_spec(req.chaos.as_ref(), limits));
         let robot = robot_params(req.robot.as_ref(), false, &mut problems);
         let vicinity = req.vicinity.unwrap_or_default();
         let adaptation = match vicinity.adaptation {

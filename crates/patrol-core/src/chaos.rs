@@ -88,32 +88,54 @@ impl ChaosSpec {
     /// assert!(tame.is_err());
     /// ```
     pub fn new(params: HenonParams, seed: HenonState) -> Result<Self, ChaosError> {
-        for (axis, value) in [("x", seed.x), ("y", seed.y)] {
-            if !value.is_finite() {
-                return Err(ChaosError::NonFiniteSeed { axis });
-            }
+        check_seed(params, seed)?;
+        Ok(Self::examined(params, seed, examine_orbit(params, seed)?))
+    }
+
+    /// [`ChaosSpec::new`], remembering in `seeds` the seeds whose orbits
+    /// passed: a seed validated before (a plan continued from its cursor, a
+    /// session resumed, a fleet asking again) is not examined again. The
+    /// result is [`ChaosSpec::new`]'s, bit for bit.
+    ///
+    /// # Errors
+    /// As [`ChaosSpec::new`].
+    pub fn new_remembered(
+        params: HenonParams,
+        seed: HenonState,
+        seeds: &ValidatedSeeds,
+    ) -> Result<Self, ChaosError> {
+        let key = [
+            params.a.to_bits(),
+            params.b.to_bits(),
+            seed.x.to_bits(),
+            seed.y.to_bits(),
+        ];
+        // Only seeds that passed every check are remembered.
+        if let Some(run) = seeds.get(&key) {
+            return Ok(Self::examined(params, seed, run));
         }
-        let classical = params.is_classical();
-        if classical && !trapping::contains(seed) {
-            return Err(ChaosError::SeedOutsideTrappingRegion {
-                x: seed.x,
-                y: seed.y,
-            });
-        }
+        check_seed(params, seed)?;
         let run = examine_orbit(params, seed)?;
+        seeds.insert(key, run);
+        Ok(Self::examined(params, seed, run))
+    }
+
+    /// The spec of a checked seed whose orbit `run` examined.
+    fn examined(params: HenonParams, seed: HenonState, run: OrbitRun) -> Self {
+        let classical = params.is_classical();
         let (bound, bound_is_proven) = if classical {
             let (center, radius) = trapping::enclosing_circle();
             (BoundingCircle { center, radius }, true)
         } else {
             (run.enclosing, false)
         };
-        Ok(Self {
+        Self {
             params,
             seed,
             bound,
             bound_is_proven,
             reseeding: None,
-        })
+        }
     }
 
     /// The classical map, re-seeded as `reseeding` says: each epoch of
@@ -189,8 +211,55 @@ impl ChaosSpec {
     }
 }
 
+#[derive(Debug, Clone, Copy)]
 struct OrbitRun {
     enclosing: BoundingCircle,
+}
+
+/// Seeds whose orbits passed [`ChaosSpec::new`]'s examination, for
+/// [`ChaosSpec::new_remembered`]: at most [`ValidatedSeeds::CAPACITY`],
+/// keyed by the exact bits of (a, b, x, y), forgotten all at once when full.
+/// Shared between threads; a service holds one.
+#[derive(Debug, Default)]
+pub struct ValidatedSeeds {
+    runs: std::sync::Mutex<std::collections::HashMap<[u64; 4], OrbitRun>>,
+}
+
+impl ValidatedSeeds {
+    /// Most seeds remembered: 4,096 entries, about 250 kB.
+    pub const CAPACITY: usize = 4096;
+
+    fn get(&self, key: &[u64; 4]) -> Option<OrbitRun> {
+        self.runs
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .get(key)
+            .copied()
+    }
+
+    fn insert(&self, key: [u64; 4], run: OrbitRun) {
+        let mut runs = self
+            .runs
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if runs.len() >= Self::CAPACITY {
+            runs.clear();
+        }
+        runs.insert(key, run);
+    }
+
+    /// Seeds remembered now.
+    pub fn len(&self) -> usize {
+        self.runs
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .len()
+    }
+
+    /// Whether no seed is remembered.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 
 /// Squared tangent length beyond which the tangent vector is renormalised.
@@ -212,6 +281,23 @@ const RENORMALISE_BELOW: f64 = 1e-100;
 /// is propagated unnormalised and rescaled only when its length leaves
 /// `[10⁻⁵⁰, 10⁵⁰]`, adding the logarithm of the scale: on the classical
 /// attractor (λ₁ ≈ 0.42) a logarithm every ~270 steps rather than at each one.
+/// A seed's checks before its orbit is examined: finite, and inside Ω for
+/// the classical map.
+fn check_seed(params: HenonParams, seed: HenonState) -> Result<(), ChaosError> {
+    for (axis, value) in [("x", seed.x), ("y", seed.y)] {
+        if !value.is_finite() {
+            return Err(ChaosError::NonFiniteSeed { axis });
+        }
+    }
+    if params.is_classical() && !trapping::contains(seed) {
+        return Err(ChaosError::SeedOutsideTrappingRegion {
+            x: seed.x,
+            y: seed.y,
+        });
+    }
+    Ok(())
+}
+
 fn examine_orbit(params: HenonParams, seed: HenonState) -> Result<OrbitRun, ChaosError> {
     let mut h = seed;
     let (mut tx, mut ty) = (1.0f64, 0.0f64);
@@ -358,6 +444,33 @@ mod tests {
         .unwrap_err();
         assert!(matches!(err, ChaosError::Escapes { .. }), "{err:?}");
         assert!(ChaosSpec::new(params, HenonState::new(2.0, 0.0)).is_err());
+    }
+
+    #[test]
+    fn remembered_seeds_give_the_same_spec_and_failures_are_not_remembered() {
+        let seeds = ValidatedSeeds::default();
+        for (a, x) in [(1.4, 0.1), (1.4, -0.3), (1.35, 0.1)] {
+            let params = HenonParams::new(a, 0.3).unwrap();
+            let seed = HenonState::new(x, 0.1);
+            let direct = ChaosSpec::new(params, seed).unwrap();
+            let first = ChaosSpec::new_remembered(params, seed, &seeds).unwrap();
+            let again = ChaosSpec::new_remembered(params, seed, &seeds).unwrap();
+            for spec in [&first, &again] {
+                assert_eq!(spec.bound(), direct.bound());
+                assert_eq!(spec.bound_is_proven, direct.bound_is_proven);
+                assert_eq!(spec.seed(), direct.seed());
+            }
+        }
+        assert_eq!(seeds.len(), 3);
+        let tame = HenonParams::new(1.0, 0.3).unwrap();
+        for _ in 0..2 {
+            assert!(ChaosSpec::new_remembered(tame, HenonState::new(0.1, 0.1), &seeds).is_err());
+        }
+        assert!(
+            ChaosSpec::new_remembered(HenonParams::CLASSICAL, HenonState::new(5.0, 5.0), &seeds)
+                .is_err()
+        );
+        assert_eq!(seeds.len(), 3);
     }
 
     #[test]

@@ -46,7 +46,7 @@ pub mod robot;
 pub mod trapping;
 pub mod vicinity;
 
-pub use chaos::{BoundingCircle, ChaosSpec, seed_from_key};
+pub use chaos::{BoundingCircle, ChaosSpec, ValidatedSeeds, seed_from_key};
 pub use error::{ChaosError, ContourError, PlanError, VicinityError};
 pub use henon::{HenonParams, HenonState, Orbit};
 pub use keyed::{ChaosSecret, Reseeding};
