@@ -19,6 +19,9 @@ loadavg() {
 start_server() {
   local log=$1 listeners=$2
   shift 2
+  # The log exists before the first read below, however late the server
+  # starts writing it.
+  : >"$log"
   "$@" 2>"$log" &
   SERVER_PID=$!
   for _ in $(seq 200); do
