@@ -52,8 +52,12 @@ pub enum CursorError {
         /// When it expired, Unix seconds.
         expired_at: u64,
     },
-    /// Authentication failed: altered, or sealed for another robot.
-    #[error("cursor does not authenticate: it was altered or belongs to another robot")]
+    /// Authentication failed: altered, sealed for another robot, or sealed
+    /// with other key bytes under the same key id (a replica configured
+    /// with a different key).
+    #[error(
+        "cursor does not authenticate: it was altered, belongs to another robot, or was sealed with a different key under the same key id"
+    )]
     Forged,
     /// The robot id is empty or too long.
     #[error("robot_id must be 1 to {MAX_ROBOT_ID_LEN} bytes long, got {0}")]

@@ -180,9 +180,10 @@ impl SessionCursor {
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum ProgressError {
     /// The robot reports a waypoint it was never sent.
-    #[error(
-        "reached_index {reached} has not been sent yet: the last waypoint sent is {last_sent:?}"
-    )]
+    #[error("reached_index {reached} has not been sent yet: {}", match last_sent {
+        Some(last) => format!("the last waypoint sent is {last}"),
+        None => "no waypoint has been sent".to_owned(),
+    })]
     NotYetSent {
         /// The index reported.
         reached: u64,

@@ -56,12 +56,30 @@ fn check_robot_id(robot_id: &str, pointer: &'static str) -> Result<(), ServiceEr
     }
 }
 
+/// Where a session's own fields are in its first message: `start` or
+/// `resume`, for the pointers of errors found later in the session.
+#[derive(Debug, Clone, Copy)]
+struct Opened {
+    chaos: &'static str,
+    robot_id: &'static str,
+}
+
+const STARTED: Opened = Opened {
+    chaos: "/start/plan/chaos",
+    robot_id: "/start/robot_id",
+};
+
+const RESUMED: Opened = Opened {
+    chaos: "/resume/cursor",
+    robot_id: "/resume/robot_id",
+};
+
 /// Opens a session from its first message.
 async fn open_session(
     state: &AppState,
     call: &Call,
     first: pb::PatrolRequest,
-) -> Result<(Session, String), ServiceError> {
+) -> Result<(Session, String, Opened), ServiceError> {
     use pb::patrol_request::Message;
     match first.message {
         Some(Message::Start(start)) => {
@@ -84,6 +102,7 @@ async fn open_session(
             Ok((
                 Session::new(&resolved.spec.plan, cursor, window),
                 start.robot_id,
+                STARTED,
             ))
         }
         Some(Message::Resume(resume)) => {
@@ -110,7 +129,11 @@ async fn open_session(
                 remaining: if finished { Some(0) } else { left },
                 plan: session::plan_bytes(&wire),
             };
-            Ok((Session::new(&spec.plan, cursor, window), resume.robot_id))
+            Ok((
+                Session::new(&spec.plan, cursor, window),
+                resume.robot_id,
+                RESUMED,
+            ))
         }
         Some(Message::Progress(_)) | None => Err(ServiceError::SessionProtocol(
             "the first message of a session must be `start` or `resume`".into(),
@@ -145,7 +168,7 @@ pub async fn start(
             "the session ended before its first message".into(),
         ))
     })?;
-    let (session, robot_id) = open_session(state, call, first)
+    let (session, robot_id, opened) = open_session(state, call, first)
         .await
         .map_err(Status::from)?;
     let (tx, rx) = mpsc::channel(OUTBOUND_BUFFER);
@@ -155,7 +178,7 @@ pub async fn start(
         async move {
             let _permit = permit;
             let _open = state.metrics().open_session();
-            if let Err(e) = run(&state, session, &robot_id, inbound, &tx).await {
+            if let Err(e) = run(&state, session, &robot_id, opened, inbound, &tx).await {
                 let _ = tx.send(Err(Status::from(e))).await;
             }
         }
@@ -170,6 +193,7 @@ async fn run(
     state: &AppState,
     mut session: Session,
     robot_id: &str,
+    opened: Opened,
     mut inbound: Streaming<pb::PatrolRequest>,
     tx: &Outbound,
 ) -> Result<(), ServiceError> {
@@ -179,11 +203,11 @@ async fn run(
         while session.allowance() > 0 {
             let (batch, cursor) = session
                 .next_batch(u64::from(MAX_WINDOW))
-                .map_err(|e| ServiceError::invalid("/start/plan/chaos", e.to_string()))?;
+                .map_err(|e| ServiceError::invalid(opened.chaos, e.to_string()))?;
             let sealed = cursor
                 .seal(state.keys(), robot_id, SystemTime::now())
                 .map_err(|reason| ServiceError::Cursor {
-                    pointer: "/start/robot_id",
+                    pointer: opened.robot_id,
                     reason,
                 })?;
             state.metrics().add_waypoints(batch.len() as u64);
