@@ -8,6 +8,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 source bench/lib.sh
 
-cargo build --release --example grpc_stream
+cargo build --release -p patrol-bench --bin grpc_stream
 machine
-"$target_dir/release/examples/grpc_stream" "$@"
+"$target_dir/release/grpc_stream" "$@"
