@@ -7,7 +7,7 @@ use patrol_core::contour::{Contour, SampledContour};
 use patrol_core::robot::sweep::{DEFAULT_TOLERANCE, MAX_MEAN_SPEED};
 use patrol_core::robot::{
     DiameterAdaptation, LapTimeTarget, Recommendation, SimulationError, SweepConfig, SweepError,
-    SweepPoint, VicinitySweep,
+    SweepField, SweepPoint, VicinitySweep,
 };
 use patrol_core::{ChaosSpec, NoProgress, Orientation, Progress, Vicinity};
 
@@ -52,6 +52,21 @@ pub struct SweepOutput {
     pub steps: u64,
 }
 
+/// The request member a sweep setting comes from.
+fn sweep_pointer(field: SweepField) -> &'static str {
+    match field {
+        SweepField::MeanSpeed => "/mean_speed",
+        SweepField::LapTime => "/target_lap_time",
+        SweepField::Tolerance => "/tolerance",
+        SweepField::MinDiameter => "/diameter_min",
+        SweepField::MaxDiameter => "/diameter_max",
+        SweepField::Laps => "/laps",
+        // The count of diameters and the budget of their runs are set by
+        // `steps` (with the service's max_steps).
+        SweepField::Count | SweepField::MaxSteps => "/steps",
+    }
+}
+
 /// Maps a sweep error to the member at fault.
 fn sweep_error(e: &SweepError) -> ServiceError {
     if let SweepError::Simulation {
@@ -68,14 +83,7 @@ fn sweep_error(e: &SweepError) -> ServiceError {
             value,
             allowed,
         } => {
-            let pointer = match *field {
-                "mean_speed" => "/mean_speed",
-                "lap_time" => "/target_lap_time",
-                "tolerance" => "/tolerance",
-                "min_diameter" => "/diameter_min",
-                "max_diameter" => "/diameter_max",
-                _ => "",
-            };
+            let pointer = sweep_pointer(*field);
             FieldError::new(
                 pointer,
                 format!(
@@ -90,11 +98,7 @@ fn sweep_error(e: &SweepError) -> ServiceError {
             min,
             max,
         } => {
-            let pointer = match *field {
-                "laps" => "/laps",
-                "count" => "/steps",
-                _ => budget,
-            };
+            let pointer = sweep_pointer(*field);
             FieldError::new(
                 pointer,
                 format!(

@@ -72,14 +72,58 @@ pub enum SimulationError {
     Stopped(#[from] crate::progress::Stopped),
 }
 
+/// A setting of a vicinity sweep or recommendation that an error names:
+/// a closed set, so that a caller maps each one to its own input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepField {
+    /// [`LapTimeTarget::mean_speed`](super::LapTimeTarget).
+    MeanSpeed,
+    /// [`LapTimeTarget::lap_time`](super::LapTimeTarget).
+    LapTime,
+    /// [`LapTimeTarget::tolerance`](super::LapTimeTarget).
+    Tolerance,
+    /// The least diameter of the range.
+    MinDiameter,
+    /// The largest diameter of the range.
+    MaxDiameter,
+    /// Laps simulated at each diameter.
+    Laps,
+    /// Diameters in a sweep.
+    Count,
+    /// The step budget of all the runs.
+    MaxSteps,
+}
+
+impl SweepField {
+    /// The setting's name, as the errors' messages spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::MeanSpeed => "mean_speed",
+            Self::LapTime => "lap_time",
+            Self::Tolerance => "tolerance",
+            Self::MinDiameter => "min_diameter",
+            Self::MaxDiameter => "max_diameter",
+            Self::Laps => "laps",
+            Self::Count => "count",
+            Self::MaxSteps => "max_steps",
+        }
+    }
+}
+
+impl std::fmt::Display for SweepField {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Why a vicinity sweep or recommendation was refused or failed.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SweepError {
     /// A real-valued setting is not finite or out of range.
     #[error("{field} = {value} is not allowed: expected {allowed}")]
     InvalidParameter {
-        /// Which setting, e.g. `"mean_speed"`, `"lap_time"`, `"min_diameter"`.
-        field: &'static str,
+        /// Which setting.
+        field: SweepField,
         /// The value given.
         value: f64,
         /// What is allowed.
@@ -88,8 +132,8 @@ pub enum SweepError {
     /// A count is out of range.
     #[error("{field} = {got} is out of range: expected {min} to {max}")]
     CountOutOfRange {
-        /// Which setting, e.g. `"laps"`, `"count"`.
-        field: &'static str,
+        /// Which setting.
+        field: SweepField,
         /// The value given.
         got: u64,
         /// The least accepted.

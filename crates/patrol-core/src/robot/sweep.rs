@@ -15,7 +15,7 @@
 
 use std::sync::Arc;
 
-use super::error::{SimulationError, SweepError};
+use super::error::{SimulationError, SweepError, SweepField};
 use super::laps::LapSummary;
 use super::params::RobotParams;
 use super::simulation::{EndCondition, MAX_STEPS, RunConfig, Simulation};
@@ -194,7 +194,7 @@ impl VicinitySweep {
         let sampled = sampled.into();
         if !(1..=MAX_STEPS).contains(&config.max_steps) {
             return Err(SweepError::CountOutOfRange {
-                field: "max_steps",
+                field: SweepField::MaxSteps,
                 got: config.max_steps,
                 min: 1,
                 max: MAX_STEPS,
@@ -203,7 +203,7 @@ impl VicinitySweep {
         let max_laps = MAX_SWEEP_LAPS.min(config.max_steps / sampled.len() as u64);
         if !(1..=max_laps).contains(&config.laps) {
             return Err(SweepError::CountOutOfRange {
-                field: "laps",
+                field: SweepField::Laps,
                 got: config.laps,
                 min: 1,
                 max: max_laps,
@@ -315,7 +315,7 @@ impl VicinitySweep {
     ) -> Result<Vec<SweepPoint>, SweepError> {
         if !(1..=MAX_SWEEP_POINTS).contains(&count) {
             return Err(SweepError::CountOutOfRange {
-                field: "count",
+                field: SweepField::Count,
                 got: count,
                 min: 1,
                 max: MAX_SWEEP_POINTS,
@@ -372,7 +372,7 @@ impl VicinitySweep {
         target: LapTimeTarget,
         progress: &mut dyn Progress,
     ) -> Result<Recommendation, SweepError> {
-        let positive = |field: &'static str, value: f64, max: f64, unit: &str| {
+        let positive = |field: SweepField, value: f64, max: f64, unit: &str| {
             if value.is_finite() && value > 0.0 && value <= max {
                 Ok(())
             } else {
@@ -383,11 +383,21 @@ impl VicinitySweep {
                 })
             }
         };
-        positive("mean_speed", target.mean_speed, MAX_MEAN_SPEED, "m/s")?;
-        positive("lap_time", target.lap_time, MAX_LAP_TIME, "seconds")?;
+        positive(
+            SweepField::MeanSpeed,
+            target.mean_speed,
+            MAX_MEAN_SPEED,
+            "m/s",
+        )?;
+        positive(
+            SweepField::LapTime,
+            target.lap_time,
+            MAX_LAP_TIME,
+            "seconds",
+        )?;
         if !(target.tolerance.is_finite() && target.tolerance > 0.0 && target.tolerance <= 0.5) {
             return Err(SweepError::InvalidParameter {
-                field: "tolerance",
+                field: SweepField::Tolerance,
                 value: target.tolerance,
                 allowed: "a relative error in (0, 0.5]".into(),
             });
@@ -465,7 +475,10 @@ impl VicinitySweep {
 }
 
 fn check_range(min: f64, max: f64, needs_order: bool) -> Result<(), SweepError> {
-    for (field, value) in [("min_diameter", min), ("max_diameter", max)] {
+    for (field, value) in [
+        (SweepField::MinDiameter, min),
+        (SweepField::MaxDiameter, max),
+    ] {
         Vicinity::new(Adaptation::Fit { diameter: value }, Orientation::Fixed).map_err(|_| {
             SweepError::InvalidParameter {
                 field,
@@ -481,7 +494,7 @@ fn check_range(min: f64, max: f64, needs_order: bool) -> Result<(), SweepError> 
     // Both are finite here.
     if needs_order && max <= min {
         return Err(SweepError::InvalidParameter {
-            field: "max_diameter",
+            field: SweepField::MaxDiameter,
             value: max,
             allowed: format!("more than min_diameter = {min}"),
         });
@@ -590,7 +603,7 @@ mod tests {
         assert!(matches!(
             tight(0),
             Err(SweepError::CountOutOfRange {
-                field: "max_steps",
+                field: SweepField::MaxSteps,
                 ..
             })
         ));
@@ -641,26 +654,29 @@ mod tests {
         };
         assert_eq!(
             field(sweep.recommend(LapTimeTarget::new(0.0, 10.0, 0.3, 1.0))),
-            "mean_speed"
+            SweepField::MeanSpeed
         );
         assert_eq!(
             field(sweep.recommend(LapTimeTarget::new(0.3, f64::NAN, 0.3, 1.0))),
-            "lap_time"
+            SweepField::LapTime
         );
         assert_eq!(
             field(sweep.recommend(LapTimeTarget::new(0.3, 10.0, -1.0, 1.0))),
-            "min_diameter"
+            SweepField::MinDiameter
         );
         assert_eq!(
             field(sweep.recommend(LapTimeTarget::new(0.3, 10.0, 1.0, 0.5))),
-            "max_diameter"
+            SweepField::MaxDiameter
         );
         let mut t = LapTimeTarget::new(0.3, 10.0, 0.3, 1.0);
         t.tolerance = 0.0;
-        assert_eq!(field(sweep.recommend(t)), "tolerance");
+        assert_eq!(field(sweep.recommend(t)), SweepField::Tolerance);
         assert!(matches!(
             sweep.sweep(0.3, 1.0, 0),
-            Err(SweepError::CountOutOfRange { field: "count", .. })
+            Err(SweepError::CountOutOfRange {
+                field: SweepField::Count,
+                ..
+            })
         ));
         let config = SweepConfig {
             laps: 0,
@@ -672,7 +688,10 @@ mod tests {
         let sampled = circle.sample(Sampling::Count(10)).unwrap();
         assert!(matches!(
             VicinitySweep::new(circle, sampled, ChaosSpec::from_key("x").unwrap(), config),
-            Err(SweepError::CountOutOfRange { field: "laps", .. })
+            Err(SweepError::CountOutOfRange {
+                field: SweepField::Laps,
+                ..
+            })
         ));
     }
 }
