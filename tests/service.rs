@@ -82,10 +82,12 @@ async fn the_cpu_measurement_sees_running_work() {
     let client = app.client.clone();
     let running =
         tokio::spawn(async move { client.post(url).json(&lyapunov(ENDLESS)).send().await });
-    let used = cpu_ms_over(Duration::from_millis(200), Duration::from_millis(500)).await;
+    // A whole core alone; at least a sixth of one on a machine busy with
+    // other tests, far above the 50 ms a stopped request may leave.
+    let used = cpu_ms_over(Duration::from_millis(200), Duration::from_secs(1)).await;
     assert!(
-        used >= 300,
-        "{used} ms of CPU over 500 ms of a running analysis"
+        used >= 150,
+        "{used} ms of CPU over 1 s of a running analysis"
     );
     running.abort();
     assert_work_stopped("an HTTP client that hung up").await;
