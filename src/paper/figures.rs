@@ -42,6 +42,7 @@ fn exact(label: &str, min: f64, max: f64) -> Axis {
         max,
         label: label.to_owned(),
         log: false,
+        integer: false,
     }
 }
 

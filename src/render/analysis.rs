@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use patrol_core::analysis::BifurcationColumn;
 use patrol_core::analysis::predictability::PredictabilityReport;
 
-use super::svg::{Axis, Plot, Stroke, palette};
+use super::svg::{Axis, LegendPlacement, Plot, Stroke, palette};
 use super::{Format, Rendered, csv_number, json};
 use crate::domain::analysis::{LyapunovOutput, PredictabilitySpec};
 use crate::error::ServiceError;
@@ -82,7 +82,10 @@ fn lyapunov_svg(out: &LyapunovOutput) -> String {
         ),
         Axis::log("iterations n", 1.0, n_max),
         Axis::fit("running estimate (per step)", values),
-    );
+    )
+    // The curves settle on λ1 and λ2 across the whole right-hand side, the
+    // reference lines span the frame: no corner is reliably free.
+    .legend_placement(LegendPlacement::Clear);
     plot.note(format!(
         "λ1 = {l1:.5}, λ2 = {l2:.5}, λ1 + λ2 = {:.5} (ln |b| = {:.5}) after {} iterations",
         l1 + l2,
@@ -387,4 +390,52 @@ fn predictability_svg(spec: &PredictabilitySpec, r: &PredictabilityResponse) -> 
         r.robot_speed
     ));
     plot.render()
+}
+
+#[cfg(test)]
+mod tests {
+    use patrol_core::analysis::{FixedFrameEstimate, lyapunov_spectrum};
+    use patrol_core::{HenonParams, HenonState};
+
+    use super::*;
+    use crate::render::svg::inspect;
+
+    fn output(iterations: u64, checkpoints: usize, fixed: bool) -> LyapunovOutput {
+        let params = HenonParams::CLASSICAL;
+        let seed = HenonState::new(0.1, 0.1);
+        LyapunovOutput {
+            spectrum: lyapunov_spectrum(params, seed, 1000, iterations, checkpoints).unwrap(),
+            transient: 1000,
+            params,
+            // The stationary frame's exponent, as measured on the circle.
+            fixed_frame: fixed.then_some(FixedFrameEstimate {
+                exponent: 0.41835,
+                steps: 1_000_000,
+            }),
+        }
+    }
+
+    /// The curves settle on λ1 ≈ 0.42 and λ2 ≈ −1.62 across the right of
+    /// the plot, where the corner rule put the legend, over λ1.
+    #[test]
+    fn the_legend_hides_no_curve_and_no_reference_line() {
+        for (iterations, checkpoints, fixed) in [
+            (100_000, 20, false),
+            (1_000_000, 5, true),
+            (50_000, 10, false),
+            (200_000, 100, true),
+        ] {
+            let svg = lyapunov_svg(&output(iterations, checkpoints, fixed));
+            let case = format!("{iterations} iterations, {checkpoints} checkpoints");
+            assert_eq!(inspect::marks_under_legend(&svg), 0, "{case}");
+            // Inside the frame, which keeps its width.
+            let [x, y, w, h] = inspect::legend_box(&svg).unwrap();
+            let [fx, fy, fw, fh] = inspect::clip_box(&svg).unwrap();
+            assert_eq!(fw, 704.0, "{case}");
+            assert!(
+                x >= fx && x + w <= fx + fw && y >= fy && y + h <= fy + fh,
+                "{case}"
+            );
+        }
+    }
 }

@@ -9,7 +9,7 @@ use patrol_core::robot::{
 };
 use serde_json::json;
 
-use super::svg::{Axis, Plot, Stroke, palette, stack};
+use super::svg::{Anchor, Axis, LegendPlacement, Plot, Stroke, palette, stack};
 use super::{Format, Rendered, csv_number, json};
 use crate::domain::simulation::{
     SimulationOutput, SimulationSpec, SurveillanceOutput, SweepOutput,
@@ -534,8 +534,9 @@ pub fn surveillance_response(out: &SurveillanceOutput) -> SurveillanceResponse {
 }
 
 /// Renders a surveillance analysis: JSON; CSV rows
-/// `lap,start_time,end_time,time,length,coverage`; or the coverage per lap
-/// with the idleness figures.
+/// `lap,start_time,end_time,time,length,coverage`; or a plot of the worst
+/// and mean idleness (s) against each lap's time, the lap's coverage above
+/// its point.
 ///
 /// # Errors
 /// [`ServiceError::Internal`] for a format analyses do not offer.
@@ -565,20 +566,26 @@ pub fn surveillance(format: Format, out: &SurveillanceOutput) -> Result<Rendered
 }
 
 fn surveillance_svg(out: &SurveillanceOutput) -> String {
+    // The output holds the run's figures and each lap's, not the idleness
+    // of each boundary point: the idleness is drawn against the lap times
+    // it is measured in.
     let r = &out.surveillance;
-    let coverage: Vec<[f64; 2]> = out
-        .laps
-        .iter()
-        .filter_map(|l| l.coverage.map(|c| [l.lap as f64, c]))
-        .collect();
+    let lap_times: Vec<[f64; 2]> = out.laps.iter().map(|l| [l.lap as f64, l.time]).collect();
     let mut plot = Plot::new(
         format!(
             "Boundary surveillance: sensor range {} m, {} boundary points",
             r.sensor_range, r.boundary_points
         ),
-        Axis::fit("lap", coverage.iter().map(|p| p[0])),
-        Axis::fit("coverage of the lap", [0.0, 1.0]),
-    );
+        Axis::counts("lap", out.laps.iter().map(|l| l.lap)),
+        Axis::fit(
+            "time (s)",
+            lap_times
+                .iter()
+                .map(|p| p[1])
+                .chain([0.0, r.worst_idleness, r.mean_idleness]),
+        ),
+    )
+    .legend_placement(LegendPlacement::Clear);
     plot.note(format!(
         "over {:.1} s: {:.1} % of the boundary watched; worst idleness {:.2} s, mean idleness {:.2} s",
         r.time,
@@ -586,12 +593,174 @@ fn surveillance_svg(out: &SurveillanceOutput) -> String {
         r.worst_idleness,
         r.mean_idleness
     ));
-    plot.line(
-        coverage.clone(),
-        false,
-        Stroke::solid(palette::GREEN, 1.8),
-        Some("fraction watched in the lap"),
+    let coverage: Vec<f64> = out.laps.iter().filter_map(|l| l.coverage).collect();
+    match &out.summary {
+        Some(s) if s.mean_time > 0.0 => {
+            let (lo, hi) = coverage
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &c| {
+                    (lo.min(c), hi.max(c))
+                });
+            plot.note(format!(
+                "worst idleness {:.2} mean laps ({:.2} s a lap); coverage of the lap (above each point) {}",
+                r.worst_idleness / s.mean_time,
+                s.mean_time,
+                if coverage.is_empty() {
+                    "not measured".to_owned()
+                } else if lo == hi {
+                    format!("{:.1} % every lap", 100.0 * lo)
+                } else {
+                    format!("{:.1} to {:.1} %", 100.0 * lo, 100.0 * hi)
+                }
+            ));
+        }
+        _ => plot.note("no complete lap: coverage of the lap not measured"),
+    }
+    plot.hline(
+        r.worst_idleness,
+        Stroke {
+            dashed: true,
+            ..Stroke::solid(palette::RED, 1.5)
+        },
+        Some("worst idleness: the longest a boundary point went unseen"),
     );
-    plot.scatter(coverage, palette::GREEN, 5.0, None);
+    plot.hline(
+        r.mean_idleness,
+        Stroke {
+            dashed: true,
+            ..Stroke::solid(palette::GREEN, 1.5)
+        },
+        Some("mean idleness, over the points and the run"),
+    );
+    if !lap_times.is_empty() {
+        plot.line(
+            lap_times.clone(),
+            false,
+            Stroke::solid(palette::BLUE, 1.8),
+            Some("time of the lap"),
+        );
+        plot.markers(lap_times.clone(), palette::BLUE, 4.0, false, None);
+    }
+    // Each lap's coverage above its point, while the labels have room.
+    if out.laps.len() <= 16 {
+        for (p, l) in lap_times.iter().zip(&out.laps) {
+            if let Some(c) = l.coverage {
+                plot.text(
+                    *p,
+                    format!("{:.0} %", 100.0 * c),
+                    [0.0, -10.0],
+                    Anchor::Middle,
+                );
+            }
+        }
+    }
     plot.render()
+}
+
+#[cfg(test)]
+mod tests {
+    use patrol_core::robot::{LapMetrics, LapSummary, SurveillanceReport};
+
+    use super::*;
+    use crate::render::svg::inspect;
+
+    /// Laps of the given times (s) and coverage, the run's idleness figures
+    /// as given.
+    fn output(laps: &[(f64, f64)], worst: f64, mean: f64) -> SurveillanceOutput {
+        let mut start = 0.0;
+        let laps: Vec<LapMetrics> = laps
+            .iter()
+            .enumerate()
+            .map(|(k, &(time, coverage))| {
+                start += time;
+                LapMetrics {
+                    lap: k as u64,
+                    start_time: start - time,
+                    end_time: start,
+                    time,
+                    length: 0.4 * time,
+                    mean_speed: 0.4,
+                    max_distance_from_contour: 0.7,
+                    coverage: Some(coverage),
+                }
+            })
+            .collect();
+        let n = laps.len() as f64;
+        let summary = (!laps.is_empty()).then(|| LapSummary {
+            laps: laps.len() as u64,
+            total_length: 0.4 * start,
+            total_time: start,
+            mean_length: 0.4 * start / n,
+            mean_time: start / n,
+            mean_speed: 0.4,
+            min_length: 0.0,
+            max_length: 0.0,
+            max_distance_from_contour: 0.7,
+            mean_coverage: Some(laps.iter().filter_map(|l| l.coverage).sum::<f64>() / n),
+        });
+        SurveillanceOutput {
+            surveillance: SurveillanceReport {
+                sensor_range: 0.3,
+                boundary_points: 385,
+                time: start.max(20.0),
+                watched_fraction: 1.0,
+                worst_idleness: worst,
+                mean_idleness: mean,
+            },
+            laps,
+            summary,
+            steps: 0,
+        }
+    }
+
+    /// The text of every `<text>` element, in order.
+    fn texts(svg: &str) -> Vec<&str> {
+        svg.split("<text ")
+            .skip(1)
+            .map(|t| &t[t.find('>').unwrap() + 1..t.find("</text>").unwrap()])
+            .collect()
+    }
+
+    #[test]
+    fn idleness_is_set_against_the_lap_times() {
+        let svg = surveillance_svg(&output(
+            &[(112.0, 0.8), (118.0, 0.83), (115.0, 0.79)],
+            506.0,
+            75.8,
+        ));
+        let texts = texts(&svg);
+        // Whole laps on the x axis, seconds on the y axis.
+        let ticks: Vec<&str> = svg
+            .split(r#"text-anchor="middle">"#)
+            .skip(1)
+            .map(|t| &t[..t.find('<').unwrap()])
+            .collect();
+        assert_eq!(&ticks[..3], ["0", "1", "2"]);
+        assert!(texts.contains(&"lap") && texts.contains(&"time (s)"));
+        // 506 s is 4.4 laps of 115 s; each lap's coverage above its point.
+        assert!(texts.contains(
+            &"worst idleness 4.40 mean laps (115.00 s a lap); coverage of the lap (above each point) 79.0 to 83.0 %"
+        ));
+        for label in ["80 %", "83 %", "79 %"] {
+            assert!(texts.contains(&label), "{label}");
+        }
+        for label in [
+            "worst idleness: the longest a boundary point went unseen",
+            "mean idleness, over the points and the run",
+            "time of the lap",
+        ] {
+            assert!(texts.contains(&label), "{label}");
+        }
+        assert_eq!(inspect::marks_under_legend(&svg), 0);
+    }
+
+    #[test]
+    fn a_run_shorter_than_a_lap_shows_the_idleness_alone() {
+        let svg = surveillance_svg(&output(&[], 20.0, 8.2));
+        let texts = texts(&svg);
+        assert!(texts.contains(&"no complete lap: coverage of the lap not measured"));
+        assert!(!texts.contains(&"time of the lap"));
+        assert!(texts.contains(&"worst idleness: the longest a boundary point went unseen"));
+        assert_eq!(inspect::marks_under_legend(&svg), 0);
+    }
 }
