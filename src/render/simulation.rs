@@ -565,10 +565,74 @@ pub fn surveillance(format: Format, out: &SurveillanceOutput) -> Result<Rendered
     Ok(Rendered { format, body })
 }
 
+/// Two panels: each boundary point's worst and mean idleness against its
+/// arc-length position, then the run's idleness against each lap's time.
 fn surveillance_svg(out: &SurveillanceOutput) -> String {
-    // The output holds the run's figures and each lap's, not the idleness
-    // of each boundary point: the idleness is drawn against the lap times
-    // it is measured in.
+    let r = &out.surveillance;
+    let title = format!(
+        "Boundary surveillance: sensor range {} m, {} boundary points",
+        r.sensor_range, r.boundary_points
+    );
+    if out.profile.is_empty() {
+        return laps_panel(out).render();
+    }
+    stack(&title, &[idleness_along_the_boundary(out), laps_panel(out)])
+}
+
+/// Worst and mean idleness of each boundary point against its position
+/// along the contour.
+fn idleness_along_the_boundary(out: &SurveillanceOutput) -> Plot {
+    let r = &out.surveillance;
+    let worst: Vec<[f64; 2]> = out
+        .profile
+        .iter()
+        .map(|p| [p.arc_position, p.worst])
+        .collect();
+    let mean: Vec<[f64; 2]> = out
+        .profile
+        .iter()
+        .map(|p| [p.arc_position, p.mean])
+        .collect();
+    let mut plot = Plot::new(
+        "Idleness along the boundary".to_owned(),
+        Axis::fit(
+            "position along the contour from its start (m)",
+            worst.iter().map(|p| p[0]),
+        ),
+        Axis::fit("idleness (s)", worst.iter().map(|p| p[1]).chain([0.0])),
+    )
+    .legend_placement(LegendPlacement::Clear);
+    let (at, _) = out
+        .profile
+        .iter()
+        .map(|p| (p.arc_position, p.worst))
+        .fold((0.0, f64::NEG_INFINITY), |best, p| {
+            if p.1 > best.1 { p } else { best }
+        });
+    plot.note(format!(
+        "longest unseen: {:.2} s, at {:.2} m along the contour; never seen: {:.1} % of the points",
+        r.worst_idleness,
+        at,
+        100.0 * (1.0 - r.watched_fraction)
+    ));
+    plot.line(
+        worst,
+        false,
+        Stroke::solid(palette::RED, 1.5),
+        Some("worst idleness: the longest each point went unseen"),
+    );
+    plot.line(
+        mean,
+        false,
+        Stroke::solid(palette::GREEN, 1.5),
+        Some("mean idleness of each point over the run"),
+    );
+    plot
+}
+
+/// The run's idleness against each lap's time, the lap's coverage above its
+/// point.
+fn laps_panel(out: &SurveillanceOutput) -> Plot {
     let r = &out.surveillance;
     let lap_times: Vec<[f64; 2]> = out.laps.iter().map(|l| [l.lap as f64, l.time]).collect();
     let mut plot = Plot::new(
@@ -654,7 +718,7 @@ fn surveillance_svg(out: &SurveillanceOutput) -> String {
             }
         }
     }
-    plot.render()
+    plot
 }
 
 #[cfg(test)]
@@ -709,6 +773,7 @@ mod tests {
             },
             laps,
             summary,
+            profile: Vec::new(),
             steps: 0,
         }
     }
@@ -762,5 +827,37 @@ mod tests {
         assert!(!texts.contains(&"time of the lap"));
         assert!(texts.contains(&"worst idleness: the longest a boundary point went unseen"));
         assert_eq!(inspect::marks_under_legend(&svg), 0);
+    }
+
+    #[test]
+    fn idleness_is_drawn_along_the_boundary() {
+        use nalgebra::Point2;
+        use patrol_core::robot::PointIdleness;
+        let mut out = output(&[(112.0, 0.8), (118.0, 0.83)], 300.0, 75.8);
+        out.profile = (0..100)
+            .map(|i| {
+                let s = f64::from(i) * 0.3;
+                PointIdleness {
+                    arc_position: s,
+                    point: Point2::new(s, 0.0),
+                    worst: if i == 60 { 300.0 } else { 100.0 + f64::from(i) },
+                    mean: 50.0,
+                }
+            })
+            .collect();
+        let svg = surveillance_svg(&out);
+        let texts = texts(&svg);
+        for label in [
+            "Idleness along the boundary",
+            "position along the contour from its start (m)",
+            "idleness (s)",
+            "worst idleness: the longest each point went unseen",
+            "mean idleness of each point over the run",
+            "longest unseen: 300.00 s, at 18.00 m along the contour; never seen: 0.0 % of the points",
+            // The lap panel below it.
+            "time of the lap",
+        ] {
+            assert!(texts.contains(&label), "{label} in {texts:?}");
+        }
     }
 }

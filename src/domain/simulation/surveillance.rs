@@ -1,6 +1,6 @@
 //! A surveillance request: how well one robot's patrol watches the boundary.
 
-use patrol_core::robot::{LapMetrics, LapSummary, Simulation, SurveillanceReport};
+use patrol_core::robot::{LapMetrics, LapSummary, PointIdleness, Simulation, SurveillanceReport};
 use patrol_core::{NoProgress, Progress};
 
 use super::{RunRequest, build_run, simulation_failure};
@@ -24,6 +24,8 @@ pub struct SurveillanceOutput {
     pub laps: Vec<LapMetrics>,
     /// Figures over the completed laps.
     pub summary: Option<LapSummary>,
+    /// Each boundary point's idleness over the run, along the contour.
+    pub profile: Vec<PointIdleness>,
     /// RK4 steps taken.
     pub steps: u64,
 }
@@ -84,6 +86,7 @@ impl SurveillanceSpec {
             surveillance,
             laps: sim.laps().to_vec(),
             summary: report.laps,
+            profile: sim.surveillance_profile().unwrap_or_default(),
             steps: report.steps,
         })
     }

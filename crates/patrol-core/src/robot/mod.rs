@@ -68,7 +68,9 @@ pub use params::{InitialPose, RobotConfig, RobotParams};
 pub use simulation::{
     EndCondition, MAX_STEPS, RobotSample, RunConfig, Simulation, SimulationReport,
 };
-pub use surveillance::{SurveillanceConfig, SurveillanceMonitor, SurveillanceReport};
+pub use surveillance::{
+    PointIdleness, SurveillanceConfig, SurveillanceMonitor, SurveillanceReport,
+};
 pub use sweep::{
     DiameterAdaptation, LapTimeTarget, Recommendation, SweepConfig, SweepPoint, VicinitySweep,
 };

@@ -39,7 +39,9 @@ use super::error::SimulationError;
 use super::laps::{LapMetrics, LapSummary, LapTracker};
 use super::limits::Limits;
 use super::params::{InitialPose, RobotParams};
-use super::surveillance::{SurveillanceConfig, SurveillanceMonitor, SurveillanceReport};
+use super::surveillance::{
+    PointIdleness, SurveillanceConfig, SurveillanceMonitor, SurveillanceReport,
+};
 use super::unicycle::{Pose, Unicycle};
 use super::wheels::WheelSpeeds;
 use crate::contour::Contour;
@@ -451,6 +453,12 @@ impl Simulation {
     /// Surveillance figures up to now, when the boundary is watched (O(M)).
     pub fn surveillance(&self) -> Option<SurveillanceReport> {
         self.monitor.as_ref().map(|m| m.report(self.time()))
+    }
+
+    /// Each boundary point's idleness up to now, along the contour, when the
+    /// boundary is watched (O(M log M)).
+    pub fn surveillance_profile(&self) -> Option<Vec<PointIdleness>> {
+        self.monitor.as_ref().map(|m| m.profile(self.time()))
     }
 
     /// Where the run stands.

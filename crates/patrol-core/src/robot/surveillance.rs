@@ -64,6 +64,19 @@ pub struct SurveillanceReport {
     pub mean_idleness: f64,
 }
 
+/// The idleness of one boundary point over a run: how long it went unseen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointIdleness {
+    /// Arc-length position of the point from the contour's start, metres.
+    pub arc_position: f64,
+    /// The point, metres.
+    pub point: Point2<f64>,
+    /// Its longest time unseen, seconds (T if never watched).
+    pub worst: f64,
+    /// Its mean idleness over the run, Σ gap² / (2T), seconds (0 when T = 0).
+    pub mean: f64,
+}
+
 /// Watches the boundary from a stream of robot positions, in memory
 /// proportional to M (never to the length of the stream).
 #[derive(Debug, Clone)]
@@ -75,6 +88,12 @@ pub struct SurveillanceMonitor {
     ys: Vec<f64>,
     /// When each point was last watched (0 before its first watch).
     last: Vec<f64>,
+    /// Each point's arc-length position along the contour.
+    arc: Vec<f64>,
+    /// Each point's longest gap between watches so far, seconds.
+    point_worst: Vec<f64>,
+    /// Each point's sum of squared gaps between watches so far, s².
+    point_sum2: Vec<f64>,
     /// 1 + the last lap in which each point was watched; 0 if never.
     stamp: Vec<u64>,
     /// Points of cell c are `cell_start[c]..cell_start[c + 1]`.
@@ -146,19 +165,17 @@ impl SurveillanceMonitor {
                 count as u64
             }
         };
-        let points: Vec<Point2<f64>> = contour
+        let sampled = contour
             .sample(Sampling::Count(count))
             // MIN_BOUNDARY_POINTS..=MAX_BOUNDARY_POINTS lies within the
             // contour's accepted sample counts.
-            .expect("boundary point count within the contour's sample bounds")
-            .samples()
-            .iter()
-            .map(|s| s.point)
-            .collect();
-        Ok(Self::index(points, r))
+            .expect("boundary point count within the contour's sample bounds");
+        let points = sampled.samples().iter().map(|s| s.point).collect();
+        let arc = sampled.samples().iter().map(|s| s.arc_position).collect();
+        Ok(Self::index(points, arc, r))
     }
 
-    fn index(points: Vec<Point2<f64>>, range: f64) -> Self {
+    fn index(points: Vec<Point2<f64>>, arc: Vec<f64>, range: f64) -> Self {
         let (mut lo, mut hi) = (points[0], points[0]);
         for p in &points {
             lo = Point2::new(lo.x.min(p.x), lo.y.min(p.y));
@@ -197,6 +214,9 @@ impl SurveillanceMonitor {
             xs: order.iter().map(|&(_, i)| points[i].x).collect(),
             ys: order.iter().map(|&(_, i)| points[i].y).collect(),
             last: vec![0.0; m],
+            arc: order.iter().map(|&(_, i)| arc[i]).collect(),
+            point_worst: vec![0.0; m],
+            point_sum2: vec![0.0; m],
             stamp: vec![0; m],
             cell_start,
             origin: lo,
@@ -253,6 +273,10 @@ impl SurveillanceMonitor {
                     if gap > self.worst_gap {
                         self.worst_gap = gap;
                     }
+                    self.point_sum2[j] += gap * gap;
+                    if gap > self.point_worst[j] {
+                        self.point_worst[j] = gap;
+                    }
                     self.last[j] = time;
                     if self.stamp[j] != self.lap_stamp {
                         if self.stamp[j] == 0 {
@@ -302,6 +326,33 @@ impl SurveillanceMonitor {
                 0.0
             },
         }
+    }
+}
+
+impl SurveillanceMonitor {
+    /// Each boundary point's idleness up to `time` (seconds, not before the
+    /// last observation), in the contour's order from its start, in
+    /// O(M log M).
+    /// Its largest `worst` is [`SurveillanceReport::worst_idleness`] and the
+    /// mean of its `mean`s is [`SurveillanceReport::mean_idleness`].
+    pub fn profile(&self, time: f64) -> Vec<PointIdleness> {
+        let mut profile: Vec<PointIdleness> = (0..self.xs.len())
+            .map(|j| {
+                let open = time - self.last[j];
+                PointIdleness {
+                    arc_position: self.arc[j],
+                    point: Point2::new(self.xs[j], self.ys[j]),
+                    worst: self.point_worst[j].max(open),
+                    mean: if time > 0.0 {
+                        (self.point_sum2[j] + open * open) / (2.0 * time)
+                    } else {
+                        0.0
+                    },
+                }
+            })
+            .collect();
+        profile.sort_by(|a, b| a.arc_position.total_cmp(&b.arc_position));
+        profile
     }
 }
 
@@ -482,5 +533,54 @@ mod tests {
         )
         .unwrap();
         assert_eq!(m.boundary_points(), MAX_BOUNDARY_POINTS);
+    }
+
+    #[test]
+    fn the_profile_is_the_report_point_by_point() {
+        let contour = circle(2.0);
+        let config = SurveillanceConfig {
+            sensor_range: 0.6,
+            spacing: Some(0.05),
+        };
+        let mut monitor = SurveillanceMonitor::new(&contour, config).unwrap();
+        // A robot a third of the way round in ten steps, then waiting, and
+        // a point of the boundary it never comes near.
+        for k in 0..=10 {
+            let angle = TAU / 3.0 * f64::from(k) / 10.0;
+            monitor.observe(
+                f64::from(k),
+                Point2::new(2.0 * angle.cos(), 2.0 * angle.sin()),
+            );
+        }
+        let time = 25.0;
+        let report = monitor.report(time);
+        let profile = monitor.profile(time);
+        assert_eq!(profile.len() as u64, report.boundary_points);
+        assert!(
+            profile
+                .windows(2)
+                .all(|w| w[0].arc_position < w[1].arc_position),
+            "in contour order"
+        );
+        let worst = profile.iter().map(|p| p.worst).fold(0.0, f64::max);
+        assert_relative_eq!(worst, report.worst_idleness);
+        let mean = profile.iter().map(|p| p.mean).sum::<f64>() / profile.len() as f64;
+        assert_relative_eq!(mean, report.mean_idleness, max_relative = 1e-12);
+        // The start is within 0.6 m of the robot at t = 0 and 1 (a chord of
+        // 0.42 m), not from t = 2 (0.83 m): unseen for the last 24 s. The
+        // far side is never seen.
+        assert_relative_eq!(profile[0].worst, time - 1.0);
+        let far = profile
+            .iter()
+            .min_by(|a, b| (a.point.x + 2.0).abs().total_cmp(&(b.point.x + 2.0).abs()))
+            .unwrap();
+        assert_relative_eq!(far.worst, time);
+        assert_relative_eq!(far.mean, time / 2.0);
+        // A point seen in the middle waited less than the whole run.
+        let middle = profile
+            .iter()
+            .find(|p| (p.point.y.atan2(p.point.x) - TAU / 6.0).abs() < 0.02)
+            .unwrap();
+        assert!(middle.worst < time, "{middle:?}");
     }
 }
