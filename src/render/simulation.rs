@@ -602,13 +602,12 @@ fn idleness_along_the_boundary(out: &SurveillanceOutput) -> Plot {
         Axis::fit("idleness (s)", worst.iter().map(|p| p[1]).chain([0.0])),
     )
     .legend_placement(LegendPlacement::Clear);
-    let (at, _) = out
-        .profile
-        .iter()
-        .map(|p| (p.arc_position, p.worst))
-        .fold((0.0, f64::NEG_INFINITY), |best, p| {
+    let (at, _) = out.profile.iter().map(|p| (p.arc_position, p.worst)).fold(
+        (0.0, f64::NEG_INFINITY),
+        |best, p| {
             if p.1 > best.1 { p } else { best }
-        });
+        },
+    );
     plot.note(format!(
         "longest unseen: {:.2} s, at {:.2} m along the contour; never seen: {:.1} % of the points",
         r.worst_idleness,
