@@ -162,16 +162,26 @@ pub enum ConfigError {
 }
 
 impl ConfigError {
-    /// One error for `errors`: `Ok` when there is none, the error itself
-    /// when there is one, [`ConfigError::Several`] beyond.
+    /// One error for `errors`: `Ok` when there is none, else
+    /// [`ConfigError::from_many`].
     ///
     /// # Errors
     /// As described.
-    pub fn from_all(mut errors: Vec<ConfigError>) -> Result<(), ConfigError> {
-        match errors.len() {
-            0 => Ok(()),
-            1 => Err(errors.remove(0)),
-            _ => Err(ConfigError::Several(errors)),
+    pub fn from_all(errors: Vec<ConfigError>) -> Result<(), ConfigError> {
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            Err(Self::from_many(errors))
+        }
+    }
+
+    /// The error itself when `errors` holds one, [`ConfigError::Several`]
+    /// when it holds more.
+    pub fn from_many(mut errors: Vec<ConfigError>) -> ConfigError {
+        if errors.len() == 1 {
+            errors.remove(0)
+        } else {
+            ConfigError::Several(errors)
         }
     }
 }

@@ -49,38 +49,34 @@ impl Settings {
                 one => errors.push(one),
             }
         }
-        let api_keys = ApiKeys::from_config(&config)
-            .map_err(|e| ConfigError::Invalid {
-                name: "api_keys_file",
-                value: config.api_keys_file.clone(),
-                allowed: e,
-            })
-            .map_err(|e| errors.push(e))
-            .ok();
-        let cursor_keys = config
-            .cursor_key_ring()
-            .map_err(|e| ConfigError::Invalid {
-                name: "cursor_keys",
-                value: "(secret)".into(),
-                allowed: e.to_string(),
-            })
-            .map_err(|e| errors.push(e))
-            .ok();
-        let secrets = ChaosSecrets::from_config(&config)
-            .map_err(|e| ConfigError::Invalid {
-                name: "chaos_secrets",
-                value: "(secret)".into(),
-                allowed: e,
-            })
-            .map_err(|e| errors.push(e))
-            .ok();
-        let tls = Tls::from_config(&config).map_err(|e| errors.push(e)).ok();
-        ConfigError::from_all(errors)?;
-        // Every part parsed: the options hold values.
-        let (Some(api_keys), Some(cursor_keys), Some(secrets), Some(tls)) =
-            (api_keys, cursor_keys, secrets, tls)
-        else {
-            unreachable!("an error was recorded for every part that failed");
+        let api_keys = ApiKeys::from_config(&config).map_err(|e| ConfigError::Invalid {
+            name: "api_keys_file",
+            value: config.api_keys_file.clone(),
+            allowed: e,
+        });
+        let cursor_keys = config.cursor_key_ring().map_err(|e| ConfigError::Invalid {
+            name: "cursor_keys",
+            value: "(secret)".into(),
+            allowed: e.to_string(),
+        });
+        let secrets = ChaosSecrets::from_config(&config).map_err(|e| ConfigError::Invalid {
+            name: "chaos_secrets",
+            value: "(secret)".into(),
+            allowed: e,
+        });
+        let tls = Tls::from_config(&config);
+        let (api_keys, cursor_keys, secrets, tls) = match (api_keys, cursor_keys, secrets, tls) {
+            (Ok(api_keys), Ok(cursor_keys), Ok(secrets), Ok(tls)) if errors.is_empty() => {
+                (api_keys, cursor_keys, secrets, tls)
+            }
+            (api_keys, cursor_keys, secrets, tls) => {
+                errors.extend(
+                    [api_keys.err(), cursor_keys.err(), secrets.err(), tls.err()]
+                        .into_iter()
+                        .flatten(),
+                );
+                return Err(ConfigError::from_many(errors));
+            }
         };
         let cursor_keys = cursor_keys.unwrap_or_else(|| {
             tracing::warn!(
