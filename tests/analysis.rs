@@ -4,16 +4,14 @@
 mod common;
 
 use common::{TestApp, pointers, problem};
-use nalgebra::Point2;
 use patrol_core::analysis::bifurcation::{BifurcationSpec, count_distinct};
 use patrol_core::analysis::{bifurcation_composite, fixed_frame_exponent, lyapunov_spectrum};
-use patrol_core::contour::{Circle, Contour, Direction, Sampling};
-use patrol_core::{ChaosSpec, HenonParams, HenonState, Plan, Vicinity};
+use patrol_core::contour::Sampling;
+use patrol_core::{HenonParams, Plan, Vicinity, paper};
 use serde_json::{Value, json};
 
 fn paper_circle() -> patrol_core::contour::SampledContour {
-    let circle = Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap();
-    Contour::Circle(circle).sample(Sampling::Count(40)).unwrap()
+    paper::circle().sample(Sampling::Count(40)).unwrap()
 }
 
 #[tokio::test]
@@ -30,8 +28,7 @@ async fn lyapunov_is_the_core_spectrum_and_fixed_frame_estimate() {
     let r = app.post("/v1/analysis/lyapunov", &body).await;
     assert_eq!(r.status(), 200);
     let got: Value = serde_json::from_str(&r.text().await.unwrap()).unwrap();
-    let seed = HenonState::new(0.1, 0.1);
-    let want = lyapunov_spectrum(HenonParams::CLASSICAL, seed, 500, 200_000, 12).unwrap();
+    let want = lyapunov_spectrum(HenonParams::CLASSICAL, paper::SEED, 500, 200_000, 12).unwrap();
     for k in 0..2 {
         assert_eq!(
             got["exponents"][k].as_f64().unwrap().to_bits(),
@@ -49,11 +46,7 @@ async fn lyapunov_is_the_core_spectrum_and_fixed_frame_estimate() {
     }
     let sum = got["sum"].as_f64().unwrap();
     assert!((sum - 0.3f64.ln()).abs() < 1e-9, "{sum}");
-    let plan = Plan::new(
-        paper_circle(),
-        Vicinity::NONE,
-        ChaosSpec::new(HenonParams::CLASSICAL, seed).unwrap(),
-    );
+    let plan = Plan::new(paper_circle(), Vicinity::NONE, paper::chaos());
     let fixed = fixed_frame_exponent(&plan, 500, 200_000).unwrap();
     assert_eq!(
         got["fixed_frame"]["exponent"].as_f64().unwrap().to_bits(),
@@ -137,7 +130,7 @@ async fn composite_bifurcation_starts_with_21_branches() {
         columns: 14,
         transient: 2000,
         points: 400,
-        seed: HenonState::new(0.1, 0.1),
+        seed: paper::SEED,
     };
     let want = bifurcation_composite(&spec, &paper_circle(), Vicinity::NONE).unwrap();
     let columns = got["columns"].as_array().unwrap();

@@ -11,12 +11,11 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use common::{Bits, TestApp, batch_bits, grpc_circle, json_bits, pointers, problem};
-use nalgebra::Point2;
 use patrol::grpc::pb;
 use patrol::grpc::pb::patrol_planner_client::PatrolPlannerClient;
-use patrol_core::contour::{Circle, Contour, Direction, Sampling};
+use patrol_core::contour::Sampling;
 use patrol_core::{
-    Adaptation, ChaosSecret, ChaosSpec, HenonParams, Orientation, Plan, Reseeding, Vicinity,
+    Adaptation, ChaosSecret, ChaosSpec, HenonParams, Orientation, Plan, Reseeding, Vicinity, paper,
 };
 use serde_json::{Value, json};
 use tokio::sync::mpsc;
@@ -71,10 +70,9 @@ fn keyed_proto(count: Option<u64>) -> pb::PlanRequest {
 
 /// The plan, computed by the core as an ally holding the secret would.
 fn core_bits(count: u64) -> Bits {
-    let circle = Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap();
     let reseeding = Reseeding::new(ChaosSecret::from_hex(SECRET).unwrap(), 16).unwrap();
     let plan = Plan::new(
-        Contour::Circle(circle).sample(Sampling::Count(40)).unwrap(),
+        paper::circle().sample(Sampling::Count(40)).unwrap(),
         Vicinity::new(Adaptation::Fit { diameter: 1.6 }, Orientation::Fixed).unwrap(),
         ChaosSpec::keyed(HenonParams::CLASSICAL, reseeding).unwrap(),
     );

@@ -4,11 +4,9 @@
 mod common;
 
 use common::{TestApp, problem};
-use nalgebra::Point2;
-use patrol_core::contour::{Circle, Contour, Direction, Polygon, Sampling};
+use patrol_core::contour::{Contour, Sampling};
 use patrol_core::{
-    Adaptation, ChaosSpec, HenonParams, HenonState, Orientation, Plan, Vicinity, Waypoint,
-    seed_from_key,
+    Adaptation, ChaosSpec, HenonParams, Orientation, Plan, Vicinity, Waypoint, paper, seed_from_key,
 };
 use serde_json::{Value, json};
 
@@ -23,11 +21,10 @@ fn circle_request(count: u64) -> Value {
 }
 
 fn circle_plan() -> Plan {
-    let circle = Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap();
     Plan::new(
-        Contour::Circle(circle).sample(Sampling::Count(40)).unwrap(),
+        paper::circle().sample(Sampling::Count(40)).unwrap(),
         Vicinity::new(Adaptation::Fit { diameter: 1.6 }, Orientation::Fixed).unwrap(),
-        ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+        paper::chaos(),
     )
 }
 
@@ -152,22 +149,8 @@ async fn key_seeds_polygons_and_defaults() {
         "count": 300
     });
     let body: Value = app.post("/v1/plans", &request).await.json().await.unwrap();
-    let polygon = Polygon::new(
-        [
-            (-4.0, -4.0),
-            (-2.0, 4.0),
-            (4.0, 4.0),
-            (2.0, 2.0),
-            (4.0, 0.0),
-        ]
-        .map(|(x, y)| Point2::new(x, y))
-        .to_vec(),
-    )
-    .unwrap();
     let plan = Plan::new(
-        Contour::Polygon(polygon)
-            .sample(Sampling::Spacing(0.5))
-            .unwrap(),
+        paper::polygon().sample(Sampling::Spacing(0.5)).unwrap(),
         Vicinity::new(Adaptation::Fit { diameter: 1.6 }, Orientation::Tangent).unwrap(),
         ChaosSpec::new(
             HenonParams::CLASSICAL,
@@ -202,16 +185,7 @@ async fn splines_plan_like_the_core() {
     let body: Value = response.json().await.unwrap();
     use patrol_core::contour::{Boundary, Parametrization, Spline, SplineSpacing};
     let spline = Spline::new(
-        [
-            (1.0, 1.0),
-            (2.0, 1.0),
-            (5.0, 2.0),
-            (3.0, 5.0),
-            (1.0, 5.0),
-            (2.0, 3.0),
-        ]
-        .map(|(x, y)| Point2::new(x, y))
-        .to_vec(),
+        paper::SPLINE_POINTS.to_vec(),
         Boundary::Natural,
         Parametrization::Centripetal,
         SplineSpacing::Parameter,
@@ -222,7 +196,7 @@ async fn splines_plan_like_the_core() {
             .sample(Sampling::Count(220))
             .unwrap(),
         Vicinity::new(Adaptation::Paper { diameter: 0.6 }, Orientation::Fixed).unwrap(),
-        ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+        paper::chaos(),
     );
     assert_same_bits(&body["waypoints"], &core_waypoints(&plan, 440));
 }

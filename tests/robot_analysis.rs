@@ -8,24 +8,18 @@ use std::sync::Arc;
 
 use common::{TestApp, pointers, problem};
 use nalgebra::Point2;
-use patrol_core::contour::{
-    Boundary, Circle, Contour, Direction, Parametrization, Sampling, Spline, SplineSpacing,
-};
+use patrol_core::contour::{Circle, Contour, Direction, Sampling};
 use patrol_core::robot::{
     EndCondition, LapTimeTarget, RobotParams, RunConfig, Simulation, SurveillanceConfig,
     SweepConfig, SweepPoint, VicinitySweep,
 };
-use patrol_core::{ChaosSpec, HenonParams, HenonState, Plan, Vicinity};
+use patrol_core::{Plan, Vicinity, paper};
 use serde_json::{Value, json};
 
 fn bits(v: &Value) -> u64 {
     v.as_f64()
         .unwrap_or_else(|| panic!("not a number: {v}"))
         .to_bits()
-}
-
-fn seed() -> ChaosSpec {
-    ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap()
 }
 
 fn circle(radius: f64) -> Contour {
@@ -72,7 +66,7 @@ async fn vicinity_sweep_and_search_are_the_core_s() {
         max_steps: patrol::Config::default().max_steps,
         ..SweepConfig::default()
     };
-    let sweep = VicinitySweep::new(contour, Arc::clone(&sampled), seed(), config).unwrap();
+    let sweep = VicinitySweep::new(contour, Arc::clone(&sampled), paper::chaos(), config).unwrap();
     let points = sweep.sweep(0.3, 1.5, 4).unwrap();
     assert_eq!(got["laps"], 2);
     let served = got["points"].as_array().unwrap();
@@ -108,22 +102,12 @@ async fn vicinity_sweep_and_search_are_the_core_s() {
 async fn the_paper_s_recommendation_is_about_0_6() {
     let app = TestApp::spawn().await;
     let points = [[1, 1], [2, 1], [5, 2], [3, 5], [1, 5], [2, 3]];
-    let spline = Spline::new(
-        points
-            .iter()
-            .map(|p| Point2::new(f64::from(p[0]), f64::from(p[1])))
-            .collect(),
-        Boundary::Natural,
-        Parametrization::Chordal,
-        SplineSpacing::ArcLength,
-    )
-    .unwrap();
-    let spacing = Contour::Spline(spline).perimeter() / 220.0;
+    let robot = paper::spline_robot_config();
     let body = json!({
         "contour": {"type": "spline", "points": points, "boundary": "natural"},
         "samples": 220,
         "vicinity": {"adaptation": "paper"},
-        "robot": {"k1": 1.5, "k2": 2.5, "switch_radius": spacing},
+        "robot": {"k1": robot.k1, "k2": robot.k2, "switch_radius": robot.switch_radius},
         "diameter_min": 0.2, "diameter_max": 1.0, "steps": 3, "laps": 3,
         "mean_speed": 0.3, "target_lap_time": 243.18
     });
@@ -276,7 +260,7 @@ async fn surveillance_is_the_core_s_figures() {
             patrol_core::Orientation::Fixed,
         )
         .unwrap(),
-        seed(),
+        paper::chaos(),
     );
     let run = RunConfig {
         surveillance: Some(SurveillanceConfig {

@@ -6,12 +6,11 @@
 mod common;
 
 use common::{TestApp, pointers, problem};
-use nalgebra::Point2;
-use patrol_core::contour::{Circle, Contour, Direction, Sampling};
+use patrol_core::contour::Sampling;
 use patrol_core::robot::{
     EndCondition, RobotConfig, RobotParams, RobotSample, RunConfig, Simulation, SurveillanceConfig,
 };
-use patrol_core::{Adaptation, ChaosSpec, HenonParams, HenonState, Orientation, Plan, Vicinity};
+use patrol_core::{Adaptation, Orientation, Plan, Vicinity, paper};
 use serde_json::{Value, json};
 use tokio_stream::StreamExt as _;
 
@@ -27,19 +26,13 @@ fn request() -> Value {
     })
 }
 
-fn circle() -> Contour {
-    Contour::Circle(
-        Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap(),
-    )
-}
-
 /// The core simulation the request describes.
 fn core_simulation(end: EndCondition, output_interval: f64) -> Simulation {
-    let circle = circle();
+    let circle = paper::circle();
     let plan = Plan::new(
         circle.sample(Sampling::Count(40)).unwrap(),
         Vicinity::new(Adaptation::Fit { diameter: 1.6 }, Orientation::Fixed).unwrap(),
-        ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+        paper::chaos(),
     );
     let robot = RobotParams::try_from(RobotConfig {
         wheel_radius: Some(0.05),

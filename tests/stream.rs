@@ -4,9 +4,8 @@
 mod common;
 
 use common::{TestApp, problem};
-use nalgebra::Point2;
-use patrol_core::contour::{Circle, Contour, Direction, Sampling};
-use patrol_core::{ChaosSpec, HenonParams, HenonState, Plan, Vicinity};
+use patrol_core::contour::Sampling;
+use patrol_core::{Plan, Vicinity, paper};
 use serde_json::{Value, json};
 use tokio_stream::StreamExt as _;
 
@@ -15,11 +14,10 @@ fn request() -> Value {
 }
 
 fn core_plan() -> Plan {
-    let circle = Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap();
     Plan::new(
-        Contour::Circle(circle).sample(Sampling::Count(40)).unwrap(),
+        paper::circle().sample(Sampling::Count(40)).unwrap(),
         Vicinity::NONE,
-        ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+        paper::chaos(),
     )
 }
 

@@ -2,34 +2,32 @@
 //! each computed once by `patrol-core`; the figures and the numbers read
 //! them.
 //!
-//! Settings the paper leaves open are those of
-//! `crates/patrol-core/tests/robot_paper.rs`: seed (0.1, 0.1), RK4 at 10 ms,
-//! start on `C[0]` heading along the contour, 100 samples on the polygon, and
-//! on the spline a switch radius equal to the sample spacing.
+//! The cases themselves (contours, seed, sample counts, diameters, the
+//! spline robot) are [`patrol_core::paper`]'s, with the settings the paper
+//! leaves open; the robot is integrated by RK4 at 10 ms from `C[0]`, heading
+//! along the contour (the defaults). What is here is how `patrol paper` runs
+//! them.
 
 use std::sync::Arc;
 
-use nalgebra::Point2;
 use patrol_core::analysis::bifurcation::count_distinct;
 use patrol_core::analysis::{
     BifurcationColumn, BifurcationSpec, Containment, FixedFrameEstimate, LyapunovSpectrum,
     bifurcation_composite, bifurcation_map, containment, fixed_frame_exponent, lyapunov_spectrum,
 };
-use patrol_core::contour::{
-    Boundary, Circle, Contour, Direction, Parametrization, Polygon, SampledContour, Sampling,
-    Spline, SplineSpacing,
-};
+use patrol_core::contour::{Contour, SampledContour, Sampling};
+use patrol_core::paper;
 use patrol_core::robot::{
-    DiameterAdaptation, EndCondition, LapSummary, LapTimeTarget, Recommendation, RobotConfig,
-    RobotParams, RunConfig, Simulation, SweepConfig, SweepPoint, VicinitySweep,
+    DiameterAdaptation, EndCondition, LapSummary, Recommendation, RobotConfig, RobotParams,
+    RunConfig, Simulation, SweepConfig, SweepPoint, VicinitySweep,
 };
 use patrol_core::trapping::{OMEGA_VERTICES, signed_distance_to_boundary};
-use patrol_core::{Adaptation, ChaosSpec, HenonParams, HenonState, Orientation, Plan, Vicinity};
+use patrol_core::{Adaptation, HenonParams, HenonState, Orientation, Plan, Vicinity};
 
 use super::{At as _, PaperError};
 
-/// The seed of every orbit.
-pub const SEED: HenonState = HenonState::new(0.1, 0.1);
+pub use patrol_core::paper::{SEED, TARGET_LAP_TIME, TARGET_SPEED};
+
 /// Steps discarded before the Lyapunov average.
 pub const LYAPUNOV_TRANSIENT: u64 = 1_000;
 /// Steps of the Lyapunov average.
@@ -48,10 +46,6 @@ pub const BRANCH_COUNT_AT: [f64; 3] = [0.1, 0.2, 0.3];
 pub const BRANCH_TOLERANCE: f64 = 1e-6;
 /// Laps of the spline robot averaged for the lap length at each d.
 pub const SPLINE_LAPS: u64 = 10;
-/// The paper's robot speed and wanted lap time (§5.3).
-pub const TARGET_SPEED: f64 = 0.3;
-/// Seconds.
-pub const TARGET_LAP_TIME: f64 = 240.0;
 /// Switch radii tried on the spline at d = 0.6, metres, besides the sample
 /// spacing.
 pub const SWITCH_RADII: [f64; 6] = [0.05, 0.06, 0.07, 0.08, 0.09, 0.10];
@@ -93,7 +87,7 @@ pub struct Case {
 
 impl Case {
     fn plan(&self) -> Plan {
-        Plan::new(Arc::clone(&self.sampled), self.vicinity, chaos())
+        Plan::new(Arc::clone(&self.sampled), self.vicinity, paper::chaos())
     }
 }
 
@@ -139,51 +133,6 @@ pub struct Results {
     pub switch_radii: Vec<(f64, LapSummary)>,
 }
 
-pub fn chaos() -> ChaosSpec {
-    ChaosSpec::new(HenonParams::CLASSICAL, SEED).expect("(0.1, 0.1) lies in Ω")
-}
-
-fn circle() -> Result<Contour, PaperError> {
-    Ok(Contour::Circle(
-        Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise)
-            .at("the circle")?,
-    ))
-}
-
-fn polygon() -> Result<Contour, PaperError> {
-    let vertices = [
-        (-4.0, -4.0),
-        (-2.0, 4.0),
-        (4.0, 4.0),
-        (2.0, 2.0),
-        (4.0, 0.0),
-    ];
-    Ok(Contour::Polygon(
-        Polygon::new(vertices.map(|(x, y)| Point2::new(x, y)).to_vec()).at("the polygon")?,
-    ))
-}
-
-/// The natural cubic spline of Fig. 10.
-pub fn spline() -> Result<Contour, PaperError> {
-    let points = [
-        (1.0, 1.0),
-        (2.0, 1.0),
-        (5.0, 2.0),
-        (3.0, 5.0),
-        (1.0, 5.0),
-        (2.0, 3.0),
-    ];
-    Ok(Contour::Spline(
-        Spline::new(
-            points.map(|(x, y)| Point2::new(x, y)).to_vec(),
-            Boundary::Natural,
-            Parametrization::Chordal,
-            SplineSpacing::ArcLength,
-        )
-        .at("the spline")?,
-    ))
-}
-
 fn case(
     contour: Contour,
     samples: u64,
@@ -199,17 +148,6 @@ fn case(
         robot,
         laps,
     })
-}
-
-/// The Fig. 12 robot: k1 = 1.5, k2 = 2.5, switch radius = sample spacing.
-fn spline_robot(spline: &Contour, samples: u64) -> Result<RobotParams, PaperError> {
-    RobotParams::try_from(RobotConfig {
-        k1: 1.5,
-        k2: 2.5,
-        switch_radius: spline.perimeter() / samples as f64,
-        ..Default::default()
-    })
-    .at("the spline robot")
 }
 
 fn simulate(case: Case) -> Result<Run, PaperError> {
@@ -293,7 +231,13 @@ pub fn compute() -> Result<Results, PaperError> {
     )
     .at("the Lyapunov spectrum")?;
 
-    let circle_case = case(circle()?, 40, Adaptation::None, RobotParams::default(), 3)?;
+    let circle_case = case(
+        paper::circle(),
+        paper::CIRCLE_SAMPLES,
+        Adaptation::None,
+        RobotParams::default(),
+        3,
+    )?;
     let fixed_frame =
         fixed_frame_exponent(&circle_case.plan(), LYAPUNOV_TRANSIENT, FIXED_FRAME_STEPS)
             .at("the stationary-frame exponent")?;
@@ -344,18 +288,22 @@ pub fn compute() -> Result<Results, PaperError> {
 
     let circle = simulate(circle_case)?;
     let polygon = simulate(case(
-        polygon()?,
-        100,
-        Adaptation::Paper { diameter: 1.6 },
+        paper::polygon(),
+        paper::POLYGON_SAMPLES,
+        Adaptation::Paper {
+            diameter: paper::POLYGON_DIAMETER,
+        },
         RobotParams::default(),
         5,
     )?)?;
-    let spline_contour = spline()?;
-    let robot = spline_robot(&spline_contour, 220)?;
+    let spline_contour = paper::spline();
+    let robot = paper::spline_robot();
     let spline = simulate(case(
         spline_contour.clone(),
-        220,
-        Adaptation::Paper { diameter: 0.6 },
+        paper::SPLINE_SAMPLES,
+        Adaptation::Paper {
+            diameter: paper::SPLINE_DIAMETER,
+        },
         robot,
         2,
     )?)?;
@@ -363,7 +311,7 @@ pub fn compute() -> Result<Results, PaperError> {
     let sweeper = VicinitySweep::new(
         spline_contour,
         Arc::clone(&spline.case.sampled),
-        chaos(),
+        paper::chaos(),
         SweepConfig {
             adaptation: DiameterAdaptation::Paper,
             robot,
@@ -378,11 +326,11 @@ pub fn compute() -> Result<Results, PaperError> {
         .at("the vicinity sweep")?;
     let spline_lap = sweep
         .iter()
-        .find(|p| p.diameter == 0.6)
+        .find(|p| p.diameter == paper::SPLINE_DIAMETER)
         .map(|p| p.laps)
         .ok_or_else(|| PaperError::new("the vicinity sweep", "d = 0.6 is not swept"))?;
     let recommendation = sweeper
-        .recommend(LapTimeTarget::new(TARGET_SPEED, TARGET_LAP_TIME, 0.2, 1.0))
+        .recommend(paper::lap_time_target())
         .at("the recommendation")?;
     let mut radii = SWITCH_RADII.to_vec();
     radii.push(robot.switch_radius());
@@ -398,14 +346,16 @@ pub fn compute() -> Result<Results, PaperError> {
             let sweep = VicinitySweep::new(
                 spline.case.contour.clone(),
                 Arc::clone(&spline.case.sampled),
-                chaos(),
+                paper::chaos(),
                 SweepConfig {
                     robot,
                     ..*sweeper.config()
                 },
             )
             .at("the switch radii")?;
-            let point = sweep.evaluate(0.6).at("the switch radii")?;
+            let point = sweep
+                .evaluate(paper::SPLINE_DIAMETER)
+                .at("the switch radii")?;
             Ok((radius, point.laps))
         })
         .collect::<Result<Vec<_>, PaperError>>()?;

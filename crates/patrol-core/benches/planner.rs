@@ -6,15 +6,11 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use nalgebra::Point2;
 use patrol_core::analysis::lyapunov_spectrum;
 use patrol_core::analysis::predictability::{Observer, predictability};
-use patrol_core::contour::{
-    Boundary, Circle, Contour, Direction, Parametrization, Polygon, Sampling, Spline, SplineSpacing,
-};
+use patrol_core::contour::{Contour, Sampling};
 use patrol_core::{
-    Adaptation, ChaosSecret, ChaosSpec, HenonParams, HenonState, Orientation, Plan, Reseeding,
-    Vicinity,
+    Adaptation, ChaosSecret, ChaosSpec, HenonParams, Orientation, Plan, Reseeding, Vicinity, paper,
 };
 
 const STEPS: u64 = 1_000_000;
@@ -24,8 +20,8 @@ const BENCH_SECRET: &str = "5a1e2f9c7b3d8e4a6c0f1b2d3e4f5a6b7c8d9e0f1a2b3c4d5e6f
 
 /// Eq. (1) as a plain loop: the floor every other figure is compared with.
 fn bare_recurrence(steps: u64) -> f64 {
-    let (a, b) = black_box((1.4f64, 0.3f64));
-    let (mut x, mut y) = black_box((0.1f64, 0.1f64));
+    let (a, b) = black_box((HenonParams::CLASSICAL.a, HenonParams::CLASSICAL.b));
+    let (mut x, mut y) = black_box((paper::SEED.x, paper::SEED.y));
     let mut sum = 0.0;
     for _ in 0..steps {
         let nx = (y + 1.0) - (a * x) * x;
@@ -40,7 +36,7 @@ fn plan_for(contour: Contour, samples: u64, orientation: Orientation) -> Plan {
     Plan::new(
         contour.sample(Sampling::Count(samples)).unwrap(),
         Vicinity::new(Adaptation::Fit { diameter: 1.6 }, orientation).unwrap(),
-        ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+        paper::chaos(),
     )
 }
 
@@ -54,57 +50,22 @@ fn drain(plan: &Plan, steps: u64) -> f64 {
 }
 
 fn planner(c: &mut Criterion) {
-    let circle = Contour::Circle(
-        Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap(),
-    );
-    let polygon = Contour::Polygon(
-        Polygon::new(
-            [
-                (-4.0, -4.0),
-                (-2.0, 4.0),
-                (4.0, 4.0),
-                (2.0, 2.0),
-                (4.0, 0.0),
-            ]
-            .map(|(x, y)| Point2::new(x, y))
-            .to_vec(),
-        )
-        .unwrap(),
-    );
-    let spline = Contour::Spline(
-        Spline::new(
-            [
-                (1.0, 1.0),
-                (2.0, 1.0),
-                (5.0, 2.0),
-                (3.0, 5.0),
-                (1.0, 5.0),
-                (2.0, 3.0),
-            ]
-            .map(|(x, y)| Point2::new(x, y))
-            .to_vec(),
-            Boundary::Natural,
-            Parametrization::Chordal,
-            SplineSpacing::ArcLength,
-        )
-        .unwrap(),
-    );
     let plans = [
         (
             "circle_fit_fixed",
-            plan_for(circle.clone(), 40, Orientation::Fixed),
+            plan_for(paper::circle(), paper::CIRCLE_SAMPLES, Orientation::Fixed),
         ),
         (
             "circle_fit_tangent",
-            plan_for(circle, 40, Orientation::Tangent),
+            plan_for(paper::circle(), paper::CIRCLE_SAMPLES, Orientation::Tangent),
         ),
         (
             "polygon_fit_fixed",
-            plan_for(polygon, 100, Orientation::Fixed),
+            plan_for(paper::polygon(), paper::POLYGON_SAMPLES, Orientation::Fixed),
         ),
         (
             "spline_fit_fixed",
-            plan_for(spline, 220, Orientation::Fixed),
+            plan_for(paper::spline(), paper::SPLINE_SAMPLES, Orientation::Fixed),
         ),
     ];
 
@@ -123,19 +84,13 @@ fn planner(c: &mut Criterion) {
     let mut group = c.benchmark_group("keyed");
     group.throughput(Throughput::Elements(STEPS));
     let circle_samples = || {
-        Contour::Circle(
-            Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap(),
-        )
-        .sample(Sampling::Count(40))
-        .unwrap()
+        paper::circle()
+            .sample(Sampling::Count(paper::CIRCLE_SAMPLES))
+            .unwrap()
     };
     let vicinity = Vicinity::new(Adaptation::Fit { diameter: 1.6 }, Orientation::Fixed).unwrap();
-    let paper = Plan::new(
-        circle_samples(),
-        vicinity,
-        ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
-    );
-    group.bench_function("paper", |b| b.iter(|| drain(&paper, black_box(STEPS))));
+    let paper_mode = Plan::new(circle_samples(), vicinity, paper::chaos());
+    group.bench_function("paper", |b| b.iter(|| drain(&paper_mode, black_box(STEPS))));
     let secret = ChaosSecret::from_hex(BENCH_SECRET).unwrap();
     for m in [1u64, 16, 256] {
         let keyed = Plan::new(
@@ -160,7 +115,7 @@ fn planner(c: &mut Criterion) {
     );
     let grid = Observer::default_grid();
     for (name, plan) in [
-        ("default_grid_paper", &paper),
+        ("default_grid_paper", &paper_mode),
         ("default_grid_keyed_m16", &keyed16),
     ] {
         group.bench_function(name, |b| {
@@ -176,14 +131,7 @@ fn planner(c: &mut Criterion) {
     });
     group.bench_function("qr_spectrum", |b| {
         b.iter(|| {
-            lyapunov_spectrum(
-                HenonParams::CLASSICAL,
-                black_box(HenonState::new(0.1, 0.1)),
-                0,
-                STEPS,
-                0,
-            )
-            .unwrap()
+            lyapunov_spectrum(HenonParams::CLASSICAL, black_box(paper::SEED), 0, STEPS, 0).unwrap()
         })
     });
     group.finish();

@@ -11,12 +11,12 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::Point2;
-use patrol_core::contour::{Boundary, Contour, Parametrization, Sampling, Spline, SplineSpacing};
+use patrol_core::contour::{Contour, Sampling};
 use patrol_core::robot::{
-    DiameterAdaptation, EndCondition, LapTimeTarget, LeeGains, Pose, RobotConfig, RobotParams,
-    RunConfig, Simulation, SurveillanceConfig, SweepConfig, Unicycle, VicinitySweep,
+    DiameterAdaptation, EndCondition, LeeGains, Pose, RobotConfig, RobotParams, RunConfig,
+    Simulation, SurveillanceConfig, SweepConfig, Unicycle, VicinitySweep,
 };
-use patrol_core::{Adaptation, ChaosSpec, HenonParams, HenonState, Orientation, Plan, Vicinity};
+use patrol_core::{Adaptation, Orientation, Plan, Vicinity, paper};
 
 /// Steps per measured iteration: 1000 s of simulated time at dt = 10 ms.
 const STEPS: u64 = 100_000;
@@ -45,44 +45,29 @@ fn bare_rk4(steps: u64) -> f64 {
     sum + robot.pose().x
 }
 
-fn spline() -> Contour {
-    Contour::Spline(
-        Spline::new(
-            [
-                (1.0, 1.0),
-                (2.0, 1.0),
-                (5.0, 2.0),
-                (3.0, 5.0),
-                (1.0, 5.0),
-                (2.0, 3.0),
-            ]
-            .map(|(x, y)| Point2::new(x, y))
-            .to_vec(),
-            Boundary::Natural,
-            Parametrization::Chordal,
-            SplineSpacing::ArcLength,
-        )
-        .unwrap(),
-    )
-}
-
 /// The paper's Fig. 12 case: 220 samples, d = 0.6 with eq. (10).
 fn simulation(contour: &Contour, config: RobotConfig, run: RunConfig) -> Simulation {
     let plan = Plan::new(
-        contour.sample(Sampling::Count(220)).unwrap(),
-        Vicinity::new(Adaptation::Paper { diameter: 0.6 }, Orientation::Fixed).unwrap(),
-        ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+        contour
+            .sample(Sampling::Count(paper::SPLINE_SAMPLES))
+            .unwrap(),
+        Vicinity::new(
+            Adaptation::Paper {
+                diameter: paper::SPLINE_DIAMETER,
+            },
+            Orientation::Fixed,
+        )
+        .unwrap(),
+        paper::chaos(),
     );
     Simulation::new(plan, contour, RobotParams::try_from(config).unwrap(), run).unwrap()
 }
 
 fn benches(c: &mut Criterion) {
-    let contour = spline();
+    let contour = paper::spline();
     let robot = RobotConfig {
-        k2: 2.5,
-        switch_radius: contour.perimeter() / 220.0,
         dt: DT,
-        ..Default::default()
+        ..paper::spline_robot_config()
     };
     let limited = RobotConfig {
         v_max: Some(0.3),
@@ -143,8 +128,10 @@ fn benches(c: &mut Criterion) {
 
     let sweep = VicinitySweep::new(
         contour.clone(),
-        contour.sample(Sampling::Count(220)).unwrap(),
-        ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+        contour
+            .sample(Sampling::Count(paper::SPLINE_SAMPLES))
+            .unwrap(),
+        paper::chaos(),
         SweepConfig {
             adaptation: DiameterAdaptation::Paper,
             robot: RobotParams::try_from(robot).unwrap(),
@@ -158,12 +145,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| sweep.sweep(0.2, 1.0, 9).unwrap().len())
     });
     group.bench_function("recommend_0.3mps_240s", |b| {
-        b.iter(|| {
-            sweep
-                .recommend(LapTimeTarget::new(0.3, 240.0, 0.2, 1.0))
-                .unwrap()
-                .diameter
-        })
+        b.iter(|| sweep.recommend(paper::lap_time_target()).unwrap().diameter)
     });
     group.finish();
 }

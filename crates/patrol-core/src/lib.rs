@@ -40,6 +40,8 @@ pub mod error;
 pub mod geometry;
 pub mod henon;
 pub mod keyed;
+/// The paper's case studies (§5), defined once.
+pub mod paper;
 pub mod plan;
 pub mod progress;
 pub mod robot;

@@ -4,11 +4,9 @@
 
 mod common;
 
-use common::{
-    check_golden, golden_path, hex, paper_circle, paper_polygon, paper_spline, parse_hex,
-};
-use patrol_core::contour::{Boundary, Contour, Sampling};
-use patrol_core::{Adaptation, ChaosSpec, HenonParams, HenonState, Orientation, Plan, Vicinity};
+use common::{check_golden, golden_path, hex, parse_hex};
+use patrol_core::contour::{Contour, Sampling};
+use patrol_core::{Adaptation, HenonParams, Orientation, Plan, Vicinity, paper};
 
 #[test]
 fn hex_format_round_trips() {
@@ -49,7 +47,7 @@ fn henon_orbit_matches_reference_bit_for_bit() {
         })
         .collect();
     assert_eq!(expected.len(), 1000);
-    let orbit = HenonParams::CLASSICAL.orbit(HenonState::new(0.1, 0.1));
+    let orbit = HenonParams::CLASSICAL.orbit(paper::SEED);
     for ((n, x, y), h) in expected.into_iter().zip(orbit) {
         assert_eq!(h.x.to_bits(), x.to_bits(), "x_{n}");
         assert_eq!(h.y.to_bits(), y.to_bits(), "y_{n}");
@@ -62,11 +60,10 @@ fn waypoint_lines(
     vicinity: Vicinity,
     count: usize,
 ) -> Vec<String> {
-    let chaos = ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap();
     let plan = Plan::new(
         contour.sample(Sampling::Count(samples)).unwrap(),
         vicinity,
-        chaos,
+        paper::chaos(),
     );
     plan.waypoints()
         .take(count)
@@ -83,7 +80,7 @@ fn circle_waypoints_match_golden() {
     check_golden(
         "plan_circle.txt",
         "circle R = 5, p = 40, theta0 = 0, adaptation none, seed (0.1, 0.1): index, x, y as hex floats",
-        &waypoint_lines(&paper_circle(), 40, Vicinity::NONE, 400),
+        &waypoint_lines(&paper::circle(), paper::CIRCLE_SAMPLES, Vicinity::NONE, 400),
     );
 }
 
@@ -93,17 +90,23 @@ fn polygon_waypoints_match_golden() {
     check_golden(
         "plan_polygon.txt",
         "paper polygon, p = 100, fit d = 1.6, tangent, seed (0.1, 0.1): index, x, y as hex floats",
-        &waypoint_lines(&paper_polygon(), 100, vicinity, 500),
+        &waypoint_lines(&paper::polygon(), paper::POLYGON_SAMPLES, vicinity, 500),
     );
 }
 
 #[test]
 fn spline_waypoints_match_golden() {
-    let vicinity = Vicinity::new(Adaptation::Paper { diameter: 0.6 }, Orientation::Fixed).unwrap();
+    let vicinity = Vicinity::new(
+        Adaptation::Paper {
+            diameter: paper::SPLINE_DIAMETER,
+        },
+        Orientation::Fixed,
+    )
+    .unwrap();
     check_golden(
         "plan_spline.txt",
         "paper spline (natural, chordal, arc length), p = 220, paper d = 0.6, fixed, seed (0.1, 0.1): index, x, y",
-        &waypoint_lines(&paper_spline(Boundary::Natural), 220, vicinity, 440),
+        &waypoint_lines(&paper::spline(), paper::SPLINE_SAMPLES, vicinity, 440),
     );
 }
 

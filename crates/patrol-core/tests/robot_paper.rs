@@ -3,55 +3,25 @@
 //! and the diameter recommendation of §5.3.
 
 use nalgebra::Point2;
-use patrol_core::contour::{
-    Boundary, Circle, Contour, Direction, Parametrization, Polygon, Sampling, Spline, SplineSpacing,
-};
+use patrol_core::contour::{Contour, Sampling};
 use patrol_core::robot::{
-    DiameterAdaptation, EndCondition, LapTimeTarget, RobotConfig, RobotParams, RunConfig,
-    Simulation, SweepConfig, VicinitySweep,
+    DiameterAdaptation, EndCondition, RobotParams, RunConfig, Simulation, SweepConfig,
+    VicinitySweep,
 };
-use patrol_core::{Adaptation, ChaosSpec, HenonParams, HenonState, Orientation, Plan, Vicinity};
+use patrol_core::{Adaptation, Orientation, Plan, Vicinity, paper};
 
 /// The paper's lap length at d = 0.6 (§5.3), metres.
 const PAPER_LAP_LENGTH: f64 = 73.13;
 
-fn seed() -> ChaosSpec {
-    ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap()
-}
-
-fn paper_spline() -> Contour {
-    let points = [
-        (1.0, 1.0),
-        (2.0, 1.0),
-        (5.0, 2.0),
-        (3.0, 5.0),
-        (1.0, 5.0),
-        (2.0, 3.0),
-    ]
-    .map(|(x, y)| Point2::new(x, y))
-    .to_vec();
-    Contour::Spline(
-        Spline::new(
-            points,
-            Boundary::Natural,
-            Parametrization::Chordal,
-            SplineSpacing::ArcLength,
-        )
-        .unwrap(),
+/// The spline of Fig. 10 sampled at p = 220, with eq. (10) at diameter `d`.
+fn spline_plan(spline: &Contour, d: f64) -> Plan {
+    Plan::new(
+        spline
+            .sample(Sampling::Count(paper::SPLINE_SAMPLES))
+            .unwrap(),
+        Vicinity::new(Adaptation::Paper { diameter: d }, Orientation::Fixed).unwrap(),
+        paper::chaos(),
     )
-}
-
-/// The spline robot of Fig. 12 (k1 = 1.5, k2 = 2.5) with the switch radius
-/// that reproduces the paper's lap: the contour's sample spacing (see
-/// [`spline_lap_length_is_within_ten_percent_of_the_paper`]).
-fn spline_robot(spline: &Contour) -> RobotParams {
-    RobotParams::try_from(RobotConfig {
-        k1: 1.5,
-        k2: 2.5,
-        switch_radius: spline.perimeter() / 220.0,
-        ..Default::default()
-    })
-    .unwrap()
 }
 
 /// Runs to the end, sampling every step, and checks every sample is finite
@@ -90,13 +60,13 @@ fn run_bounded(
 /// 1.14 m.
 #[test]
 fn paper_circle_runs_and_stays_bounded() {
-    let circle = Contour::Circle(
-        Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap(),
-    );
+    let circle = paper::circle();
     let plan = Plan::new(
-        circle.sample(Sampling::Count(40)).unwrap(),
+        circle
+            .sample(Sampling::Count(paper::CIRCLE_SAMPLES))
+            .unwrap(),
         Vicinity::NONE,
-        seed(),
+        paper::chaos(),
     );
     let sim = run_bounded(plan, &circle, RobotParams::default(), 5, 1.25);
     let summary = sim.lap_summary().unwrap();
@@ -114,24 +84,19 @@ fn paper_circle_runs_and_stays_bounded() {
 /// Eq. (10) keeps waypoints within 0.78 m of the polygon here.
 #[test]
 fn paper_polygon_runs_five_laps_and_stays_bounded() {
-    let polygon = Contour::Polygon(
-        Polygon::new(
-            [
-                (-4.0, -4.0),
-                (-2.0, 4.0),
-                (4.0, 4.0),
-                (2.0, 2.0),
-                (4.0, 0.0),
-            ]
-            .map(|(x, y)| Point2::new(x, y))
-            .to_vec(),
+    let polygon = paper::polygon();
+    let plan = Plan::new(
+        polygon
+            .sample(Sampling::Count(paper::POLYGON_SAMPLES))
+            .unwrap(),
+        Vicinity::new(
+            Adaptation::Paper {
+                diameter: paper::POLYGON_DIAMETER,
+            },
+            Orientation::Fixed,
         )
         .unwrap(),
-    );
-    let plan = Plan::new(
-        polygon.sample(Sampling::Count(100)).unwrap(),
-        Vicinity::new(Adaptation::Paper { diameter: 1.6 }, Orientation::Fixed).unwrap(),
-        seed(),
+        paper::chaos(),
     );
     let sim = run_bounded(plan, &polygon, RobotParams::default(), 5, 0.8);
     assert!(sim.lap_summary().unwrap().max_distance_from_contour > 0.6);
@@ -141,13 +106,9 @@ fn paper_polygon_runs_five_laps_and_stays_bounded() {
 /// k2 = 2.5, two laps. Waypoints lie within 0.42 m of the curve.
 #[test]
 fn paper_spline_runs_two_laps_and_stays_bounded() {
-    let spline = paper_spline();
-    let plan = Plan::new(
-        spline.sample(Sampling::Count(220)).unwrap(),
-        Vicinity::new(Adaptation::Paper { diameter: 0.6 }, Orientation::Fixed).unwrap(),
-        seed(),
-    );
-    let sim = run_bounded(plan, &spline, spline_robot(&spline), 2, 0.42);
+    let spline = paper::spline();
+    let plan = spline_plan(&spline, paper::SPLINE_DIAMETER);
+    let sim = run_bounded(plan, &spline, paper::spline_robot(), 2, 0.42);
     assert!(sim.lap_summary().unwrap().max_distance_from_contour > 0.3);
 }
 
@@ -187,16 +148,12 @@ fn paper_spline_runs_two_laps_and_stays_bounded() {
 /// switches up to one step late).
 #[test]
 fn spline_lap_length_is_within_ten_percent_of_the_paper() {
-    let spline = paper_spline();
-    let plan = Plan::new(
-        spline.sample(Sampling::Count(220)).unwrap(),
-        Vicinity::new(Adaptation::Paper { diameter: 0.6 }, Orientation::Fixed).unwrap(),
-        seed(),
-    );
+    let spline = paper::spline();
+    let plan = spline_plan(&spline, paper::SPLINE_DIAMETER);
     let mut sim = Simulation::new(
         plan,
         &spline,
-        spline_robot(&spline),
+        paper::spline_robot(),
         RunConfig::new(EndCondition::Laps(10)),
     )
     .unwrap();
@@ -212,16 +169,17 @@ fn spline_lap_length_is_within_ten_percent_of_the_paper() {
 }
 
 fn spline_sweep(laps: u64) -> VicinitySweep {
-    let spline = paper_spline();
-    let sampled = spline.sample(Sampling::Count(220)).unwrap();
-    let robot = spline_robot(&spline);
+    let spline = paper::spline();
+    let sampled = spline
+        .sample(Sampling::Count(paper::SPLINE_SAMPLES))
+        .unwrap();
     VicinitySweep::new(
         spline,
         sampled,
-        seed(),
+        paper::chaos(),
         SweepConfig {
             adaptation: DiameterAdaptation::Paper,
-            robot,
+            robot: paper::spline_robot(),
             laps,
             ..Default::default()
         },
@@ -246,7 +204,7 @@ fn lap_length_grows_with_the_diameter() {
                 .total_cmp(&(b.laps.mean_length - PAPER_LAP_LENGTH).abs())
         })
         .unwrap();
-    approx::assert_relative_eq!(nearest.diameter, 0.6, epsilon = 1e-12);
+    approx::assert_relative_eq!(nearest.diameter, paper::SPLINE_DIAMETER, epsilon = 1e-12);
     // Lap time grows too, and more slowly: the robot is faster on longer legs.
     assert!(
         points
@@ -262,34 +220,25 @@ fn lap_length_grows_with_the_diameter() {
 #[test]
 fn recommendation_meets_the_lap_time_at_the_mean_speed() {
     let sweep = spline_sweep(5);
-    let rec = sweep
-        .recommend(LapTimeTarget::new(0.3, 240.0, 0.2, 1.0))
-        .unwrap();
+    let rec = sweep.recommend(paper::lap_time_target()).unwrap();
     assert!(rec.diameter > 0.5 && rec.diameter < 0.65, "{rec:?}");
     assert!(rec.relative_error.abs() <= 0.01);
 
     // An independent simulation of the recommended diameter.
-    let spline = paper_spline();
-    let plan = Plan::new(
-        spline.sample(Sampling::Count(220)).unwrap(),
-        Vicinity::new(
-            Adaptation::Paper {
-                diameter: rec.diameter,
-            },
-            Orientation::Fixed,
-        )
-        .unwrap(),
-        seed(),
-    );
+    let spline = paper::spline();
+    let plan = spline_plan(&spline, rec.diameter);
     let mut sim = Simulation::new(
         plan,
         &spline,
-        spline_robot(&spline),
+        paper::spline_robot(),
         RunConfig::new(EndCondition::Laps(5)),
     )
     .unwrap();
     let lap = sim.run_to_end().unwrap().laps.unwrap().mean_length;
-    let lap_time = lap / 0.3;
-    assert!((lap_time / 240.0 - 1.0).abs() < 0.05, "{lap_time} s");
+    let lap_time = lap / paper::TARGET_SPEED;
+    assert!(
+        (lap_time / paper::TARGET_LAP_TIME - 1.0).abs() < 0.05,
+        "{lap_time} s"
+    );
     assert_eq!(lap, rec.lap_length);
 }

@@ -1,15 +1,15 @@
 //! Helpers shared by the integration tests: hex-float text (Python's
-//! `float.hex()` format, `0x1.<13 hex digits>p±e`), the paper's contours,
-//! and golden-file handling.
+//! `float.hex()` format, `0x1.<13 hex digits>p±e`) and golden-file handling.
+//! The paper's case studies are [`patrol_core::paper`]'s.
 
 #![allow(dead_code)]
 
 use std::path::PathBuf;
 
-use nalgebra::Point2;
-use patrol_core::contour::{
-    Boundary, Circle, Contour, Direction, Parametrization, Polygon, Spline, SplineSpacing,
-};
+// The paper's contours under the names the tests import; like the rest of
+// this module, not every test crate that includes it uses them.
+#[allow(unused_imports)]
+pub use patrol_core::paper::{circle as paper_circle, polygon as paper_polygon};
 
 /// Formats `v` exactly, as Python's `float.hex()` does.
 pub fn hex(v: f64) -> String {
@@ -52,53 +52,6 @@ pub fn parse_hex(text: &str) -> f64 {
         _ => panic!("unexpected leading digit in {text}"),
     };
     f64::from_bits(bits)
-}
-
-/// The paper's concave polygon of §5.3.
-pub fn paper_polygon() -> Contour {
-    Contour::Polygon(
-        Polygon::new(
-            [
-                (-4.0, -4.0),
-                (-2.0, 4.0),
-                (4.0, 4.0),
-                (2.0, 2.0),
-                (4.0, 0.0),
-            ]
-            .map(|(x, y)| Point2::new(x, y))
-            .to_vec(),
-        )
-        .unwrap(),
-    )
-}
-
-/// The paper's circle of §5.2: R = 5 around the origin, θ0 = 0.
-pub fn paper_circle() -> Contour {
-    Contour::Circle(
-        Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap(),
-    )
-}
-
-/// The paper's smooth closed curve of Fig. 10.
-pub fn paper_spline(boundary: Boundary) -> Contour {
-    Contour::Spline(
-        Spline::new(
-            [
-                (1.0, 1.0),
-                (2.0, 1.0),
-                (5.0, 2.0),
-                (3.0, 5.0),
-                (1.0, 5.0),
-                (2.0, 3.0),
-            ]
-            .map(|(x, y)| Point2::new(x, y))
-            .to_vec(),
-            boundary,
-            Parametrization::Chordal,
-            SplineSpacing::ArcLength,
-        )
-        .unwrap(),
-    )
 }
 
 /// Path of a golden file under `tests/golden/`.
