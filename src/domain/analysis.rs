@@ -5,16 +5,14 @@ use patrol_core::analysis::predictability::{
     Observer, PredictabilityReport, predictability_with_progress,
 };
 use patrol_core::analysis::{
-    AnalysisError, BifurcationColumn, FixedFrameEstimate, LyapunovSpectrum,
+    AnalysisError, AnalysisField, BifurcationColumn, FixedFrameEstimate, LyapunovSpectrum,
     bifurcation_composite_with_progress, bifurcation_map, bifurcation_map_with_progress,
     fixed_frame_exponent_with_progress, lyapunov_spectrum_with_progress,
 };
 use patrol_core::contour::SampledContour;
 use patrol_core::{HenonParams, HenonState, NoProgress, Plan, Progress, Vicinity};
 
-use super::{
-    DEFAULT_SEED, Limits, Problems, chaos_parts, chaos_spec, geometry, pointer_from_field,
-};
+use super::{DEFAULT_SEED, Limits, Problems, chaos_parts, chaos_spec, geometry};
 use crate::error::{FieldError, ServiceError};
 use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityRequest};
 
@@ -27,11 +25,37 @@ fn analysis_error(e: &AnalysisError, seed_at: &str) -> ServiceError {
     }
 }
 
+/// The request member an analysis setting comes from. The Lyapunov request
+/// carries the transient and the iterations (which the fixed-frame estimate
+/// takes as its steps) and the checkpoints; the bifurcation request the rest
+/// of the map's settings; the predictability request the observer's grid.
+/// `count` is a plan request's.
+fn analysis_pointer(field: AnalysisField) -> &'static str {
+    match field {
+        AnalysisField::Transient => "/transient",
+        AnalysisField::Iterations | AnalysisField::Steps => "/iterations",
+        AnalysisField::Checkpoints => "/checkpoints",
+        AnalysisField::Count => "/count",
+        AnalysisField::Columns => "/columns",
+        AnalysisField::Points => "/points",
+        AnalysisField::AMin => "/a_min",
+        AnalysisField::AMax => "/a_max",
+        AnalysisField::B => "/b",
+        AnalysisField::SeedX => "/seed/x",
+        AnalysisField::SeedY => "/seed/y",
+        AnalysisField::Noise => "/observer/noise",
+        AnalysisField::Observations => "/observer/observations",
+        AnalysisField::Tolerance => "/observer/tolerance",
+        AnalysisField::Trials => "/observer/trials",
+        AnalysisField::HorizonCap => "/observer/horizon_cap",
+    }
+}
+
 /// The field error of [`analysis_error`], for a caller that collects several.
 fn analysis_field_error(e: &AnalysisError, seed_at: &str) -> FieldError {
     let pointer = match e {
-        AnalysisError::CountOutOfRange { field, .. } => format!("/{field}"),
-        AnalysisError::InvalidNumber { field, .. } => pointer_from_field(field),
+        AnalysisError::CountOutOfRange { field, .. }
+        | AnalysisError::InvalidNumber { field, .. } => analysis_pointer(*field).to_owned(),
         // A non-classical orbit left the region it was validated in.
         AnalysisError::Escapes { .. } | AnalysisError::Plan(_) => seed_at.to_owned(),
         // Only a running analysis is stopped; `analysis_error` maps it.
@@ -366,7 +390,7 @@ impl PredictabilitySpec {
             Ok(()) => true,
             Err(e) => {
                 let error = analysis_field_error(&e, "/chaos");
-                problems.push(format!("/observer{}", error.pointer), error.detail);
+                problems.push(error.pointer, error.detail);
                 false
             }
         };
@@ -430,6 +454,22 @@ impl PredictabilitySpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_analysis_field_points_into_the_request() {
+        for field in AnalysisField::ALL {
+            let pointer = analysis_pointer(field);
+            assert!(
+                pointer.starts_with('/') && pointer.len() > 1,
+                "{field:?}: {pointer:?}"
+            );
+        }
+        assert_eq!(analysis_pointer(AnalysisField::SeedY), "/seed/y");
+        assert_eq!(
+            analysis_pointer(AnalysisField::HorizonCap),
+            "/observer/horizon_cap"
+        );
+    }
 
     #[test]
     fn lyapunov_defaults_and_limits() {

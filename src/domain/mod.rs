@@ -142,8 +142,8 @@ impl Problems {
     }
 }
 
-/// A core field name (`vertices[3][1]`, `seed.x`, `radius`) as a JSON
-/// pointer (`/vertices/3/1`, `/seed/x`, `/radius`).
+/// A contour error's field name (`vertices[3][1]`, `center[0]`, `radius`) as
+/// a JSON pointer (`/vertices/3/1`, `/center/0`, `/radius`).
 pub fn pointer_from_field(field: &str) -> String {
     let mut pointer = String::with_capacity(field.len() + 2);
     for part in field.split(['[', ']', '.']).filter(|p| !p.is_empty()) {

@@ -5,11 +5,11 @@
 mod common;
 
 use common::{paper_circle, paper_polygon};
-use patrol_core::analysis::AnalysisError;
 use patrol_core::analysis::predictability::{
     MAX_HORIZON_CAP, MAX_NOISE, MAX_OBSERVATIONS, MAX_TRIALS, Observer, PredictabilityReport,
     predictability, predictability_with_progress,
 };
+use patrol_core::analysis::{AnalysisError, AnalysisField};
 use patrol_core::contour::{Contour, Sampling};
 use patrol_core::{
     Adaptation, ChaosSecret, ChaosSpec, HenonParams, HenonState, Orientation, Plan, Reseeding,
@@ -256,37 +256,49 @@ fn bad_settings_name_their_field() {
         f(&mut o);
         o
     };
-    assert_eq!(count(with(|o| o.noise.clear())), "noise");
-    assert_eq!(count(with(|o| o.noise = vec![0.0; 17])), "noise");
-    assert_eq!(count(with(|o| o.observations.clear())), "observations");
+    assert_eq!(count(with(|o| o.noise.clear())), AnalysisField::Noise);
+    assert_eq!(
+        count(with(|o| o.noise = vec![0.0; 17])),
+        AnalysisField::Noise
+    );
+    assert_eq!(
+        count(with(|o| o.observations.clear())),
+        AnalysisField::Observations
+    );
     assert_eq!(
         count(with(|o| o.observations = vec![10; 17])),
-        "observations"
+        AnalysisField::Observations
     );
     assert_eq!(
         count(with(|o| o.observations = vec![10, 0])),
-        "observations"
+        AnalysisField::Observations
     );
     assert_eq!(
         count(with(|o| o.observations = vec![MAX_OBSERVATIONS + 1])),
-        "observations"
+        AnalysisField::Observations
     );
-    assert_eq!(count(with(|o| o.trials = 0)), "trials");
-    assert_eq!(count(with(|o| o.trials = MAX_TRIALS + 1)), "trials");
-    assert_eq!(count(with(|o| o.horizon_cap = 0)), "horizon_cap");
+    assert_eq!(count(with(|o| o.trials = 0)), AnalysisField::Trials);
+    assert_eq!(
+        count(with(|o| o.trials = MAX_TRIALS + 1)),
+        AnalysisField::Trials
+    );
+    assert_eq!(
+        count(with(|o| o.horizon_cap = 0)),
+        AnalysisField::HorizonCap
+    );
     assert_eq!(
         count(with(|o| o.horizon_cap = MAX_HORIZON_CAP + 1)),
-        "horizon_cap"
+        AnalysisField::HorizonCap
     );
     for bad in [-0.001, f64::NAN, f64::INFINITY, MAX_NOISE * 1.5] {
         let mut o = base.clone();
         o.noise = vec![0.0, bad];
-        assert_eq!(number(o), "noise", "{bad}");
+        assert_eq!(number(o), AnalysisField::Noise, "{bad}");
     }
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         let mut o = base.clone();
         o.tolerance = bad;
-        assert_eq!(number(o), "tolerance", "{bad}");
+        assert_eq!(number(o), AnalysisField::Tolerance, "{bad}");
     }
     // The edges are accepted.
     let mut edge = base.clone();

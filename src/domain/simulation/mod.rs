@@ -24,10 +24,10 @@ use patrol_core::contour::Contour;
 use patrol_core::robot::simulation::DEFAULT_OUTPUT_INTERVAL;
 use patrol_core::robot::{
     EndCondition, InitialPose, Pose, RobotConfig, RobotParams, RunConfig, Simulation,
-    SimulationError, SurveillanceConfig,
+    SimulationError, SimulationField, SurveillanceConfig,
 };
 
-use super::{Limits, Problems, chaos_spec, geometry, pointer_from_field};
+use super::{Limits, Problems, chaos_spec, geometry};
 use crate::error::{FieldError, ServiceError};
 use crate::wire::simulation::{EndWire, RobotWire, SurveillanceWire};
 use crate::wire::{ChaosWire, ContourWire, VicinityWire};
@@ -45,23 +45,47 @@ pub const DEFAULT_SWEEP_LAPS: u64 = 2;
 /// Most laps per diameter.
 pub const MAX_SWEEP_LAPS: u64 = 20;
 
-/// The request member a core field name is about: robot fields live under
-/// `/robot` (two under their wire names), `end.*` and `surveillance.*`
-/// where the core says.
-fn pointer_of(field: &str) -> String {
+/// The request member a simulation field comes from. `max_steps` is set by
+/// the service from its configuration, never by the request: its errors
+/// point at the whole request (the empty pointer).
+fn pointer_of(field: SimulationField) -> &'static str {
     match field {
-        "linear_acceleration" => "/robot/linear_acceleration_max".to_owned(),
-        "angular_acceleration" => "/robot/angular_acceleration_max".to_owned(),
-        f if f.starts_with("end.") || f.starts_with("surveillance.") => pointer_from_field(f),
-        // Set by the service from its configuration, never by the request.
-        "max_steps" => String::new(),
-        f => format!("/robot{}", pointer_from_field(f)),
+        SimulationField::K1 => "/robot/k1",
+        SimulationField::K2 => "/robot/k2",
+        SimulationField::SwitchRadius => "/robot/switch_radius",
+        SimulationField::Dt => "/robot/dt",
+        SimulationField::StallTimeout => "/robot/stall_timeout",
+        SimulationField::VMax => "/robot/v_max",
+        SimulationField::OmegaMax => "/robot/omega_max",
+        SimulationField::LinearAcceleration => "/robot/linear_acceleration_max",
+        SimulationField::AngularAcceleration => "/robot/angular_acceleration_max",
+        SimulationField::WheelRadius => "/robot/wheel_radius",
+        SimulationField::TrackWidth => "/robot/track_width",
+        SimulationField::InitialX => "/robot/initial_pose/x",
+        SimulationField::InitialY => "/robot/initial_pose/y",
+        SimulationField::InitialTheta => "/robot/initial_pose/theta",
+        SimulationField::OutputInterval => "/robot/output_interval",
+        SimulationField::EndWaypoints => "/end/waypoints",
+        SimulationField::EndLaps => "/end/laps",
+        SimulationField::EndDuration => "/end/duration",
+        SimulationField::SensorRange => "/surveillance/sensor_range",
+        SimulationField::BoundarySpacing => "/surveillance/spacing",
+        SimulationField::MaxSteps => "",
     }
 }
 
 /// The last segment of a pointer: the member's name as the request spells it.
 fn member(pointer: &str) -> &str {
     pointer.rsplit('/').next().unwrap_or(pointer)
+}
+
+/// A simulation field's name as the request spells it, or as the service's
+/// configuration does for a setting of the service.
+fn member_of(field: SimulationField) -> &'static str {
+    match pointer_of(field) {
+        "" => field.name(),
+        pointer => member(pointer),
+    }
 }
 
 /// Maps a simulation error to the member at fault; `end` is the pointer of
@@ -73,12 +97,11 @@ fn simulation_error(e: &SimulationError, end: &str) -> FieldError {
             value,
             allowed,
         } => {
-            let pointer = pointer_of(field);
             let detail = format!(
                 "{} = {value} is not allowed: expected {allowed}",
-                member(&pointer)
+                member_of(*field)
             );
-            FieldError::new(pointer, detail)
+            FieldError::new(pointer_of(*field), detail)
         }
         SimulationError::CountOutOfRange {
             field,
@@ -86,18 +109,17 @@ fn simulation_error(e: &SimulationError, end: &str) -> FieldError {
             min,
             max,
         } => {
-            let pointer = pointer_of(field);
             let mut detail = format!(
                 "{} = {got} is out of range: expected {min} to {max}",
-                member(&pointer)
+                member_of(*field)
             );
-            if *field == "end.laps" {
+            if *field == SimulationField::EndLaps {
                 detail.push_str(" (as many as the service's max_steps RK4 steps can hold, one waypoint a step at most)");
             }
-            FieldError::new(pointer, detail)
+            FieldError::new(pointer_of(*field), detail)
         }
         SimulationError::Incomplete { missing, .. } => {
-            FieldError::new(format!("/robot/{missing}"), e.to_string())
+            FieldError::new(pointer_of(*missing), e.to_string())
         }
         SimulationError::Stalled { .. } => FieldError::new(
             "/robot",
@@ -339,6 +361,45 @@ mod tests {
     fn simulation(json: &str) -> Result<SimulationSpec, ServiceError> {
         let req: SimulationRequest = serde_json::from_str(json).unwrap();
         SimulationSpec::parse(&req, &Limits::default(), Output::Response)
+    }
+
+    #[test]
+    fn every_simulation_field_points_into_the_request() {
+        for field in SimulationField::ALL {
+            let pointer = pointer_of(field);
+            if field == SimulationField::MaxSteps {
+                // Set by the service, not the request.
+                assert_eq!(pointer, "", "{field:?}");
+                assert_eq!(member_of(field), "max_steps");
+                continue;
+            }
+            assert!(
+                pointer.starts_with('/') && pointer.len() > 1,
+                "{field:?}: {pointer:?}"
+            );
+            assert!(!member_of(field).is_empty(), "{field:?}");
+        }
+        assert_eq!(
+            pointer_of(SimulationField::BoundarySpacing),
+            "/surveillance/spacing"
+        );
+        assert_eq!(
+            pointer_of(SimulationField::InitialTheta),
+            "/robot/initial_pose/theta"
+        );
+    }
+
+    #[test]
+    fn service_set_fields_keep_their_name_in_the_detail() {
+        let e = SimulationError::CountOutOfRange {
+            field: SimulationField::MaxSteps,
+            got: 0,
+            min: 1,
+            max: 10,
+        };
+        let f = simulation_error(&e, "/end/laps");
+        assert_eq!(f.pointer, "");
+        assert_eq!(f.detail, "max_steps = 0 is out of range: expected 1 to 10");
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! sample abscissa (21 for the circle R = 5, p = 40, θ0 = 0) and turns
 //! chaotic at the same `a` as the map's.
 
-use super::{AnalysisError, check_count};
+use super::{AnalysisError, AnalysisField, check_count};
 use crate::chaos::BoundingCircle;
 use crate::contour::SampledContour;
 use crate::henon::{HenonParams, HenonState};
@@ -44,10 +44,14 @@ pub struct BifurcationSpec {
 
 impl BifurcationSpec {
     fn validate(&self) -> Result<(), AnalysisError> {
-        check_count("columns", self.columns, 1, MAX_COLUMNS)?;
-        check_count("transient", self.transient, 0, MAX_TRANSIENT)?;
-        check_count("points", self.points, 1, MAX_POINTS_PER_COLUMN)?;
-        for (field, value) in [("a_min", self.a_min), ("a_max", self.a_max), ("b", self.b)] {
+        check_count(AnalysisField::Columns, self.columns, 1, MAX_COLUMNS)?;
+        check_count(AnalysisField::Transient, self.transient, 0, MAX_TRANSIENT)?;
+        check_count(AnalysisField::Points, self.points, 1, MAX_POINTS_PER_COLUMN)?;
+        for (field, value) in [
+            (AnalysisField::AMin, self.a_min),
+            (AnalysisField::AMax, self.a_max),
+            (AnalysisField::B, self.b),
+        ] {
             if !value.is_finite() || value.abs() > HenonParams::MAX_ABS {
                 return Err(AnalysisError::InvalidNumber {
                     field,
@@ -58,12 +62,15 @@ impl BifurcationSpec {
         }
         if self.a_max < self.a_min {
             return Err(AnalysisError::InvalidNumber {
-                field: "a_max",
+                field: AnalysisField::AMax,
                 value: self.a_max,
                 allowed: "a number at least a_min",
             });
         }
-        for (field, value) in [("seed.x", self.seed.x), ("seed.y", self.seed.y)] {
+        for (field, value) in [
+            (AnalysisField::SeedX, self.seed.x),
+            (AnalysisField::SeedY, self.seed.y),
+        ] {
             if !value.is_finite() {
                 return Err(AnalysisError::InvalidNumber {
                     field,

@@ -1,7 +1,7 @@
 //! Containment figures for a plan: how far its waypoints stray from their
 //! contour samples and from the contour curve.
 
-use super::{AnalysisError, check_count};
+use super::{AnalysisError, AnalysisField, check_count};
 use crate::contour::Contour;
 use crate::error::PlanError;
 use crate::geometry::CurveIndex;
@@ -38,7 +38,7 @@ pub fn containment(
     start: PlanState,
     count: u64,
 ) -> Result<Result<Containment, PlanError>, AnalysisError> {
-    check_count("count", count, 1, MAX_WAYPOINTS)?;
+    check_count(AnalysisField::Count, count, 1, MAX_WAYPOINTS)?;
     let index = CurveIndex::new(contour);
     let mut result = Containment {
         waypoints: 0,

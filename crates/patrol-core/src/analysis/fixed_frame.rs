@@ -7,7 +7,7 @@
 //! the second orbit is pulled back to distance `δ0` along the separation
 //! (Benettin's two-trajectory method).
 
-use super::{AnalysisError, check_count};
+use super::{AnalysisError, AnalysisField, check_count};
 use crate::henon::HenonState;
 use crate::plan::Plan;
 use crate::progress::{NoProgress, Progress, REPORT_EVERY, checkpoint};
@@ -52,8 +52,8 @@ pub fn fixed_frame_exponent_with_progress(
     steps: u64,
     progress: &mut dyn Progress,
 ) -> Result<FixedFrameEstimate, AnalysisError> {
-    check_count("transient", transient, 0, MAX_STEPS)?;
-    check_count("steps", steps, 1, MAX_STEPS)?;
+    check_count(AnalysisField::Transient, transient, 0, MAX_STEPS)?;
+    check_count(AnalysisField::Steps, steps, 1, MAX_STEPS)?;
     let params = plan.chaos().params();
     let transform = plan.vicinity().transform(plan.chaos().bound());
     let samples = plan.contour().samples();

@@ -9,7 +9,7 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use super::{AnalysisError, check_count};
+use super::{AnalysisError, AnalysisField, check_count};
 use crate::henon::{HenonParams, HenonState};
 use crate::progress::{NoProgress, Progress, REPORT_EVERY, checkpoint};
 
@@ -80,9 +80,9 @@ pub fn lyapunov_spectrum_with_progress(
     checkpoints: usize,
     progress: &mut dyn Progress,
 ) -> Result<LyapunovSpectrum, AnalysisError> {
-    check_count("transient", transient, 0, MAX_ITERATIONS)?;
-    check_count("iterations", iterations, 1, MAX_ITERATIONS)?;
-    check_count("checkpoints", checkpoints as u64, 0, 1000)?;
+    check_count(AnalysisField::Transient, transient, 0, MAX_ITERATIONS)?;
+    check_count(AnalysisField::Iterations, iterations, 1, MAX_ITERATIONS)?;
+    check_count(AnalysisField::Checkpoints, checkpoints as u64, 0, 1000)?;
     let total = transient + iterations;
     progress.stage("Lyapunov spectrum");
     let mut h = seed;

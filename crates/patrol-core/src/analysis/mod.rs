@@ -35,7 +35,7 @@ pub enum AnalysisError {
     #[error("{field} = {got} is out of range: expected {min} to {max}")]
     CountOutOfRange {
         /// Which count.
-        field: &'static str,
+        field: AnalysisField,
         /// The value given.
         got: u64,
         /// The least accepted.
@@ -47,7 +47,7 @@ pub enum AnalysisError {
     #[error("{field} = {value} is not allowed: expected {allowed}")]
     InvalidNumber {
         /// Which setting.
-        field: &'static str,
+        field: AnalysisField,
         /// The value given.
         value: f64,
         /// What is allowed.
@@ -68,8 +68,102 @@ pub enum AnalysisError {
     Stopped(#[from] crate::progress::Stopped),
 }
 
+/// A setting of an analysis that an error names: a closed set, so that a
+/// caller maps each one to its own input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AnalysisField {
+    /// Steps discarded before measuring ([`lyapunov_spectrum`],
+    /// [`fixed_frame_exponent`], [`BifurcationSpec::transient`]).
+    Transient,
+    /// Steps the spectrum is averaged over ([`lyapunov_spectrum`]).
+    Iterations,
+    /// Convergence samples kept ([`lyapunov_spectrum`]).
+    Checkpoints,
+    /// Steps the fixed-frame estimate is averaged over
+    /// ([`fixed_frame_exponent`]).
+    Steps,
+    /// Waypoints measured ([`containment()`]).
+    Count,
+    /// [`BifurcationSpec::columns`].
+    Columns,
+    /// [`BifurcationSpec::points`].
+    Points,
+    /// [`BifurcationSpec::a_min`].
+    AMin,
+    /// [`BifurcationSpec::a_max`].
+    AMax,
+    /// [`BifurcationSpec::b`].
+    B,
+    /// `x` of [`BifurcationSpec::seed`].
+    SeedX,
+    /// `y` of [`BifurcationSpec::seed`].
+    SeedY,
+    /// [`Observer::noise`]: the grid's length or one of its levels.
+    Noise,
+    /// [`Observer::observations`]: the grid's length or one of its counts.
+    Observations,
+    /// [`Observer::tolerance`].
+    Tolerance,
+    /// [`Observer::trials`].
+    Trials,
+    /// [`Observer::horizon_cap`].
+    HorizonCap,
+}
+
+impl AnalysisField {
+    /// Every field, in declaration order.
+    pub const ALL: [Self; 17] = [
+        Self::Transient,
+        Self::Iterations,
+        Self::Checkpoints,
+        Self::Steps,
+        Self::Count,
+        Self::Columns,
+        Self::Points,
+        Self::AMin,
+        Self::AMax,
+        Self::B,
+        Self::SeedX,
+        Self::SeedY,
+        Self::Noise,
+        Self::Observations,
+        Self::Tolerance,
+        Self::Trials,
+        Self::HorizonCap,
+    ];
+
+    /// The setting's name, as the errors' messages spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Transient => "transient",
+            Self::Iterations => "iterations",
+            Self::Checkpoints => "checkpoints",
+            Self::Steps => "steps",
+            Self::Count => "count",
+            Self::Columns => "columns",
+            Self::Points => "points",
+            Self::AMin => "a_min",
+            Self::AMax => "a_max",
+            Self::B => "b",
+            Self::SeedX => "seed.x",
+            Self::SeedY => "seed.y",
+            Self::Noise => "noise",
+            Self::Observations => "observations",
+            Self::Tolerance => "tolerance",
+            Self::Trials => "trials",
+            Self::HorizonCap => "horizon_cap",
+        }
+    }
+}
+
+impl std::fmt::Display for AnalysisField {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 pub(crate) fn check_count(
-    field: &'static str,
+    field: AnalysisField,
     got: u64,
     min: u64,
     max: u64,
@@ -83,5 +177,40 @@ pub(crate) fn check_count(
             min,
             max,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_analysis_fields_in_declaration_order_with_distinct_names() {
+        for (i, field) in AnalysisField::ALL.into_iter().enumerate() {
+            assert_eq!(field as usize, i, "{field:?}");
+            assert_eq!(field.to_string(), field.name());
+        }
+        let mut names = AnalysisField::ALL.map(AnalysisField::name);
+        names.sort_unstable();
+        assert!(names.windows(2).all(|w| w[0] != w[1]), "{names:?}");
+    }
+
+    #[test]
+    fn messages_spell_the_field_by_its_name() {
+        assert_eq!(
+            check_count(AnalysisField::HorizonCap, 0, 1, 10)
+                .unwrap_err()
+                .to_string(),
+            "horizon_cap = 0 is out of range: expected 1 to 10"
+        );
+        let e = AnalysisError::InvalidNumber {
+            field: AnalysisField::SeedX,
+            value: f64::INFINITY,
+            allowed: "a finite number",
+        };
+        assert_eq!(
+            e.to_string(),
+            "seed.x = inf is not allowed: expected a finite number"
+        );
     }
 }

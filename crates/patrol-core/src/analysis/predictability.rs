@@ -93,7 +93,7 @@
 
 use nalgebra::Vector2;
 
-use super::{AnalysisError, check_count};
+use super::{AnalysisError, AnalysisField, check_count};
 use crate::chaos::BoundingCircle;
 use crate::contour::ContourSample;
 use crate::henon::{HenonParams, HenonState};
@@ -311,39 +311,54 @@ impl Observer {
     ///
     /// # Examples
     /// ```
-    /// use patrol_core::analysis::{AnalysisError, predictability::Observer};
+    /// use patrol_core::analysis::{AnalysisError, AnalysisField, predictability::Observer};
     /// let mut grid = Observer::default_grid();
     /// grid.tolerance = 0.0;
     /// assert!(matches!(
     ///     grid.validate(),
-    ///     Err(AnalysisError::InvalidNumber { field: "tolerance", .. })
+    ///     Err(AnalysisError::InvalidNumber { field: AnalysisField::Tolerance, .. })
     /// ));
     /// ```
     pub fn validate(&self) -> Result<(), AnalysisError> {
         let grid = MAX_GRID_VALUES as u64;
-        check_count("noise", self.noise.len() as u64, 1, grid)?;
-        check_count("observations", self.observations.len() as u64, 1, grid)?;
+        check_count(AnalysisField::Noise, self.noise.len() as u64, 1, grid)?;
+        check_count(
+            AnalysisField::Observations,
+            self.observations.len() as u64,
+            1,
+            grid,
+        )?;
         for &sigma in &self.noise {
             if !(sigma.is_finite() && (0.0..=MAX_NOISE).contains(&sigma)) {
                 return Err(AnalysisError::InvalidNumber {
-                    field: "noise",
+                    field: AnalysisField::Noise,
                     value: sigma,
                     allowed: "a finite standard deviation in metres, 0 to 1000",
                 });
             }
         }
         for &n in &self.observations {
-            check_count("observations", n, 1, MAX_OBSERVATIONS)?;
+            check_count(AnalysisField::Observations, n, 1, MAX_OBSERVATIONS)?;
         }
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
             return Err(AnalysisError::InvalidNumber {
-                field: "tolerance",
+                field: AnalysisField::Tolerance,
                 value: self.tolerance,
                 allowed: "a finite positive distance in metres",
             });
         }
-        check_count("trials", u64::from(self.trials), 1, u64::from(MAX_TRIALS))?;
-        check_count("horizon_cap", self.horizon_cap, 1, MAX_HORIZON_CAP)?;
+        check_count(
+            AnalysisField::Trials,
+            u64::from(self.trials),
+            1,
+            u64::from(MAX_TRIALS),
+        )?;
+        check_count(
+            AnalysisField::HorizonCap,
+            self.horizon_cap,
+            1,
+            MAX_HORIZON_CAP,
+        )?;
         Ok(())
     }
 }

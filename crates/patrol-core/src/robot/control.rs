@@ -24,7 +24,7 @@ use std::f64::consts::{PI, TAU};
 
 use nalgebra::Point2;
 
-use super::error::SimulationError;
+use super::error::{SimulationError, SimulationField};
 use super::unicycle::{Pose, Unicycle};
 
 /// Largest accepted gain, 1/s.
@@ -105,7 +105,7 @@ impl LeeGains {
     /// assert!(LeeGains::new(0.0, 4.0).is_err());
     /// ```
     pub fn new(k1: f64, k2: f64) -> Result<Self, SimulationError> {
-        for (field, value) in [("k1", k1), ("k2", k2)] {
+        for (field, value) in [(SimulationField::K1, k1), (SimulationField::K2, k2)] {
             if !(value.is_finite() && value > 0.0 && value <= MAX_GAIN) {
                 return Err(SimulationError::InvalidParameter {
                     field,
@@ -291,10 +291,10 @@ mod tests {
     #[test]
     fn bad_gains_name_their_field() {
         for (k1, k2, field) in [
-            (-1.0, 1.0, "k1"),
-            (f64::NAN, 1.0, "k1"),
-            (1.0, 0.0, "k2"),
-            (1.0, 1e3, "k2"),
+            (-1.0, 1.0, SimulationField::K1),
+            (f64::NAN, 1.0, SimulationField::K1),
+            (1.0, 0.0, SimulationField::K2),
+            (1.0, 1e3, SimulationField::K2),
         ] {
             match LeeGains::new(k1, k2) {
                 Err(SimulationError::InvalidParameter { field: f, .. }) => assert_eq!(f, field),

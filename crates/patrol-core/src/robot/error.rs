@@ -12,8 +12,8 @@ pub enum SimulationError {
     /// A real-valued parameter is not finite or out of range.
     #[error("{field} = {value} is not allowed: expected {allowed}")]
     InvalidParameter {
-        /// Which input, e.g. `"k1"`, `"dt"`, `"switch_radius"`, `"v_max"`.
-        field: &'static str,
+        /// Which input.
+        field: SimulationField,
         /// The value given.
         value: f64,
         /// What is allowed.
@@ -22,8 +22,8 @@ pub enum SimulationError {
     /// A count is out of range.
     #[error("{field} = {got} is out of range: expected {min} to {max}")]
     CountOutOfRange {
-        /// Which input, e.g. `"end.laps"`, `"max_steps"`.
-        field: &'static str,
+        /// Which input.
+        field: SimulationField,
         /// The value given.
         got: u64,
         /// The least accepted.
@@ -34,10 +34,10 @@ pub enum SimulationError {
     /// One of two inputs that only make sense together was given alone.
     #[error("{given} is given without {missing}: give both or neither")]
     Incomplete {
-        /// The input that was given, e.g. `"wheel_radius"`.
-        given: &'static str,
-        /// The one that is missing, e.g. `"track_width"`.
-        missing: &'static str,
+        /// The input that was given.
+        given: SimulationField,
+        /// The one that is missing.
+        missing: SimulationField,
     },
     /// The robot did not come within the switch radius of its target in time
     /// (possible only with speed, turn-rate or acceleration limits, which can
@@ -70,6 +70,114 @@ pub enum SimulationError {
     /// The caller's [`Progress`](crate::Progress) asked the run to stop.
     #[error(transparent)]
     Stopped(#[from] crate::progress::Stopped),
+}
+
+/// An input of a simulation that an error names: a closed set, so that a
+/// caller maps each one to its own input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SimulationField {
+    /// [`RobotConfig::k1`](super::RobotConfig::k1).
+    K1,
+    /// [`RobotConfig::k2`](super::RobotConfig::k2).
+    K2,
+    /// [`RobotConfig::switch_radius`](super::RobotConfig::switch_radius).
+    SwitchRadius,
+    /// [`RobotConfig::dt`](super::RobotConfig::dt).
+    Dt,
+    /// [`RobotConfig::stall_timeout`](super::RobotConfig::stall_timeout).
+    StallTimeout,
+    /// [`RobotConfig::v_max`](super::RobotConfig::v_max).
+    VMax,
+    /// [`RobotConfig::omega_max`](super::RobotConfig::omega_max).
+    OmegaMax,
+    /// [`RobotConfig::linear_acceleration`](super::RobotConfig::linear_acceleration).
+    LinearAcceleration,
+    /// [`RobotConfig::angular_acceleration`](super::RobotConfig::angular_acceleration).
+    AngularAcceleration,
+    /// [`RobotConfig::wheel_radius`](super::RobotConfig::wheel_radius).
+    WheelRadius,
+    /// [`RobotConfig::track_width`](super::RobotConfig::track_width).
+    TrackWidth,
+    /// `x` of an explicit [`InitialPose`](super::InitialPose).
+    InitialX,
+    /// `y` of an explicit [`InitialPose`](super::InitialPose).
+    InitialY,
+    /// The heading `theta` of an explicit [`InitialPose`](super::InitialPose).
+    InitialTheta,
+    /// [`RunConfig::max_steps`](super::RunConfig::max_steps).
+    MaxSteps,
+    /// [`RunConfig::output_interval`](super::RunConfig::output_interval).
+    OutputInterval,
+    /// The count of [`EndCondition::Waypoints`](super::EndCondition::Waypoints).
+    EndWaypoints,
+    /// The count of [`EndCondition::Laps`](super::EndCondition::Laps).
+    EndLaps,
+    /// The time of [`EndCondition::Duration`](super::EndCondition::Duration).
+    EndDuration,
+    /// [`SurveillanceConfig::sensor_range`](super::SurveillanceConfig::sensor_range).
+    SensorRange,
+    /// [`SurveillanceConfig::spacing`](super::SurveillanceConfig::spacing).
+    BoundarySpacing,
+}
+
+impl SimulationField {
+    /// Every field, in declaration order.
+    pub const ALL: [Self; 21] = [
+        Self::K1,
+        Self::K2,
+        Self::SwitchRadius,
+        Self::Dt,
+        Self::StallTimeout,
+        Self::VMax,
+        Self::OmegaMax,
+        Self::LinearAcceleration,
+        Self::AngularAcceleration,
+        Self::WheelRadius,
+        Self::TrackWidth,
+        Self::InitialX,
+        Self::InitialY,
+        Self::InitialTheta,
+        Self::MaxSteps,
+        Self::OutputInterval,
+        Self::EndWaypoints,
+        Self::EndLaps,
+        Self::EndDuration,
+        Self::SensorRange,
+        Self::BoundarySpacing,
+    ];
+
+    /// The input's name, as the errors' messages spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::K1 => "k1",
+            Self::K2 => "k2",
+            Self::SwitchRadius => "switch_radius",
+            Self::Dt => "dt",
+            Self::StallTimeout => "stall_timeout",
+            Self::VMax => "v_max",
+            Self::OmegaMax => "omega_max",
+            Self::LinearAcceleration => "linear_acceleration",
+            Self::AngularAcceleration => "angular_acceleration",
+            Self::WheelRadius => "wheel_radius",
+            Self::TrackWidth => "track_width",
+            Self::InitialX => "initial_pose.x",
+            Self::InitialY => "initial_pose.y",
+            Self::InitialTheta => "initial_pose.theta",
+            Self::MaxSteps => "max_steps",
+            Self::OutputInterval => "output_interval",
+            Self::EndWaypoints => "end.waypoints",
+            Self::EndLaps => "end.laps",
+            Self::EndDuration => "end.duration",
+            Self::SensorRange => "surveillance.sensor_range",
+            Self::BoundarySpacing => "surveillance.spacing",
+        }
+    }
+}
+
+impl std::fmt::Display for SimulationField {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// A setting of a vicinity sweep or recommendation that an error names:
@@ -184,4 +292,51 @@ pub enum SweepError {
         /// Its lap time at the mean speed, seconds.
         best_lap_time: f64,
     },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_simulation_fields_in_declaration_order_with_distinct_names() {
+        for (i, field) in SimulationField::ALL.into_iter().enumerate() {
+            assert_eq!(field as usize, i, "{field:?}");
+            assert_eq!(field.to_string(), field.name());
+        }
+        let mut names = SimulationField::ALL.map(SimulationField::name);
+        names.sort_unstable();
+        assert!(names.windows(2).all(|w| w[0] != w[1]), "{names:?}");
+    }
+
+    #[test]
+    fn messages_spell_the_field_by_its_name() {
+        let e = SimulationError::InvalidParameter {
+            field: SimulationField::LinearAcceleration,
+            value: -2.0,
+            allowed: "a positive number".into(),
+        };
+        assert_eq!(
+            e.to_string(),
+            "linear_acceleration = -2 is not allowed: expected a positive number"
+        );
+        let e = SimulationError::CountOutOfRange {
+            field: SimulationField::EndLaps,
+            got: 0,
+            min: 1,
+            max: 5,
+        };
+        assert_eq!(
+            e.to_string(),
+            "end.laps = 0 is out of range: expected 1 to 5"
+        );
+        let e = SimulationError::Incomplete {
+            given: SimulationField::WheelRadius,
+            missing: SimulationField::TrackWidth,
+        };
+        assert_eq!(
+            e.to_string(),
+            "wheel_radius is given without track_width: give both or neither"
+        );
+    }
 }

@@ -11,7 +11,7 @@
 //! may circle a waypoint, which the simulation reports as a stall.
 
 use super::control::Command;
-use super::error::SimulationError;
+use super::error::{SimulationError, SimulationField};
 
 /// Largest accepted value of any limit (m/s, rad/s, m/s², rad/s²).
 pub const MAX_LIMIT: f64 = 1e6;
@@ -58,7 +58,7 @@ impl Limits {
         linear_acceleration: Option<f64>,
         angular_acceleration: Option<f64>,
     ) -> Result<Self, SimulationError> {
-        let check = |field: &'static str, value: Option<f64>, unit: &str| match value {
+        let check = |field: SimulationField, value: Option<f64>, unit: &str| match value {
             Some(v) if !(v.is_finite() && v > 0.0 && v <= MAX_LIMIT) => {
                 Err(SimulationError::InvalidParameter {
                     field,
@@ -69,10 +69,18 @@ impl Limits {
             _ => Ok(value),
         };
         Ok(Self {
-            v_max: check("v_max", v_max, "m/s")?,
-            omega_max: check("omega_max", omega_max, "rad/s")?,
-            linear_acceleration: check("linear_acceleration", linear_acceleration, "m/s²")?,
-            angular_acceleration: check("angular_acceleration", angular_acceleration, "rad/s²")?,
+            v_max: check(SimulationField::VMax, v_max, "m/s")?,
+            omega_max: check(SimulationField::OmegaMax, omega_max, "rad/s")?,
+            linear_acceleration: check(
+                SimulationField::LinearAcceleration,
+                linear_acceleration,
+                "m/s²",
+            )?,
+            angular_acceleration: check(
+                SimulationField::AngularAcceleration,
+                angular_acceleration,
+                "rad/s²",
+            )?,
         })
     }
 
@@ -183,18 +191,21 @@ mod tests {
             Err(SimulationError::InvalidParameter { field, .. }) => field,
             other => panic!("{other:?}"),
         };
-        assert_eq!(field(Limits::new(Some(0.0), None, None, None)), "v_max");
+        assert_eq!(
+            field(Limits::new(Some(0.0), None, None, None)),
+            SimulationField::VMax
+        );
         assert_eq!(
             field(Limits::new(None, Some(f64::NAN), None, None)),
-            "omega_max"
+            SimulationField::OmegaMax
         );
         assert_eq!(
             field(Limits::new(None, None, Some(f64::INFINITY), None)),
-            "linear_acceleration"
+            SimulationField::LinearAcceleration
         );
         assert_eq!(
             field(Limits::new(None, None, None, Some(2e6))),
-            "angular_acceleration"
+            SimulationField::AngularAcceleration
         );
     }
 }

@@ -61,7 +61,7 @@ pub mod unicycle;
 pub mod wheels;
 
 pub use control::{Command, LeeGains, TrackingError, wrap_angle};
-pub use error::{SimulationError, SweepError, SweepField};
+pub use error::{SimulationError, SimulationField, SweepError, SweepField};
 pub use laps::{LapMetrics, LapSummary, MAX_LAP_RECORDS};
 pub use limits::Limits;
 pub use params::{InitialPose, RobotConfig, RobotParams};

@@ -3,7 +3,7 @@
 //! edge).
 
 use super::control::{LeeGains, wrap_angle};
-use super::error::SimulationError;
+use super::error::{SimulationError, SimulationField};
 use super::limits::Limits;
 use super::unicycle::Pose;
 use super::wheels::WheelGeometry;
@@ -153,15 +153,18 @@ impl TryFrom<RobotConfig> for RobotParams {
     ///
     /// # Examples
     /// ```
-    /// use patrol_core::robot::{RobotConfig, RobotParams, SimulationError};
+    /// use patrol_core::robot::{RobotConfig, RobotParams, SimulationError, SimulationField};
     /// let ok = RobotParams::try_from(RobotConfig { k2: 2.5, v_max: Some(0.5), ..Default::default() });
     /// assert!(ok.is_ok());
     /// let bad = RobotParams::try_from(RobotConfig { dt: 0.2, ..Default::default() });
-    /// assert!(matches!(bad, Err(SimulationError::InvalidParameter { field: "dt", .. })));
+    /// assert!(matches!(
+    ///     bad,
+    ///     Err(SimulationError::InvalidParameter { field: SimulationField::Dt, .. })
+    /// ));
     /// ```
     fn try_from(c: RobotConfig) -> Result<Self, Self::Error> {
         let gains = LeeGains::new(c.k1, c.k2)?;
-        let invalid = |field: &'static str, value: f64, allowed: String| {
+        let invalid = |field: SimulationField, value: f64, allowed: String| {
             Err(SimulationError::InvalidParameter {
                 field,
                 value,
@@ -172,14 +175,14 @@ impl TryFrom<RobotConfig> for RobotParams {
             && (MIN_SWITCH_RADIUS..=MAX_COORDINATE).contains(&c.switch_radius))
         {
             return invalid(
-                "switch_radius",
+                SimulationField::SwitchRadius,
                 c.switch_radius,
                 format!("a number of metres in [{MIN_SWITCH_RADIUS:e}, {MAX_COORDINATE:e}]"),
             );
         }
         if !(c.dt.is_finite() && (MIN_DT..=MAX_DT).contains(&c.dt)) {
             return invalid(
-                "dt",
+                SimulationField::Dt,
                 c.dt,
                 format!("a number of seconds in [{MIN_DT:e}, {MAX_DT}]"),
             );
@@ -187,7 +190,7 @@ impl TryFrom<RobotConfig> for RobotParams {
         let fastest = c.k1.max(c.k2);
         if fastest * c.dt > MAX_GAIN_STEP {
             return invalid(
-                "dt",
+                SimulationField::Dt,
                 c.dt,
                 format!(
                     "at most {MAX_GAIN_STEP} / max(k1, k2) = {} s",
@@ -200,7 +203,7 @@ impl TryFrom<RobotConfig> for RobotParams {
             && c.stall_timeout <= MAX_STALL_TIMEOUT)
         {
             return invalid(
-                "stall_timeout",
+                SimulationField::StallTimeout,
                 c.stall_timeout,
                 format!("a number of seconds in [dt, {MAX_STALL_TIMEOUT:e}]"),
             );
@@ -216,21 +219,24 @@ impl TryFrom<RobotConfig> for RobotParams {
             (None, None) => None,
             (Some(_), None) => {
                 return Err(SimulationError::Incomplete {
-                    given: "wheel_radius",
-                    missing: "track_width",
+                    given: SimulationField::WheelRadius,
+                    missing: SimulationField::TrackWidth,
                 });
             }
             (None, Some(_)) => {
                 return Err(SimulationError::Incomplete {
-                    given: "track_width",
-                    missing: "wheel_radius",
+                    given: SimulationField::TrackWidth,
+                    missing: SimulationField::WheelRadius,
                 });
             }
         };
         let initial_pose = match c.initial_pose {
             InitialPose::ContourStart => InitialPose::ContourStart,
             InitialPose::At(p) => {
-                for (field, value) in [("initial_pose.x", p.x), ("initial_pose.y", p.y)] {
+                for (field, value) in [
+                    (SimulationField::InitialX, p.x),
+                    (SimulationField::InitialY, p.y),
+                ] {
                     if !(value.is_finite() && value.abs() <= MAX_COORDINATE) {
                         return invalid(
                             field,
@@ -241,7 +247,7 @@ impl TryFrom<RobotConfig> for RobotParams {
                 }
                 if !(p.theta.is_finite() && p.theta.abs() <= MAX_INITIAL_HEADING) {
                     return invalid(
-                        "initial_pose.theta",
+                        SimulationField::InitialTheta,
                         p.theta,
                         format!("a finite angle in radians within ±{MAX_INITIAL_HEADING:e}"),
                     );
@@ -322,7 +328,7 @@ mod tests {
     use super::*;
     use std::f64::consts::PI;
 
-    fn field_of(config: RobotConfig) -> &'static str {
+    fn field_of(config: RobotConfig) -> SimulationField {
         match RobotParams::try_from(config) {
             Err(SimulationError::InvalidParameter { field, .. }) => field,
             other => panic!("{other:?}"),
@@ -339,38 +345,41 @@ mod tests {
     #[test]
     fn each_bad_field_is_named() {
         let d = RobotConfig::default();
-        assert_eq!(field_of(RobotConfig { k1: 0.0, ..d }), "k1");
+        assert_eq!(field_of(RobotConfig { k1: 0.0, ..d }), SimulationField::K1);
         assert_eq!(
             field_of(RobotConfig {
                 switch_radius: 0.0,
                 ..d
             }),
-            "switch_radius"
+            SimulationField::SwitchRadius
         );
         assert_eq!(
             field_of(RobotConfig {
                 switch_radius: f64::NAN,
                 ..d
             }),
-            "switch_radius"
+            SimulationField::SwitchRadius
         );
-        assert_eq!(field_of(RobotConfig { dt: 0.0, ..d }), "dt");
-        assert_eq!(field_of(RobotConfig { dt: 2.0, ..d }), "dt");
+        assert_eq!(field_of(RobotConfig { dt: 0.0, ..d }), SimulationField::Dt);
+        assert_eq!(field_of(RobotConfig { dt: 2.0, ..d }), SimulationField::Dt);
         // k2 = 100 needs dt ≤ 5 ms.
-        assert_eq!(field_of(RobotConfig { k2: 100.0, ..d }), "dt");
+        assert_eq!(
+            field_of(RobotConfig { k2: 100.0, ..d }),
+            SimulationField::Dt
+        );
         assert_eq!(
             field_of(RobotConfig {
                 stall_timeout: 1e-3,
                 ..d
             }),
-            "stall_timeout"
+            SimulationField::StallTimeout
         );
         assert_eq!(
             field_of(RobotConfig {
                 v_max: Some(-1.0),
                 ..d
             }),
-            "v_max"
+            SimulationField::VMax
         );
         assert_eq!(
             field_of(RobotConfig {
@@ -378,21 +387,21 @@ mod tests {
                 track_width: Some(1.0),
                 ..d
             }),
-            "wheel_radius"
+            SimulationField::WheelRadius
         );
         assert_eq!(
             field_of(RobotConfig {
                 initial_pose: InitialPose::At(Pose::new(f64::NAN, 0.0, 0.0)),
                 ..d
             }),
-            "initial_pose.x"
+            SimulationField::InitialX
         );
         assert_eq!(
             field_of(RobotConfig {
                 initial_pose: InitialPose::At(Pose::new(0.0, 0.0, 1e9)),
                 ..d
             }),
-            "initial_pose.theta"
+            SimulationField::InitialTheta
         );
         assert_eq!(
             RobotParams::try_from(RobotConfig {
@@ -400,8 +409,8 @@ mod tests {
                 ..d
             }),
             Err(SimulationError::Incomplete {
-                given: "track_width",
-                missing: "wheel_radius"
+                given: SimulationField::TrackWidth,
+                missing: SimulationField::WheelRadius
             })
         );
     }

@@ -35,7 +35,7 @@ use std::num::NonZeroU64;
 use nalgebra::Point2;
 
 use super::control::{Command, Tracking, wrap_angle};
-use super::error::SimulationError;
+use super::error::{SimulationError, SimulationField};
 use super::laps::{LapMetrics, LapSummary, LapTracker};
 use super::limits::Limits;
 use super::params::{InitialPose, RobotParams};
@@ -241,7 +241,7 @@ impl Simulation {
         let dt = robot.dt();
         if !(1..=MAX_STEPS).contains(&run.max_steps) {
             return Err(SimulationError::CountOutOfRange {
-                field: "max_steps",
+                field: SimulationField::MaxSteps,
                 got: run.max_steps,
                 min: 1,
                 max: MAX_STEPS,
@@ -250,7 +250,7 @@ impl Simulation {
         let interval = run.output_interval;
         if !(interval.is_finite() && interval >= dt && interval <= MAX_OUTPUT_INTERVAL) {
             return Err(SimulationError::InvalidParameter {
-                field: "output_interval",
+                field: SimulationField::OutputInterval,
                 value: interval,
                 allowed: format!("a number of seconds in [dt = {dt}, {MAX_OUTPUT_INTERVAL:e}]"),
             });
@@ -262,7 +262,7 @@ impl Simulation {
             EndCondition::Waypoints(n) => {
                 if !(1..=run.max_steps).contains(&n) {
                     return Err(SimulationError::CountOutOfRange {
-                        field: "end.waypoints",
+                        field: SimulationField::EndWaypoints,
                         got: n,
                         min: 1,
                         max: run.max_steps,
@@ -274,7 +274,7 @@ impl Simulation {
                 let max = run.max_steps / samples_per_lap;
                 if !(1..=max).contains(&laps) {
                     return Err(SimulationError::CountOutOfRange {
-                        field: "end.laps",
+                        field: SimulationField::EndLaps,
                         got: laps,
                         min: 1,
                         max,
@@ -286,7 +286,7 @@ impl Simulation {
                 let steps = (duration / dt).ceil();
                 if !(duration.is_finite() && duration > 0.0 && steps <= run.max_steps as f64) {
                     return Err(SimulationError::InvalidParameter {
-                        field: "end.duration",
+                        field: SimulationField::EndDuration,
                         value: duration,
                         allowed: format!(
                             "a positive number of seconds up to max_steps·dt = {} s",
@@ -776,56 +776,56 @@ mod tests {
                 output_interval: 0.001,
                 ..base
             }),
-            "output_interval"
+            SimulationField::OutputInterval
         );
         assert_eq!(
             field(RunConfig {
                 output_interval: f64::NAN,
                 ..base
             }),
-            "output_interval"
+            SimulationField::OutputInterval
         );
         assert_eq!(
             field(RunConfig {
                 max_steps: 0,
                 ..base
             }),
-            "max_steps"
+            SimulationField::MaxSteps
         );
         assert_eq!(
             field(RunConfig {
                 end: EndCondition::Laps(0),
                 ..base
             }),
-            "end.laps"
+            SimulationField::EndLaps
         );
         assert_eq!(
             field(RunConfig {
                 end: EndCondition::Laps(MAX_STEPS),
                 ..base
             }),
-            "end.laps"
+            SimulationField::EndLaps
         );
         assert_eq!(
             field(RunConfig {
                 end: EndCondition::Waypoints(0),
                 ..base
             }),
-            "end.waypoints"
+            SimulationField::EndWaypoints
         );
         assert_eq!(
             field(RunConfig {
                 end: EndCondition::Duration(-1.0),
                 ..base
             }),
-            "end.duration"
+            SimulationField::EndDuration
         );
         assert_eq!(
             field(RunConfig {
                 end: EndCondition::Duration(1e9),
                 ..base
             }),
-            "end.duration"
+            SimulationField::EndDuration
         );
         assert_eq!(
             field(RunConfig {
@@ -835,7 +835,7 @@ mod tests {
                 }),
                 ..base
             }),
-            "surveillance.sensor_range"
+            SimulationField::SensorRange
         );
     }
 

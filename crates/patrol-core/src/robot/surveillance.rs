@@ -25,7 +25,7 @@
 
 use nalgebra::Point2;
 
-use super::error::SimulationError;
+use super::error::{SimulationError, SimulationField};
 use crate::contour::{Contour, MAX_COORDINATE, Sampling};
 
 /// Most boundary points a monitor keeps (about 3 MB).
@@ -137,7 +137,7 @@ impl SurveillanceMonitor {
         let r = config.sensor_range;
         if !(r.is_finite() && r > 0.0 && r <= MAX_COORDINATE) {
             return Err(SimulationError::InvalidParameter {
-                field: "surveillance.sensor_range",
+                field: SimulationField::SensorRange,
                 value: r,
                 allowed: format!("a positive number of metres up to {MAX_COORDINATE:e}"),
             });
@@ -154,7 +154,7 @@ impl SurveillanceMonitor {
                     && (MIN_BOUNDARY_POINTS as f64..=MAX_BOUNDARY_POINTS as f64).contains(&count))
                 {
                     return Err(SimulationError::InvalidParameter {
-                        field: "surveillance.spacing",
+                        field: SimulationField::BoundarySpacing,
                         value: s,
                         allowed: format!(
                             "a number of metres giving {MIN_BOUNDARY_POINTS} to {MAX_BOUNDARY_POINTS} \
@@ -492,35 +492,35 @@ mod tests {
                 sensor_range: 0.0,
                 spacing: None
             }),
-            "surveillance.sensor_range"
+            SimulationField::SensorRange
         );
         assert_eq!(
             field(SurveillanceConfig {
                 sensor_range: f64::NAN,
                 spacing: None
             }),
-            "surveillance.sensor_range"
+            SimulationField::SensorRange
         );
         assert_eq!(
             field(SurveillanceConfig {
                 sensor_range: 1.0,
                 spacing: Some(1.0)
             }),
-            "surveillance.spacing"
+            SimulationField::BoundarySpacing
         );
         assert_eq!(
             field(SurveillanceConfig {
                 sensor_range: 1.0,
                 spacing: Some(1e-9)
             }),
-            "surveillance.spacing"
+            SimulationField::BoundarySpacing
         );
         assert_eq!(
             field(SurveillanceConfig {
                 sensor_range: 1.0,
                 spacing: Some(-0.1)
             }),
-            "surveillance.spacing"
+            SimulationField::BoundarySpacing
         );
         // A tiny range on a big boundary is capped, not refused.
         let big = circle(1e5);

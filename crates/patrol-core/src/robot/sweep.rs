@@ -15,7 +15,7 @@
 
 use std::sync::Arc;
 
-use super::error::{SimulationError, SweepError, SweepField};
+use super::error::{SimulationError, SimulationField, SweepError, SweepField};
 use super::laps::LapSummary;
 use super::params::RobotParams;
 use super::simulation::{EndCondition, MAX_STEPS, RunConfig, Simulation};
@@ -263,7 +263,8 @@ impl VicinitySweep {
             Simulation::new(plan, &self.contour, self.config.robot, run).map_err(|e| match e {
                 // Fewer steps left than the laps need: the budget is spent.
                 SimulationError::CountOutOfRange {
-                    field: "end.laps", ..
+                    field: SimulationField::EndLaps,
+                    ..
                 } => failed(spent.clone()),
                 other => failed(other),
             })?;

@@ -3,7 +3,7 @@
 //! `ω_right = (v + ω·b/2) / r`, `ω_left = (v − ω·b/2) / r`.
 
 use super::control::Command;
-use super::error::SimulationError;
+use super::error::{SimulationError, SimulationField};
 
 /// Largest accepted wheel radius or track width, metres.
 pub const MAX_WHEEL_DIMENSION: f64 = 1e3;
@@ -44,7 +44,10 @@ impl WheelGeometry {
     /// assert_eq!((w.left, w.right), (-2.0, 2.0));
     /// ```
     pub fn new(wheel_radius: f64, track_width: f64) -> Result<Self, SimulationError> {
-        for (field, value) in [("wheel_radius", wheel_radius), ("track_width", track_width)] {
+        for (field, value) in [
+            (SimulationField::WheelRadius, wheel_radius),
+            (SimulationField::TrackWidth, track_width),
+        ] {
             if !(value.is_finite() && value > 0.0 && value <= MAX_WHEEL_DIMENSION) {
                 return Err(SimulationError::InvalidParameter {
                     field,
@@ -117,9 +120,9 @@ mod tests {
     #[test]
     fn bad_geometry_names_its_field() {
         for (r, b, name) in [
-            (0.0, 1.0, "wheel_radius"),
-            (1.0, -1.0, "track_width"),
-            (f64::NAN, 1.0, "wheel_radius"),
+            (0.0, 1.0, SimulationField::WheelRadius),
+            (1.0, -1.0, SimulationField::TrackWidth),
+            (f64::NAN, 1.0, SimulationField::WheelRadius),
         ] {
             match WheelGeometry::new(r, b) {
                 Err(SimulationError::InvalidParameter { field, .. }) => assert_eq!(field, name),
