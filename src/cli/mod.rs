@@ -11,14 +11,11 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::config::{CONFIG_FILE_ENV, Config, ConfigLayer};
 use crate::domain::Limits;
-use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec, PredictabilitySpec};
-use crate::domain::simulation::{Output, SimulationSpec, SurveillanceSpec, SweepSpec};
 use crate::error::ServiceError;
 use crate::render::{self, Format, Rendered};
+use crate::service::{analyses, simulations};
 use crate::startup::{Application, shutdown_signal};
-use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityRequest};
 use crate::wire::json::parse_json;
-use crate::wire::simulation::{SimulationRequest, SurveillanceRequest, VicinitySweepRequest};
 
 mod progress;
 
@@ -350,10 +347,8 @@ pub fn simulate(
     format: Format,
     progress: &mut dyn Progress,
 ) -> Result<Rendered, ServiceError> {
-    let request: SimulationRequest = parse_json(bytes)?;
-    let spec = SimulationSpec::parse(&request, limits, Output::Response)?;
-    let out = spec.compute_with_progress(progress)?;
-    render::simulation::simulation(format, &spec, &out)
+    let run = simulations::simulate(&parse_json(bytes)?, limits, progress)?;
+    render::simulation::simulation(format, &run.spec, &run.output)
 }
 
 /// `patrol analyze vicinity`.
@@ -366,9 +361,8 @@ pub fn vicinity(
     format: Format,
     progress: &mut dyn Progress,
 ) -> Result<Rendered, ServiceError> {
-    let request: VicinitySweepRequest = parse_json(bytes)?;
-    let spec = SweepSpec::parse(&request, limits)?;
-    render::simulation::sweep(format, &spec.compute_with_progress(progress)?)
+    let out = simulations::sweep(&parse_json(bytes)?, limits, progress)?;
+    render::simulation::sweep(format, &out)
 }
 
 /// `patrol analyze surveillance`.
@@ -381,9 +375,8 @@ pub fn surveillance(
     format: Format,
     progress: &mut dyn Progress,
 ) -> Result<Rendered, ServiceError> {
-    let request: SurveillanceRequest = parse_json(bytes)?;
-    let spec = SurveillanceSpec::parse(&request, limits)?;
-    render::simulation::surveillance(format, &spec.compute_with_progress(progress)?)
+    let out = simulations::surveillance(&parse_json(bytes)?, limits, progress)?;
+    render::simulation::surveillance(format, &out)
 }
 
 /// `patrol analyze lyapunov`.
@@ -396,9 +389,8 @@ pub fn lyapunov(
     format: Format,
     progress: &mut dyn Progress,
 ) -> Result<Rendered, ServiceError> {
-    let request: LyapunovRequest = parse_json(bytes)?;
-    let spec = LyapunovSpec::parse(&request, limits)?;
-    render::analysis::lyapunov(format, &spec.compute_with_progress(progress)?)
+    let out = analyses::lyapunov(&parse_json(bytes)?, limits, progress)?;
+    render::analysis::lyapunov(format, &out)
 }
 
 /// `patrol analyze bifurcation`.
@@ -411,10 +403,13 @@ pub fn bifurcation(
     format: Format,
     progress: &mut dyn Progress,
 ) -> Result<Rendered, ServiceError> {
-    let request: BifurcationRequest = parse_json(bytes)?;
-    let spec = BifurcationDiagramSpec::parse(&request, limits)?;
-    let columns = spec.compute_with_progress(progress)?;
-    render::analysis::bifurcation(format, spec.spec.b, spec.composite.is_some(), &columns)
+    let d = analyses::bifurcation(&parse_json(bytes)?, limits, progress)?;
+    render::analysis::bifurcation(
+        format,
+        d.spec.spec.b,
+        d.spec.composite.is_some(),
+        &d.columns,
+    )
 }
 
 /// The limits and chaos secrets of a validated configuration.
@@ -432,10 +427,8 @@ pub fn predictability(
     format: Format,
     progress: &mut dyn Progress,
 ) -> Result<Rendered, ServiceError> {
-    let request: PredictabilityRequest = parse_json(bytes)?;
-    let spec = PredictabilitySpec::parse(&request, limits)?;
-    progress.stage("predictability attack");
-    render::analysis::predictability(format, &spec, &spec.compute_with_progress(progress)?)
+    let f = analyses::predictability(&parse_json(bytes)?, limits, progress)?;
+    render::analysis::predictability(format, &f.spec, &f.report)
 }
 
 #[cfg(test)]

@@ -13,12 +13,12 @@ use tracing::Span;
 use super::convert;
 use super::patrol;
 use super::pb;
-use crate::domain::analysis::{BifurcationDiagramSpec, LyapunovSpec, PredictabilitySpec};
 use crate::domain::plan::{Finiteness, PlanSpec, is_light};
 use crate::error::ServiceError;
 use crate::render;
 use crate::service::AppState;
-use crate::service::exec::{self, parse_plan};
+use crate::service::analyses;
+use crate::service::exec::{self, parse_plan, serve};
 use crate::service::stream::{Ending, Gone, PlanSource, Sink, drive};
 use crate::service::{Call, plans};
 use crate::session::{self, DEFAULT_ROBOT_ID};
@@ -75,7 +75,7 @@ pub(crate) async fn resolve_plan(
 /// The JSON wire request a proto plan request stands for, and the robot it
 /// is for (default `anonymous`), opening a cursor when the request resumes
 /// from one. Cheap: conversion and, for a cursor, one decryption.
-fn plan_wire(
+pub(crate) fn plan_wire(
     state: &AppState,
     req: &pb::PlanRequest,
     robot_id: &str,
@@ -107,15 +107,6 @@ fn plan_wire(
         _ => convert::plan_request(req)?.0,
     };
     Ok((wire, robot_id.to_owned()))
-}
-
-/// Runs CPU-bound work on the blocking pool under the call (see
-/// [`crate::service::exec::blocking`]), with its error as a status.
-pub(crate) async fn blocking<T: Send + 'static>(
-    call: &Call,
-    work: impl FnOnce(&mut Call) -> Result<T, ServiceError> + Send + 'static,
-) -> Result<T, Status> {
-    exec::blocking(call, work).await.map_err(Status::from)
 }
 
 /// The call the admission layer ([`super::admit`]) attached to a request.
@@ -257,14 +248,13 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
     ) -> Result<Response<pb::LyapunovResponse>, Status> {
         let call = call_of(&request)?;
         let wire = convert::lyapunov_request(request.get_ref()).map_err(Status::from)?;
-        let spec = LyapunovSpec::parse(&wire, self.state.limits()).map_err(Status::from)?;
-        let response = blocking(&call, move |call| {
-            let out = spec.compute_with_progress(call)?;
+        let response = serve(&self.state, &call, wire, analyses::lyapunov, |out| {
             Ok(convert::lyapunov_response(
-                &render::analysis::lyapunov_response(&out),
+                &render::analysis::lyapunov_response(out),
             ))
         })
-        .await?;
+        .await
+        .map_err(Status::from)?;
         Ok(Response::new(response))
     }
 
@@ -275,15 +265,13 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
     ) -> Result<Response<pb::PredictabilityResponse>, Status> {
         let call = call_of(&request)?;
         let wire = convert::predictability_request(request.get_ref()).map_err(Status::from)?;
-        let limits = self.state.limits().clone();
-        let response = blocking(&call, move |call| {
-            let spec = PredictabilitySpec::parse(&wire, &limits)?;
-            let report = spec.compute_with_progress(call)?;
+        let response = serve(&self.state, &call, wire, analyses::predictability, |f| {
             Ok(convert::predictability_response(
-                &render::analysis::predictability_response(&spec, &report),
+                &render::analysis::predictability_response(&f.spec, &f.report),
             ))
         })
-        .await?;
+        .await
+        .map_err(Status::from)?;
         Ok(Response::new(response))
     }
 
@@ -294,19 +282,17 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
     ) -> Result<Response<pb::BifurcationResponse>, Status> {
         let call = call_of(&request)?;
         let wire = convert::bifurcation_request(request.get_ref()).map_err(Status::from)?;
-        let spec =
-            BifurcationDiagramSpec::parse(&wire, self.state.limits()).map_err(Status::from)?;
-        let response = blocking(&call, move |call| {
-            let columns = spec.compute_with_progress(call)?;
+        let response = serve(&self.state, &call, wire, analyses::bifurcation, |d| {
             Ok(convert::bifurcation_response(
                 &render::analysis::bifurcation_response(
-                    spec.spec.b,
-                    spec.composite.is_some(),
-                    &columns,
+                    d.spec.spec.b,
+                    d.spec.composite.is_some(),
+                    &d.columns,
                 ),
             ))
         })
-        .await?;
+        .await
+        .map_err(Status::from)?;
         Ok(Response::new(response))
     }
 

@@ -3,8 +3,6 @@
 //! `POST /v1/simulations`, `/v1/analysis/vicinity` and
 //! `/v1/analysis/surveillance`.
 
-use std::sync::Arc;
-
 use tokio::sync::mpsc;
 use tokio_stream::wrappers::ReceiverStream;
 use tonic::{Response, Status};
@@ -12,10 +10,12 @@ use tracing::Span;
 
 use super::convert;
 use super::pb;
-use super::service::{BoxStream, MAX_BATCH, blocking};
-use crate::domain::simulation::{Output, SimulationSpec, SurveillanceSpec, SweepSpec};
+use super::service::{BoxStream, MAX_BATCH};
+use crate::domain::simulation::SimulationSpec;
 use crate::error::ServiceError;
 use crate::render;
+use crate::service::exec::serve;
+use crate::service::simulations;
 use crate::service::stream::{Ending, Gone, SimulationSource, Sink, drive};
 use crate::service::{AppState, Call};
 use crate::wire::OrientationWire;
@@ -208,13 +208,9 @@ pub async fn simulate(
         )));
     }
     let wire = simulation_request(&req).map_err(Status::from)?;
-    let limits = state.limits().clone();
-    // Parsing builds the simulation (its boundary monitor can hold 200,000
-    // points), so it runs off the async threads too.
-    let spec = blocking(call, move |_| {
-        SimulationSpec::parse(&wire, &limits, Output::Stream)
-    })
-    .await?;
+    let spec = simulations::open_stream(state, call, wire)
+        .await
+        .map_err(Status::from)?;
     let permit = state.admit_stream().map_err(Status::from)?;
     let (tx, rx) = mpsc::channel(state.config().stream_buffer);
     let state = state.clone();
@@ -339,14 +335,11 @@ pub async fn vicinity_sweep(
         target_lap_time: req.target_lap_time,
         tolerance: req.tolerance,
     };
-    let limits = state.limits().clone();
-    let metrics = Arc::clone(state.metrics());
-    let out = blocking(call, move |call| {
-        let out = SweepSpec::parse(&wire, &limits)?.compute_with_progress(call)?;
-        metrics.add_simulation_steps(out.steps);
-        Ok(render::simulation::sweep_response(&out))
+    let out = serve(state, call, wire, simulations::sweep, |out| {
+        Ok(render::simulation::sweep_response(out))
     })
-    .await?;
+    .await
+    .map_err(Status::from)?;
     Ok(Response::new(pb::VicinitySweepResponse {
         laps: out.laps,
         mean_speed: out.mean_speed,
@@ -381,14 +374,11 @@ pub async fn surveillance(
         end: end(req.end.as_ref()),
         surveillance: settings,
     };
-    let limits = state.limits().clone();
-    let metrics = Arc::clone(state.metrics());
-    let out = blocking(call, move |call| {
-        let out = SurveillanceSpec::parse(&wire, &limits)?.compute_with_progress(call)?;
-        metrics.add_simulation_steps(out.steps);
-        Ok(render::simulation::surveillance_response(&out))
+    let out = serve(state, call, wire, simulations::surveillance, |out| {
+        Ok(render::simulation::surveillance_response(out))
     })
-    .await?;
+    .await
+    .map_err(Status::from)?;
     Ok(Response::new(pb::SurveillanceResponse {
         surveillance: Some(surveillance_report(&out.surveillance)),
         laps: out.laps.iter().map(lap).collect(),

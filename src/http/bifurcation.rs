@@ -7,10 +7,10 @@ use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call, respond};
-use crate::domain::analysis::BifurcationDiagramSpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
-use crate::service::exec::blocking;
+use crate::service::analyses;
+use crate::service::exec::serve;
 use crate::wire::analysis::{BifurcationRequest, BifurcationResponse};
 
 /// Computes a bifurcation diagram: the abscissa against `a` at fixed `b`,
@@ -44,10 +44,13 @@ pub async fn create(
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<BifurcationRequest>,
 ) -> Result<Response, ServiceError> {
-    let spec = BifurcationDiagramSpec::parse(&request, state.limits())?;
-    let rendered = blocking(&call, move |call| {
-        let columns = spec.compute_with_progress(call)?;
-        render::analysis::bifurcation(format, spec.spec.b, spec.composite.is_some(), &columns)
+    let rendered = serve(&state, &call, request, analyses::bifurcation, move |d| {
+        render::analysis::bifurcation(
+            format,
+            d.spec.spec.b,
+            d.spec.composite.is_some(),
+            &d.columns,
+        )
     })
     .await?;
     Ok(respond(rendered))

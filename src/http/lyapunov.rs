@@ -7,10 +7,10 @@ use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call, respond};
-use crate::domain::analysis::LyapunovSpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
-use crate::service::exec::blocking;
+use crate::service::analyses;
+use crate::service::exec::serve;
 use crate::wire::analysis::{LyapunovRequest, LyapunovResponse};
 
 /// Computes the Lyapunov spectrum (Benettin's QR method) with its
@@ -45,9 +45,8 @@ pub async fn create(
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<LyapunovRequest>,
 ) -> Result<Response, ServiceError> {
-    let spec = LyapunovSpec::parse(&request, state.limits())?;
-    let rendered = blocking(&call, move |call| {
-        render::analysis::lyapunov(format, &spec.compute_with_progress(call)?)
+    let rendered = serve(&state, &call, request, analyses::lyapunov, move |out| {
+        render::analysis::lyapunov(format, out)
     })
     .await?;
     Ok(respond(rendered))

@@ -7,10 +7,10 @@ use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call, respond};
-use crate::domain::analysis::PredictabilitySpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
-use crate::service::exec::blocking;
+use crate::service::analyses;
+use crate::service::exec::serve;
 use crate::wire::analysis::{PredictabilityRequest, PredictabilityResponse};
 
 /// Runs the real attack on the plan: for every noise level σ and
@@ -52,10 +52,8 @@ pub async fn create(
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<PredictabilityRequest>,
 ) -> Result<Response, ServiceError> {
-    let limits = state.limits().clone();
-    let rendered = blocking(&call, move |call| {
-        let spec = PredictabilitySpec::parse(&request, &limits)?;
-        render::analysis::predictability(format, &spec, &spec.compute_with_progress(call)?)
+    let rendered = serve(&state, &call, request, analyses::predictability, move |f| {
+        render::analysis::predictability(format, &f.spec, &f.report)
     })
     .await?;
     Ok(respond(rendered))

@@ -19,11 +19,11 @@ use tokio::sync::mpsc;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call};
-use crate::domain::simulation::{Output, SimulationSpec};
+use crate::domain::simulation::SimulationSpec;
 use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
 use crate::render::simulation::stream_end;
-use crate::service::exec::blocking;
+use crate::service::simulations;
 use crate::service::stream::{EndReason, Ending, Gone, SimulationSource, Sink, drive};
 use crate::wire::simulation::{RobotSampleWire, SimulationRequest, SimulationStreamLine};
 use patrol_core::Simulation;
@@ -64,13 +64,7 @@ pub async fn create(
     Accept(_ndjson): Accept<{ offers::STREAM }>,
     ApiJson(request): ApiJson<SimulationRequest>,
 ) -> Result<Response, ServiceError> {
-    let limits = state.limits().clone();
-    // Parsing builds the simulation (its boundary monitor can hold 200,000
-    // points), so it runs off the async threads too.
-    let spec = blocking(&call, move |_| {
-        SimulationSpec::parse(&request, &limits, Output::Stream)
-    })
-    .await?;
+    let spec = simulations::open_stream(&state, &call, request).await?;
     super::ndjson_stream(&state, move |tx, closing, metrics| {
         produce(&spec, tx, closing, metrics);
     })
@@ -172,6 +166,7 @@ fn line(value: &SimulationStreamLine) -> Vec<u8> {
 mod tests {
     use super::*;
     use crate::domain::Limits;
+    use crate::domain::simulation::Output;
 
     fn spec(json: &str) -> SimulationSpec {
         let req: SimulationRequest = serde_json::from_str(json).unwrap();

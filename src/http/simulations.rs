@@ -1,17 +1,15 @@
 //! `POST /v1/simulations`: the robot following a plan.
 
-use std::sync::Arc;
-
 use axum::Extension;
 use axum::extract::State;
 use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call, respond};
-use crate::domain::simulation::{Output, SimulationSpec};
 use crate::error::{Problem, ServiceError};
 use crate::render;
-use crate::service::exec::blocking;
+use crate::service::exec::serve;
+use crate::service::simulations;
 use crate::wire::simulation::{SimulationRequest, SimulationResponse};
 
 /// Simulates a differential-drive robot following the plan's waypoints
@@ -59,15 +57,8 @@ pub async fn create(
     Accept(format): Accept<{ offers::PLAN }>,
     ApiJson(request): ApiJson<SimulationRequest>,
 ) -> Result<Response, ServiceError> {
-    let limits = state.limits().clone();
-    let metrics = Arc::clone(state.metrics());
-    // Parsing builds the simulation (its boundary monitor can hold 200,000
-    // points), so it runs off the async threads too.
-    let rendered = blocking(&call, move |call| {
-        let spec = SimulationSpec::parse(&request, &limits, Output::Response)?;
-        let out = spec.compute_with_progress(call)?;
-        metrics.add_simulation_steps(out.report.steps);
-        render::simulation::simulation(format, &spec, &out)
+    let rendered = serve(&state, &call, request, simulations::simulate, move |run| {
+        render::simulation::simulation(format, &run.spec, &run.output)
     })
     .await?;
     Ok(respond(rendered))

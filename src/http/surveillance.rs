@@ -1,17 +1,15 @@
 //! `POST /v1/analysis/surveillance`: how well a patrol watches the boundary.
 
-use std::sync::Arc;
-
 use axum::Extension;
 use axum::extract::State;
 use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call, respond};
-use crate::domain::simulation::SurveillanceSpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
-use crate::service::exec::blocking;
+use crate::service::exec::serve;
+use crate::service::simulations;
 use crate::wire::simulation::{SurveillanceRequest, SurveillanceResponse};
 
 /// Simulates the patrol (by default two laps) with a sensor of range
@@ -48,15 +46,13 @@ pub async fn create(
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<SurveillanceRequest>,
 ) -> Result<Response, ServiceError> {
-    let limits = state.limits().clone();
-    let metrics = Arc::clone(state.metrics());
-    // Parsing builds the simulation and its boundary monitor (up to 200,000
-    // points), so it runs off the async threads too.
-    let rendered = blocking(&call, move |call| {
-        let out = SurveillanceSpec::parse(&request, &limits)?.compute_with_progress(call)?;
-        metrics.add_simulation_steps(out.steps);
-        render::simulation::surveillance(format, &out)
-    })
+    let rendered = serve(
+        &state,
+        &call,
+        request,
+        simulations::surveillance,
+        move |out| render::simulation::surveillance(format, out),
+    )
     .await?;
     Ok(respond(rendered))
 }

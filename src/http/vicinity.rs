@@ -1,18 +1,16 @@
 //! `POST /v1/analysis/vicinity`: lap length and lap time against the
 //! vicinity diameter, and the diameter that meets a target lap time.
 
-use std::sync::Arc;
-
 use axum::Extension;
 use axum::extract::State;
 use axum::response::Response;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call, respond};
-use crate::domain::simulation::SweepSpec;
 use crate::error::{Problem, ServiceError};
 use crate::render;
-use crate::service::exec::blocking;
+use crate::service::exec::serve;
+use crate::service::simulations;
 use crate::wire::simulation::{VicinitySweepRequest, VicinitySweepResponse};
 
 /// Simulates the plan at `steps` diameters evenly spaced over
@@ -52,12 +50,8 @@ pub async fn create(
     Accept(format): Accept<{ offers::ANALYSIS }>,
     ApiJson(request): ApiJson<VicinitySweepRequest>,
 ) -> Result<Response, ServiceError> {
-    let limits = state.limits().clone();
-    let metrics = Arc::clone(state.metrics());
-    let rendered = blocking(&call, move |call| {
-        let out = SweepSpec::parse(&request, &limits)?.compute_with_progress(call)?;
-        metrics.add_simulation_steps(out.steps);
-        render::simulation::sweep(format, &out)
+    let rendered = serve(&state, &call, request, simulations::sweep, move |out| {
+        render::simulation::sweep(format, out)
     })
     .await?;
     Ok(respond(rendered))

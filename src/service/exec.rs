@@ -10,6 +10,7 @@
 use tracing::Span;
 
 use super::admission::Call;
+use super::state::AppState;
 use crate::domain::Limits;
 use crate::domain::plan::{Finiteness, PlanSpec, is_light};
 use crate::error::ServiceError;
@@ -79,6 +80,44 @@ pub async fn parse_plan(
     let light = is_light(&request);
     blocking_unless(light, call, move |_| {
         Ok((PlanSpec::parse(&request, &limits, finiteness)?, request))
+    })
+    .await
+}
+
+/// What a heavy use case's result tells the metrics about the work done.
+pub trait Effort {
+    /// RK4 steps simulated, counted in `patrol_simulation_steps_total`.
+    fn simulated_steps(&self) -> u64 {
+        0
+    }
+}
+
+/// Serves a heavy use case (a simulation, a sweep, an analysis) for a
+/// transport: `use_case` runs on the blocking pool under the call with the
+/// service's limits, its work is counted, and `present` turns the result
+/// into the transport's response there too (a large SVG or CSV is CPU-bound
+/// as well).
+///
+/// # Errors
+/// `use_case`'s and `present`'s, and [`blocking`]'s.
+pub async fn serve<Request, Output, Response>(
+    state: &AppState,
+    call: &Call,
+    request: Request,
+    use_case: fn(&Request, &Limits, &mut dyn patrol_core::Progress) -> Result<Output, ServiceError>,
+    present: impl FnOnce(&Output) -> Result<Response, ServiceError> + Send + 'static,
+) -> Result<Response, ServiceError>
+where
+    Request: Send + 'static,
+    Output: Effort + 'static,
+    Response: Send + 'static,
+{
+    let limits = state.limits().clone();
+    let metrics = std::sync::Arc::clone(state.metrics());
+    blocking(call, move |call| {
+        let output = use_case(&request, &limits, call)?;
+        metrics.add_simulation_steps(output.simulated_steps());
+        present(&output)
     })
     .await
 }

@@ -9,17 +9,23 @@
 //!   and the stream and session permits.
 //! - [`exec`]: light work inline, heavy work on the blocking pool, stopped
 //!   when its caller goes away or its deadline passes.
-//! - [`plans`]: the plan use case, shared by `POST /v1/plans`, gRPC `Plan`
-//!   and `patrol plan`.
+//! - The use cases, each from its wire request to the core's result, shared
+//!   by HTTP, gRPC and the command line: [`plans`], [`simulations`],
+//!   [`analyses`] and [`sessions`] (a robot's session over a stream).
+//! - [`stream`]: one engine under every stream, yielding batches and why
+//!   the stream ended.
 //!
 //! The transports translate their requests into wire types and specs
 //! ([`crate::wire`], [`crate::domain`]), admit them here, run them here, and
 //! render the results ([`crate::render`]); nothing here knows HTTP or gRPC.
 
 pub mod admission;
+pub mod analyses;
 pub mod exec;
 pub mod plans;
+pub mod sessions;
 pub mod settings;
+pub mod simulations;
 pub mod state;
 pub mod stream;
 
