@@ -1,6 +1,6 @@
 //! A validated plan request, and the finite plan computed from it.
 
-use patrol_core::analysis::{Containment, containment};
+use patrol_core::analysis::{Containment, containment_of};
 use patrol_core::contour::Contour;
 use patrol_core::{ChaosSpec, HenonState, Plan, PlanState, Waypoint, trapping};
 
@@ -123,9 +123,9 @@ impl PlanSpec {
         for w in planner.by_ref().take(count as usize) {
             waypoints.push(w.map_err(|e| ServiceError::invalid("/chaos", e.to_string()))?);
         }
-        let containment = containment(&self.plan, &self.curve, self.start, count)
-            .map_err(|e| ServiceError::Internal(format!("containment settings: {e}")))?
-            .map_err(|e| ServiceError::invalid("/chaos", e.to_string()))?;
+        // Measured on the waypoints just computed, not on a second pass.
+        let containment = containment_of(&self.plan, &self.curve, &waypoints)
+            .map_err(|e| ServiceError::Internal(format!("containment settings: {e}")))?;
         Ok(PlanOutput {
             waypoints,
             containment,

@@ -5,7 +5,7 @@ use super::{AnalysisError, AnalysisField, check_count};
 use crate::contour::Contour;
 use crate::error::PlanError;
 use crate::geometry::CurveIndex;
-use crate::plan::{Plan, PlanState};
+use crate::plan::{Plan, PlanState, Waypoint};
 
 /// Most waypoints measured by one call.
 pub const MAX_WAYPOINTS: u64 = 100_000_000;
@@ -39,29 +39,79 @@ pub fn containment(
     count: u64,
 ) -> Result<Result<Containment, PlanError>, AnalysisError> {
     check_count(AnalysisField::Count, count, 1, MAX_WAYPOINTS)?;
-    let index = CurveIndex::new(contour);
-    let mut result = Containment {
-        waypoints: 0,
-        max_offset_from_sample: 0.0,
-        max_distance_to_curve: 0.0,
-        mean_distance_to_curve: 0.0,
-    };
-    let mut sum = 0.0;
+    let mut measure = Measure::new(plan, contour);
     for waypoint in plan.waypoints_from(start).take(count as usize) {
-        let w = match waypoint {
-            Ok(w) => w,
+        match waypoint {
+            Ok(w) => measure.add(&w),
             Err(e) => return Ok(Err(e)),
-        };
-        let point = nalgebra::Point2::new(w.x, w.y);
-        let offset = (point - plan.contour().sample_for_index(w.index).point).norm();
-        let distance = index.distance(point, offset).min(offset);
-        result.max_offset_from_sample = result.max_offset_from_sample.max(offset);
-        result.max_distance_to_curve = result.max_distance_to_curve.max(distance);
-        sum += distance;
-        result.waypoints += 1;
+        }
     }
-    result.mean_distance_to_curve = sum / result.waypoints as f64;
-    Ok(Ok(result))
+    Ok(Ok(measure.finish()))
+}
+
+/// Measures `waypoints`, already computed from `plan`: the figures
+/// [`containment`] gives for the same stretch, bit for bit, without
+/// computing it again.
+///
+/// # Errors
+/// [`AnalysisError::CountOutOfRange`] for no waypoints or over
+/// [`MAX_WAYPOINTS`].
+pub fn containment_of(
+    plan: &Plan,
+    contour: &Contour,
+    waypoints: &[Waypoint],
+) -> Result<Containment, AnalysisError> {
+    check_count(
+        AnalysisField::Count,
+        waypoints.len() as u64,
+        1,
+        MAX_WAYPOINTS,
+    )?;
+    let mut measure = Measure::new(plan, contour);
+    for w in waypoints {
+        measure.add(w);
+    }
+    Ok(measure.finish())
+}
+
+/// The running figures over waypoints in plan order.
+struct Measure<'a> {
+    plan: &'a Plan,
+    index: CurveIndex,
+    result: Containment,
+    sum: f64,
+}
+
+impl<'a> Measure<'a> {
+    fn new(plan: &'a Plan, contour: &Contour) -> Self {
+        Self {
+            plan,
+            index: CurveIndex::new(contour),
+            result: Containment {
+                waypoints: 0,
+                max_offset_from_sample: 0.0,
+                max_distance_to_curve: 0.0,
+                mean_distance_to_curve: 0.0,
+            },
+            sum: 0.0,
+        }
+    }
+
+    fn add(&mut self, w: &Waypoint) {
+        let point = nalgebra::Point2::new(w.x, w.y);
+        let offset = (point - self.plan.contour().sample_for_index(w.index).point).norm();
+        let distance = self.index.distance(point, offset).min(offset);
+        let r = &mut self.result;
+        r.max_offset_from_sample = r.max_offset_from_sample.max(offset);
+        r.max_distance_to_curve = r.max_distance_to_curve.max(distance);
+        self.sum += distance;
+        r.waypoints += 1;
+    }
+
+    fn finish(mut self) -> Containment {
+        self.result.mean_distance_to_curve = self.sum / self.result.waypoints as f64;
+        self.result
+    }
 }
 
 #[cfg(test)]
@@ -97,6 +147,32 @@ mod tests {
             exact_max = exact_max.max(((w.x - 1.0).hypot(w.y + 2.0) - 10.0).abs());
         }
         approx::assert_relative_eq!(c.max_distance_to_curve, exact_max, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn measuring_computed_waypoints_gives_the_same_figures_bit_for_bit() {
+        let circle = Contour::Circle(
+            Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap(),
+        );
+        let plan = Plan::new(
+            circle.sample(Sampling::Count(40)).unwrap(),
+            Vicinity::new(Adaptation::Fit { diameter: 1.6 }, Orientation::Fixed).unwrap(),
+            ChaosSpec::new(HenonParams::CLASSICAL, HenonState::new(0.1, 0.1)).unwrap(),
+        );
+        let start = plan.initial_state();
+        let waypoints: Vec<Waypoint> = plan
+            .waypoints_from(start)
+            .take(1000)
+            .map(Result::unwrap)
+            .collect();
+        let again = containment(&plan, &circle, start, 1000).unwrap().unwrap();
+        let of = containment_of(&plan, &circle, &waypoints).unwrap();
+        assert_eq!(format!("{again:?}"), format!("{of:?}"));
+        assert_eq!(
+            again.mean_distance_to_curve.to_bits(),
+            of.mean_distance_to_curve.to_bits()
+        );
+        assert!(containment_of(&plan, &circle, &[]).is_err());
     }
 
     #[test]

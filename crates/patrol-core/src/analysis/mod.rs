@@ -14,7 +14,7 @@ pub use bifurcation::{
     BifurcationColumn, BifurcationSpec, bifurcation_composite, bifurcation_composite_with_progress,
     bifurcation_map, bifurcation_map_with_progress,
 };
-pub use containment::{Containment, containment};
+pub use containment::{Containment, containment, containment_of};
 pub use fixed_frame::{
     FixedFrameEstimate, fixed_frame_exponent, fixed_frame_exponent_with_progress,
 };
