@@ -6,7 +6,8 @@ use patrol_core::analysis::BifurcationColumn;
 use patrol_core::analysis::predictability::PredictabilityReport;
 
 use super::svg::{Axis, LegendPlacement, Plot, Stroke, palette};
-use super::{Format, Rendered, csv_number, json};
+use super::writer::exact;
+use super::{Format, Rendered, json};
 use crate::domain::analysis::{LyapunovOutput, PredictabilitySpec};
 use crate::error::ServiceError;
 use crate::wire::analysis::{
@@ -52,13 +53,12 @@ pub fn lyapunov_response(out: &LyapunovOutput) -> LyapunovResponse {
 pub fn lyapunov(format: Format, out: &LyapunovOutput) -> Result<Rendered, ServiceError> {
     let body = match format {
         Format::Json => json(&lyapunov_response(out))?,
-        Format::Csv => {
-            let mut s = String::from("n,lambda1,lambda2\n");
+        Format::Csv => exact(|s| {
+            s.raw(b"n,lambda1,lambda2\n");
             for &(n, l1, l2) in &out.spectrum.convergence {
-                let _ = writeln!(s, "{n},{},{}", csv_number(l1), csv_number(l2));
+                let _ = writeln!(s, "{n},{l1},{l2}");
             }
-            s.into_bytes()
-        }
+        }),
         Format::Svg => lyapunov_svg(out).into_bytes(),
         Format::GeoJson | Format::Ndjson => {
             return Err(ServiceError::Internal(format!(
@@ -172,16 +172,14 @@ pub fn bifurcation(
 ) -> Result<Rendered, ServiceError> {
     let body = match format {
         Format::Json => json(&bifurcation_response(b, composite, columns))?,
-        Format::Csv => {
-            let mut s = String::from("a,x\n");
+        Format::Csv => exact(|s| {
+            s.raw(b"a,x\n");
             for c in columns {
-                let a = csv_number(c.a);
                 for &x in &c.values {
-                    let _ = writeln!(s, "{a},{}", csv_number(x));
+                    let _ = writeln!(s, "{},{x}", c.a);
                 }
             }
-            s.into_bytes()
-        }
+        }),
         Format::Svg => bifurcation_svg(b, composite, columns).into_bytes(),
         Format::GeoJson | Format::Ndjson => {
             return Err(ServiceError::Internal(format!(
@@ -283,34 +281,36 @@ pub fn predictability(
     let response = predictability_response(spec, report);
     let body = match format {
         Format::Json => json(&response)?,
-        Format::Csv => {
-            let mut s = String::from(
-                "noise,observations,trials,horizon_mean,horizon_p95,horizon_max,\
-                 horizon_mean_s,horizon_p95_s,horizon_max_s,lock_rate,exact_forecast_rate,\
-                 phase_found_rate,bound\n",
+        Format::Csv => exact(|s| {
+            s.raw(
+                b"noise,observations,trials,horizon_mean,horizon_p95,horizon_max,\
+                  horizon_mean_s,horizon_p95_s,horizon_max_s,lock_rate,exact_forecast_rate,\
+                  phase_found_rate,bound\n",
             );
             for c in &response.cells {
                 let (w, t) = (c.horizon_waypoints, c.horizon_seconds);
-                let _ = writeln!(
+                let _ = write!(
                     s,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                    csv_number(c.noise),
+                    "{},{},{},{},{},{},{},{},{},{},{},{},",
+                    c.noise,
                     c.observations,
                     c.trials,
-                    csv_number(w.mean),
-                    csv_number(w.p95),
-                    csv_number(w.max),
-                    csv_number(t.mean),
-                    csv_number(t.p95),
-                    csv_number(t.max),
-                    csv_number(c.lock_rate),
-                    csv_number(c.exact_forecast_rate),
-                    csv_number(c.phase_found_rate),
-                    c.bound.map(|b| b.to_string()).unwrap_or_default(),
+                    w.mean,
+                    w.p95,
+                    w.max,
+                    t.mean,
+                    t.p95,
+                    t.max,
+                    c.lock_rate,
+                    c.exact_forecast_rate,
+                    c.phase_found_rate,
                 );
+                if let Some(b) = c.bound {
+                    let _ = write!(s, "{b}");
+                }
+                s.raw(b"\n");
             }
-            s.into_bytes()
-        }
+        }),
         Format::Svg => predictability_svg(spec, &response).into_bytes(),
         Format::GeoJson | Format::Ndjson => {
             return Err(ServiceError::Internal(format!(

@@ -1,12 +1,22 @@
 //! Representations of results: JSON (the wire types), GeoJSON, CSV and SVG.
 //! Handlers and the command line share them, so a file written by
 //! `patrol plan --format svg` is byte for byte what the service returns.
+//!
+//! Bodies are written into a buffer of exactly their size, borrowing the
+//! computed result instead of copying it into wire types or a
+//! `serde_json::Value` tree first, so rendering costs about the body once.
+//! Plots are the exception in kind, not in scale: their size is bounded by
+//! the pixels, their intermediates by the points drawn.
 
 pub mod analysis;
+pub mod geojson;
 pub mod plan;
 pub mod plan_json;
 pub mod simulation;
 pub mod svg;
+mod writer;
+
+pub(crate) use writer::json;
 
 use crate::error::ServiceError;
 
@@ -163,17 +173,6 @@ pub struct Rendered {
     pub body: Vec<u8>,
 }
 
-/// Serialises a wire value as JSON (shortest round-trip numbers).
-pub(crate) fn json<T: serde::Serialize>(value: &T) -> Result<Vec<u8>, ServiceError> {
-    serde_json::to_vec(value).map_err(|e| ServiceError::Internal(format!("serialising JSON: {e}")))
-}
-
-/// Formats an `f64` for CSV: the shortest text that reads back to the same
-/// number (Rust's `Display`).
-pub(crate) fn csv_number(v: f64) -> String {
-    format!("{v}")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -208,12 +207,5 @@ mod tests {
             Format::Ndjson
         );
         assert!(negotiate(Some("application/json"), STREAM_FORMATS).is_err());
-    }
-
-    #[test]
-    fn csv_numbers_round_trip() {
-        for v in [0.1, 1.0 / 3.0, -5.551115123125783e-17, 1e300, 6.0] {
-            assert_eq!(csv_number(v).parse::<f64>().unwrap().to_bits(), v.to_bits());
-        }
     }
 }

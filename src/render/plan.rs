@@ -3,10 +3,10 @@
 use std::fmt::Write as _;
 
 use patrol_core::{Adaptation, PlanState, Waypoint};
-use serde_json::json;
 
 use super::svg::{Axis, Plot, Stroke, palette};
-use super::{Format, Rendered, csv_number, json};
+use super::writer::exact;
+use super::{Format, Rendered};
 use crate::domain::plan::{PlanOutput, PlanSpec};
 use crate::error::ServiceError;
 use crate::wire::StateWire;
@@ -77,8 +77,8 @@ pub fn response(spec: &PlanSpec, out: &PlanOutput) -> PlanResponse {
 pub fn render(format: Format, spec: &PlanSpec, out: &PlanOutput) -> Result<Rendered, ServiceError> {
     let body = match format {
         Format::Json => super::plan_json::write(spec, out),
-        Format::GeoJson => json(&geojson(spec, out))?,
-        Format::Csv => csv(&out.waypoints).into_bytes(),
+        Format::GeoJson => super::geojson::plan(spec, out)?,
+        Format::Csv => csv(&out.waypoints),
         Format::Svg => svg(spec, out).into_bytes(),
         Format::Ndjson => {
             return Err(ServiceError::Internal(
@@ -89,63 +89,15 @@ pub fn render(format: Format, spec: &PlanSpec, out: &PlanOutput) -> Result<Rende
     Ok(Rendered { format, body })
 }
 
-/// A FeatureCollection: the sampled contour as a closed LineString, the path
-/// as a LineString, and each waypoint as a Point with its index.
-/// Coordinates are the plan's local metric frame (metres), not WGS 84.
-pub fn geojson(spec: &PlanSpec, out: &PlanOutput) -> serde_json::Value {
-    let contour = spec.plan.contour();
-    let mut ring: Vec<[f64; 2]> = contour
-        .samples()
-        .iter()
-        .map(|s| [s.point.x, s.point.y])
-        .collect();
-    if let Some(&first) = ring.first() {
-        ring.push(first);
-    }
-    let mut features = vec![
-        json!({
-            "type": "Feature",
-            "id": "contour",
-            "geometry": {"type": "LineString", "coordinates": ring},
-            "properties": {
-                "role": "contour",
-                "samples": contour.len(),
-                "perimeter": contour.perimeter(),
-                "vicinity_diameter": spec.plan.vicinity().diameter(),
-            }
-        }),
-        json!({
-            "type": "Feature",
-            "id": "path",
-            "geometry": {
-                "type": "LineString",
-                "coordinates": out.waypoints.iter().map(|w| [w.x, w.y]).collect::<Vec<_>>(),
-            },
-            "properties": {
-                "role": "path",
-                "first_index": out.waypoints.first().map(|w| w.index),
-                "next": NextWire { cursor: out.cursor.clone(), ..NextWire::new(out.next, &spec.plan) },
-            }
-        }),
-    ];
-    features.extend(out.waypoints.iter().map(|w| {
-        json!({
-            "type": "Feature",
-            "geometry": {"type": "Point", "coordinates": [w.x, w.y]},
-            "properties": {"role": "waypoint", "index": w.index}
-        })
-    }));
-    json!({"type": "FeatureCollection", "features": features})
-}
-
-/// `index,x,y`, one row per waypoint.
-pub fn csv(waypoints: &[Waypoint]) -> String {
-    let mut s = String::with_capacity(16 + waypoints.len() * 44);
-    s.push_str("index,x,y\n");
-    for w in waypoints {
-        let _ = writeln!(s, "{},{},{}", w.index, csv_number(w.x), csv_number(w.y));
-    }
-    s
+/// `index,x,y`, one row per waypoint; numbers in the shortest text that
+/// reads back to the same `f64` (Rust's `Display`).
+pub fn csv(waypoints: &[Waypoint]) -> Vec<u8> {
+    exact(|s| {
+        s.raw(b"index,x,y\n");
+        for w in waypoints {
+            let _ = writeln!(s, "{},{},{}", w.index, w.x, w.y);
+        }
+    })
 }
 
 /// The plan on a map: contour, vicinity band, contour samples, waypoints.
@@ -218,4 +170,152 @@ pub fn svg(spec: &PlanSpec, out: &PlanOutput) -> String {
     }
     plot.scatter(waypoints, palette::RED, 2.0, Some("waypoints"));
     plot.render()
+}
+
+#[cfg(test)]
+mod tests {
+    use patrol_core::analysis::Containment;
+    use patrol_core::{HenonState, PlanState, Waypoint};
+    use proptest::prelude::*;
+    use serde_json::json;
+
+    use super::*;
+    use crate::domain::Limits;
+    use crate::domain::plan::Finiteness;
+    use crate::wire::plan::PlanRequest;
+
+    /// The GeoJSON built as a `Value` tree, the plainest statement of its
+    /// shape: the reference for the bytes written directly.
+    fn geojson_value(spec: &PlanSpec, out: &PlanOutput) -> serde_json::Value {
+        let contour = spec.plan.contour();
+        let mut ring: Vec<[f64; 2]> = contour
+            .samples()
+            .iter()
+            .map(|s| [s.point.x, s.point.y])
+            .collect();
+        if let Some(&first) = ring.first() {
+            ring.push(first);
+        }
+        let mut features = vec![
+            json!({
+                "type": "Feature",
+                "id": "contour",
+                "geometry": {"type": "LineString", "coordinates": ring},
+                "properties": {
+                    "role": "contour",
+                    "samples": contour.len(),
+                    "perimeter": contour.perimeter(),
+                    "vicinity_diameter": spec.plan.vicinity().diameter(),
+                }
+            }),
+            json!({
+                "type": "Feature",
+                "id": "path",
+                "geometry": {
+                    "type": "LineString",
+                    "coordinates": out.waypoints.iter().map(|w| [w.x, w.y]).collect::<Vec<_>>(),
+                },
+                "properties": {
+                    "role": "path",
+                    "first_index": out.waypoints.first().map(|w| w.index),
+                    "next": NextWire { cursor: out.cursor.clone(), ..NextWire::new(out.next, &spec.plan) },
+                }
+            }),
+        ];
+        features.extend(out.waypoints.iter().map(|w| {
+            json!({
+                "type": "Feature",
+                "geometry": {"type": "Point", "coordinates": [w.x, w.y]},
+                "properties": {"role": "waypoint", "index": w.index}
+            })
+        }));
+        json!({"type": "FeatureCollection", "features": features})
+    }
+
+    fn spec(json: &str) -> PlanSpec {
+        let request: PlanRequest = serde_json::from_str(json).unwrap();
+        PlanSpec::parse(&request, &Limits::default(), Finiteness::Finite).unwrap()
+    }
+
+    fn body(format: Format, spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
+        render(format, spec, out).unwrap().body
+    }
+
+    #[test]
+    fn geojson_is_the_value_trees_bytes_for_every_contour_kind_with_and_without_a_cursor() {
+        let requests = [
+            r#"{"contour":{"type":"circle","center":[0,0],"radius":5},"samples":40,"vicinity":{"diameter":1.6,"adaptation":"fit"},"count":1000}"#,
+            r#"{"contour":{"type":"circle","center":[-3.5,1e-9],"radius":1e-3,"theta0":2},"samples":7,"vicinity":{"diameter":1e-4,"orientation":"tangent"},"count":1}"#,
+            r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]},"samples":4,"count":3}"#,
+            r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0]]},"samples":2,"vicinity":{"diameter":0.5},"count":9}"#,
+            r#"{"contour":{"type":"spline","points":[[0,0],[10,0],[12,8],[1e3,1e3],[-4,7]]},"spacing":50,"vicinity":{"diameter":0.6,"adaptation":"paper"},"chaos":{"a":1.4,"b":0.3,"seed":{"x":-0.7,"y":0.2}},"count":257}"#,
+            r#"{"contour":{"type":"circle","radius":2},"samples":12,"chaos":{"a":1.2,"b":0.3,"seed":{"x":0.1,"y":0.1}},"start_index":1000,"count":50}"#,
+            // Keyed: `next` has no state.
+            r#"{"contour":{"type":"circle","radius":5},"samples":40,"vicinity":{"diameter":1.6},"chaos":{"seed":{"secret":"000102030405060708090a0b0c0d0e0f"}},"count":100}"#,
+        ];
+        for json in requests {
+            let spec = spec(json);
+            let mut out = spec.compute().unwrap();
+            let want = serde_json::to_vec(&geojson_value(&spec, &out)).unwrap();
+            assert_eq!(body(Format::GeoJson, &spec, &out), want, "{json}");
+            out.cursor = Some("AQAAAAEAAAAAAAAAAK0ps1h925aA-_".into());
+            let want = serde_json::to_vec(&geojson_value(&spec, &out)).unwrap();
+            let got = body(Format::GeoJson, &spec, &out);
+            assert_eq!(got, want, "{json}");
+            assert_eq!(got.capacity(), got.len(), "{json}");
+        }
+    }
+
+    fn any_number() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            any::<u64>().prop_map(f64::from_bits),
+            Just(0.0),
+            Just(-0.0),
+            Just(1e-7),
+            Just(1e21),
+            Just(f64::MIN_POSITIVE / 3.0),
+            Just(f64::NAN),
+            Just(f64::NEG_INFINITY),
+        ]
+    }
+
+    proptest! {
+        /// Any numbers, any cursor text and no waypoint at all come out as
+        /// the `Value` tree wrote them; the CSV's numbers read back to the
+        /// same bits.
+        #[test]
+        fn geojson_and_csv_hold_for_arbitrary_values(
+            waypoints in prop::collection::vec((any::<u64>(), any_number(), any_number()), 0..20),
+            next in (any::<u64>(), any_number(), any_number()),
+            cursor in prop::option::of(any::<String>()),
+        ) {
+            let spec = spec(r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]},"samples":4,"count":1}"#);
+            let out = PlanOutput {
+                waypoints: waypoints.into_iter().map(|(index, x, y)| Waypoint { index, x, y }).collect(),
+                containment: Containment {
+                    waypoints: 0,
+                    max_offset_from_sample: 0.0,
+                    max_distance_to_curve: 0.0,
+                    mean_distance_to_curve: 0.0,
+                },
+                next: PlanState { next_index: next.0, henon: HenonState::new(next.1, next.2) },
+                cursor,
+            };
+            let want = serde_json::to_vec(&geojson_value(&spec, &out)).unwrap();
+            prop_assert_eq!(body(Format::GeoJson, &spec, &out), want);
+
+            let csv = String::from_utf8(body(Format::Csv, &spec, &out)).unwrap();
+            let mut rows = csv.lines();
+            prop_assert_eq!(rows.next(), Some("index,x,y"));
+            for (row, w) in rows.zip(&out.waypoints) {
+                let cells: Vec<&str> = row.split(',').collect();
+                prop_assert_eq!(cells[0].parse::<u64>().unwrap(), w.index);
+                for (cell, v) in cells[1..].iter().zip([w.x, w.y]) {
+                    let read: f64 = cell.parse().unwrap();
+                    prop_assert!(read.to_bits() == v.to_bits() || (read.is_nan() && v.is_nan()), "{} for {}", cell, v);
+                }
+            }
+            prop_assert_eq!(csv.lines().count(), out.waypoints.len() + 1);
+        }
+    }
 }

@@ -5,34 +5,40 @@
 //! copy per token) cost more than computing the plan. This writer emits the
 //! same bytes as `serde_json::to_vec` of the [`PlanResponse`] wire type, with
 //! the number formatting serde_json itself uses (shortest round-trip `f64`,
-//! plain integers), into a buffer sized up front. A test holds the two equal
+//! plain integers), into a buffer reserved up front for the longest the
+//! plan can print, so that it never grows (the pages a shorter plan leaves
+//! untouched are never resident). A test holds the two equal
 //! for every contour kind and for arbitrary numbers, so the wire type stays
 //! the one description of the shape (and of the OpenAPI schema).
 //!
 //! [`PlanResponse`]: crate::wire::plan::PlanResponse
 
+use super::writer::Writer;
 use crate::domain::plan::{PlanOutput, PlanSpec};
 
-/// Bytes reserved per waypoint: `{"index":…,"x":…,"y":…},` with 17-digit
-/// coordinates is about 60.
-const WAYPOINT_BYTES: usize = 64;
+/// Bytes reserved per waypoint: the longest `{"index":…,"x":…,"y":…},`, a
+/// 16-digit index (indices stay below 2^53) and two 24-character numbers;
+/// typically some 62.
+const WAYPOINT_BYTES: usize = 85;
 
-/// Bytes reserved per contour sample: `[…,…],`.
-const SAMPLE_BYTES: usize = 44;
+/// Bytes reserved per contour sample: the longest `[…,…],`.
+const SAMPLE_BYTES: usize = 52;
 
-/// Bytes reserved besides waypoints and samples: the containment figures,
-/// `next` and a cursor.
+/// Bytes reserved besides waypoints, samples and the cursor: the
+/// containment figures and `next`.
 const FIXED_BYTES: usize = 1024;
 
 /// `serde_json::to_vec(&render::plan::response(spec, out))`, faster.
 pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
     let contour = spec.plan.contour();
-    let mut w = Writer::with_capacity(
+    // A cursor's character escapes to at most six bytes, `\u001f`.
+    let mut bytes = Vec::with_capacity(
         FIXED_BYTES
             + out.waypoints.len() * WAYPOINT_BYTES
             + contour.len() * SAMPLE_BYTES
-            + out.cursor.as_ref().map_or(0, String::len),
+            + out.cursor.as_ref().map_or(0, |c| 6 * c.len() + 2),
     );
+    let mut w = Writer::new(&mut bytes);
     w.raw(b"{\"waypoints\":[");
     for (i, waypoint) in out.waypoints.iter().enumerate() {
         if i > 0 {
@@ -85,53 +91,7 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
         w.string(cursor);
     }
     w.raw(b"}}");
-    w.finish()
-}
-
-/// A JSON byte buffer with serde_json's compact formatting of scalars.
-struct Writer {
-    bytes: Vec<u8>,
-    integers: itoa::Buffer,
-    floats: zmij::Buffer,
-}
-
-impl Writer {
-    fn with_capacity(capacity: usize) -> Self {
-        Self {
-            bytes: Vec::with_capacity(capacity),
-            integers: itoa::Buffer::new(),
-            floats: zmij::Buffer::new(),
-        }
-    }
-
-    #[inline]
-    fn raw(&mut self, text: &[u8]) {
-        self.bytes.extend_from_slice(text);
-    }
-
-    fn integer(&mut self, value: u64) {
-        self.bytes
-            .extend_from_slice(self.integers.format(value).as_bytes());
-    }
-
-    /// As serde_json: the shortest round-trip form, `null` when not finite.
-    fn number(&mut self, value: f64) {
-        if value.is_finite() {
-            self.bytes
-                .extend_from_slice(self.floats.format_finite(value).as_bytes());
-        } else {
-            self.bytes.extend_from_slice(b"null");
-        }
-    }
-
-    fn string(&mut self, value: &str) {
-        // Writing JSON into a Vec cannot fail.
-        serde_json::to_writer(&mut self.bytes, value).expect("writing JSON into memory");
-    }
-
-    fn finish(self) -> Vec<u8> {
-        self.bytes
-    }
+    bytes
 }
 
 #[cfg(test)]

@@ -4,13 +4,15 @@
 use std::fmt::Write as _;
 
 use patrol_core::Adaptation;
+use patrol_core::contour::ContourSample;
 use patrol_core::robot::{
     LapMetrics, LapSummary, Pose, RobotSample, SimulationReport, SurveillanceReport, SweepPoint,
 };
-use serde_json::json;
+use serde::Serialize;
 
 use super::svg::{Anchor, Axis, LegendPlacement, Plot, Stroke, palette, stack};
-use super::{Format, Rendered, csv_number, json};
+use super::writer::{Each, exact};
+use super::{Format, Rendered, json};
 use crate::domain::simulation::{
     SimulationOutput, SimulationSpec, SurveillanceOutput, SweepOutput,
 };
@@ -144,6 +146,45 @@ pub fn response(spec: &SimulationSpec, out: &SimulationOutput) -> SimulationResp
     }
 }
 
+/// [`SimulationResponse`] borrowing the output: its states, laps, waypoints
+/// and contour samples become wire values one at a time as they are
+/// written. A test holds its bytes equal to the wire type's.
+#[derive(Serialize)]
+struct SimulationBody<'a> {
+    samples: Each<'a, RobotSample, RobotSampleWire>,
+    laps: Each<'a, LapMetrics, LapWire>,
+    summary: Option<LapSummaryWire>,
+    report: RunReportWire,
+    waypoints: Each<'a, patrol_core::Waypoint, WaypointWire>,
+    contour: ContourBody<'a>,
+}
+
+/// [`SampledContourWire`] borrowing the contour.
+#[derive(Serialize)]
+struct ContourBody<'a> {
+    samples: u64,
+    perimeter: f64,
+    points: Each<'a, ContourSample, [f64; 2]>,
+}
+
+impl<'a> SimulationBody<'a> {
+    fn new(spec: &'a SimulationSpec, out: &'a SimulationOutput) -> Self {
+        let contour = spec.simulation.plan().contour();
+        Self {
+            samples: Each::new(&out.samples, |s| RobotSampleWire::from(s)),
+            laps: Each::new(&out.laps, |l| LapWire::from(l)),
+            summary: out.summary.as_ref().map(LapSummaryWire::from),
+            report: run_report(&out.report, out.output_interval),
+            waypoints: Each::new(&out.waypoints, |w| WaypointWire::from(w)),
+            contour: ContourBody {
+                samples: contour.len() as u64,
+                perimeter: contour.perimeter(),
+                points: Each::new(contour.samples(), |s| [s.point.x, s.point.y]),
+            },
+        }
+    }
+}
+
 fn not_offered(what: &str, format: Format) -> ServiceError {
     ServiceError::Internal(format!("{what} are not offered as {}", format.media_type()))
 }
@@ -158,96 +199,38 @@ pub fn simulation(
     out: &SimulationOutput,
 ) -> Result<Rendered, ServiceError> {
     let body = match format {
-        Format::Json => json(&response(spec, out))?,
-        Format::GeoJson => json(&geojson(spec, out))?,
-        Format::Csv => csv(&out.samples).into_bytes(),
+        Format::Json => json(&SimulationBody::new(spec, out))?,
+        Format::GeoJson => super::geojson::simulation(spec, out)?,
+        Format::Csv => csv(&out.samples),
         Format::Svg => svg(spec, out).into_bytes(),
         Format::Ndjson => return Err(not_offered("simulation responses", format)),
     };
     Ok(Rendered { format, body })
 }
 
-/// A FeatureCollection: the sampled contour (a closed LineString), the
-/// robot's path (a LineString through the sampled positions, with the run's
-/// figures), and each waypoint reached (a Point with its index). Coordinates
-/// are the plan's local metric frame (metres), not WGS 84.
-pub fn geojson(spec: &SimulationSpec, out: &SimulationOutput) -> serde_json::Value {
-    let plan = spec.simulation.plan();
-    let contour = plan.contour();
-    let mut ring: Vec<[f64; 2]> = contour
-        .samples()
-        .iter()
-        .map(|s| [s.point.x, s.point.y])
-        .collect();
-    if let Some(&first) = ring.first() {
-        ring.push(first);
-    }
-    let mut features = vec![
-        json!({
-            "type": "Feature",
-            "id": "contour",
-            "geometry": {"type": "LineString", "coordinates": ring},
-            "properties": {
-                "role": "contour",
-                "samples": contour.len(),
-                "perimeter": contour.perimeter(),
-                "vicinity_diameter": plan.vicinity().diameter(),
-            }
-        }),
-        json!({
-            "type": "Feature",
-            "id": "robot_path",
-            "geometry": {
-                "type": "LineString",
-                "coordinates": out.samples.iter().map(|s| [s.x, s.y]).collect::<Vec<_>>(),
-            },
-            "properties": {
-                "role": "robot_path",
-                "times": out.samples.iter().map(|s| s.t).collect::<Vec<_>>(),
-                "report": run_report(&out.report, out.output_interval),
-                "summary": out.summary.as_ref().map(LapSummaryWire::from),
-            }
-        }),
-    ];
-    features.extend(out.waypoints.iter().map(|w| {
-        json!({
-            "type": "Feature",
-            "geometry": {"type": "Point", "coordinates": [w.x, w.y]},
-            "properties": {"role": "waypoint", "index": w.index}
-        })
-    }));
-    json!({"type": "FeatureCollection", "features": features})
-}
-
 /// `t,x,y,theta,v,omega,target_index`, one row per sampled state, with
 /// `omega_left,omega_right` after them when the wheel geometry is given.
-pub fn csv(samples: &[RobotSample]) -> String {
+pub fn csv(samples: &[RobotSample]) -> Vec<u8> {
     let wheels = samples.first().is_some_and(|s| s.wheels.is_some());
-    let mut s = String::with_capacity(64 + samples.len() * 140);
-    s.push_str("t,x,y,theta,v,omega,target_index");
-    s.push_str(if wheels {
-        ",omega_left,omega_right\n"
-    } else {
-        "\n"
-    });
-    for r in samples {
-        let _ = write!(
-            s,
-            "{},{},{},{},{},{},{}",
-            csv_number(r.t),
-            csv_number(r.x),
-            csv_number(r.y),
-            csv_number(r.theta),
-            csv_number(r.v),
-            csv_number(r.omega),
-            r.target_index
-        );
-        if let Some(w) = r.wheels {
-            let _ = write!(s, ",{},{}", csv_number(w.left), csv_number(w.right));
+    exact(|s| {
+        s.raw(b"t,x,y,theta,v,omega,target_index");
+        s.raw(if wheels {
+            b",omega_left,omega_right\n"
+        } else {
+            b"\n"
+        });
+        for r in samples {
+            let _ = write!(
+                s,
+                "{},{},{},{},{},{},{}",
+                r.t, r.x, r.y, r.theta, r.v, r.omega, r.target_index
+            );
+            if let Some(w) = r.wheels {
+                let _ = write!(s, ",{},{}", w.left, w.right);
+            }
+            s.raw(b"\n");
         }
-        s.push('\n');
-    }
-    s
+    })
 }
 
 /// The patrol on a map: contour, vicinity band, the waypoints reached and
@@ -368,40 +351,38 @@ pub fn sweep_response(out: &SweepOutput) -> VicinitySweepResponse {
 pub fn sweep(format: Format, out: &SweepOutput) -> Result<Rendered, ServiceError> {
     let body = match format {
         Format::Json => json(&sweep_response(out))?,
-        Format::Csv => sweep_csv(out).into_bytes(),
+        Format::Csv => sweep_csv(out),
         Format::Svg => sweep_svg(out).into_bytes(),
         Format::GeoJson | Format::Ndjson => return Err(not_offered("analyses", format)),
     };
     Ok(Rendered { format, body })
 }
 
-fn sweep_csv(out: &SweepOutput) -> String {
-    let mut s = String::from(
-        "kind,diameter,lap_length,lap_time,simulated_lap_time,simulated_mean_speed,max_distance_from_contour\n",
-    );
-    let mut row = |kind: &str, p: &SweepPoint| {
-        let w = sweep_point(p, out.mean_speed);
-        let _ = writeln!(
-            s,
-            "{kind},{},{},{},{},{},{}",
-            csv_number(w.diameter),
-            csv_number(w.lap_length),
-            w.lap_time.map(csv_number).unwrap_or_default(),
-            csv_number(w.simulated_lap_time),
-            csv_number(w.simulated_mean_speed),
-            csv_number(w.max_distance_from_contour)
-        );
-    };
-    for p in &out.points {
-        row("sweep", p);
-    }
-    if let Some(r) = &out.recommendation {
-        for p in &r.evaluations {
-            let chosen = p.diameter == r.diameter && p.laps.mean_length == r.lap_length;
-            row(if chosen { "recommended" } else { "search" }, p);
+fn sweep_csv(out: &SweepOutput) -> Vec<u8> {
+    exact(|s| {
+        s.raw(b"kind,diameter,lap_length,lap_time,simulated_lap_time,simulated_mean_speed,max_distance_from_contour\n");
+        let mut row = |kind: &str, p: &SweepPoint| {
+            let w = sweep_point(p, out.mean_speed);
+            let _ = write!(s, "{kind},{},{},", w.diameter, w.lap_length);
+            if let Some(t) = w.lap_time {
+                let _ = write!(s, "{t}");
+            }
+            let _ = writeln!(
+                s,
+                ",{},{},{}",
+                w.simulated_lap_time, w.simulated_mean_speed, w.max_distance_from_contour
+            );
+        };
+        for p in &out.points {
+            row("sweep", p);
         }
-    }
-    s
+        if let Some(r) = &out.recommendation {
+            for p in &r.evaluations {
+                let chosen = p.diameter == r.diameter && p.laps.mean_length == r.lap_length;
+                row(if chosen { "recommended" } else { "search" }, p);
+            }
+        }
+    })
 }
 
 fn sweep_svg(out: &SweepOutput) -> String {
@@ -543,22 +524,20 @@ pub fn surveillance_response(out: &SurveillanceOutput) -> SurveillanceResponse {
 pub fn surveillance(format: Format, out: &SurveillanceOutput) -> Result<Rendered, ServiceError> {
     let body = match format {
         Format::Json => json(&surveillance_response(out))?,
-        Format::Csv => {
-            let mut s = String::from("lap,start_time,end_time,time,length,coverage\n");
+        Format::Csv => exact(|s| {
+            s.raw(b"lap,start_time,end_time,time,length,coverage\n");
             for l in &out.laps {
-                let _ = writeln!(
+                let _ = write!(
                     s,
-                    "{},{},{},{},{},{}",
-                    l.lap,
-                    csv_number(l.start_time),
-                    csv_number(l.end_time),
-                    csv_number(l.time),
-                    csv_number(l.length),
-                    l.coverage.map(csv_number).unwrap_or_default()
+                    "{},{},{},{},{},",
+                    l.lap, l.start_time, l.end_time, l.time, l.length
                 );
+                if let Some(c) = l.coverage {
+                    let _ = write!(s, "{c}");
+                }
+                s.raw(b"\n");
             }
-            s.into_bytes()
-        }
+        }),
         Format::Svg => surveillance_svg(out).into_bytes(),
         Format::GeoJson | Format::Ndjson => return Err(not_offered("analyses", format)),
     };
@@ -723,6 +702,7 @@ fn laps_panel(out: &SurveillanceOutput) -> Plot {
 #[cfg(test)]
 mod tests {
     use patrol_core::robot::{LapMetrics, LapSummary, SurveillanceReport};
+    use serde_json::json;
 
     use super::*;
     use crate::render::svg::inspect;
@@ -857,6 +837,124 @@ mod tests {
             "time of the lap",
         ] {
             assert!(texts.contains(&label), "{label} in {texts:?}");
+        }
+    }
+
+    /// The GeoJSON built as a `Value` tree, the plainest statement of its
+    /// shape: the reference for the bytes written directly.
+    fn geojson_value(spec: &SimulationSpec, out: &SimulationOutput) -> serde_json::Value {
+        let plan = spec.simulation.plan();
+        let contour = plan.contour();
+        let mut ring: Vec<[f64; 2]> = contour
+            .samples()
+            .iter()
+            .map(|s| [s.point.x, s.point.y])
+            .collect();
+        if let Some(&first) = ring.first() {
+            ring.push(first);
+        }
+        let mut features = vec![
+            json!({
+                "type": "Feature",
+                "id": "contour",
+                "geometry": {"type": "LineString", "coordinates": ring},
+                "properties": {
+                    "role": "contour",
+                    "samples": contour.len(),
+                    "perimeter": contour.perimeter(),
+                    "vicinity_diameter": plan.vicinity().diameter(),
+                }
+            }),
+            json!({
+                "type": "Feature",
+                "id": "robot_path",
+                "geometry": {
+                    "type": "LineString",
+                    "coordinates": out.samples.iter().map(|s| [s.x, s.y]).collect::<Vec<_>>(),
+                },
+                "properties": {
+                    "role": "robot_path",
+                    "times": out.samples.iter().map(|s| s.t).collect::<Vec<_>>(),
+                    "report": run_report(&out.report, out.output_interval),
+                    "summary": out.summary.as_ref().map(LapSummaryWire::from),
+                }
+            }),
+        ];
+        features.extend(out.waypoints.iter().map(|w| {
+            json!({
+                "type": "Feature",
+                "geometry": {"type": "Point", "coordinates": [w.x, w.y]},
+                "properties": {"role": "waypoint", "index": w.index}
+            })
+        }));
+        json!({"type": "FeatureCollection", "features": features})
+    }
+
+    /// The CSV written into a `String` grown as it goes: the reference
+    /// for the bytes written at their exact size.
+    fn csv_reference(samples: &[RobotSample]) -> String {
+        let wheels = samples.first().is_some_and(|s| s.wheels.is_some());
+        let mut s = String::from("t,x,y,theta,v,omega,target_index");
+        s.push_str(if wheels {
+            ",omega_left,omega_right\n"
+        } else {
+            "\n"
+        });
+        for r in samples {
+            s.push_str(&format!(
+                "{},{},{},{},{},{},{}",
+                r.t, r.x, r.y, r.theta, r.v, r.omega, r.target_index
+            ));
+            if let Some(w) = r.wheels {
+                s.push_str(&format!(",{},{}", w.left, w.right));
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    #[test]
+    fn simulation_bodies_keep_their_bytes() {
+        use crate::domain::Limits;
+        use crate::domain::simulation::Output;
+        use crate::wire::simulation::SimulationRequest;
+
+        let requests = [
+            r#"{"contour":{"type":"circle","radius":2},"samples":12,"vicinity":{"diameter":0.5}}"#,
+            r#"{"contour":{"type":"circle","center":[1,-2],"radius":3},"samples":20,"vicinity":{"diameter":0.8,"orientation":"tangent"},"robot":{"wheel_radius":0.05,"track_width":0.3,"output_interval":0.05},"end":{"waypoints":30}}"#,
+            r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]},"samples":9,"surveillance":{"sensor_range":0.3},"end":{"duration":8}}"#,
+            r#"{"contour":{"type":"spline","points":[[0,0],[10,0],[12,8],[-4,7]]},"spacing":2,"vicinity":{"diameter":0.6},"chaos":{"seed":{"secret":"000102030405060708090a0b0c0d0e0f"}},"end":{"laps":1}}"#,
+        ];
+        for json in requests {
+            let request: SimulationRequest = serde_json::from_str(json).unwrap();
+            let spec =
+                SimulationSpec::parse(&request, &Limits::default(), Output::Response).unwrap();
+            let out = spec.compute().unwrap();
+            assert!(
+                !out.samples.is_empty() && !out.waypoints.is_empty(),
+                "{json}"
+            );
+            let body = |format| simulation(format, &spec, &out).unwrap().body;
+            let checks = [
+                (
+                    Format::Json,
+                    serde_json::to_vec(&response(&spec, &out)).unwrap(),
+                ),
+                (
+                    Format::GeoJson,
+                    serde_json::to_vec(&geojson_value(&spec, &out)).unwrap(),
+                ),
+                (Format::Csv, csv_reference(&out.samples).into_bytes()),
+            ];
+            for (format, want) in checks {
+                let got = body(format);
+                assert_eq!(
+                    String::from_utf8(got.clone()).unwrap(),
+                    String::from_utf8(want).unwrap(),
+                    "{format:?} of {json}"
+                );
+                assert_eq!(got.capacity(), got.len(), "{format:?} of {json}");
+            }
         }
     }
 }
