@@ -198,10 +198,26 @@ impl LyapunovSpec {
         .map_err(|e| analysis_error(&e, "/chaos"))?;
         let fixed_frame = match &self.plan {
             None => None,
-            Some(plan) => Some(
-                fixed_frame_exponent_with_progress(plan, self.transient, self.iterations, progress)
-                    .map_err(|e| analysis_error(&e, "/chaos"))?,
-            ),
+            Some(plan) => {
+                let estimate = fixed_frame_exponent_with_progress(
+                    plan,
+                    self.transient,
+                    self.iterations,
+                    progress,
+                )
+                .map_err(|e| analysis_error(&e, "/chaos"))?;
+                // Waypoints millions of metres out lose the nearby orbit's
+                // separation to rounding: no finite estimate is returned.
+                if !estimate.exponent.is_finite() {
+                    return Err(ServiceError::invalid(
+                        "/contour",
+                        "the fixed-frame exponent cannot be estimated on this contour: the \
+                         separation of nearby waypoints is lost to rounding so far from the \
+                         origin; move the contour nearer to it",
+                    ));
+                }
+                Some(estimate)
+            }
         };
         Ok(LyapunovOutput {
             spectrum,
@@ -342,6 +358,10 @@ pub const DEFAULT_ROBOT_SPEED: f64 = 0.3;
 /// Largest robot speed accepted, m/s.
 pub const MAX_ROBOT_SPEED: f64 = 1_000.0;
 
+/// Smallest robot speed accepted, m/s: slower, a horizon in seconds of the
+/// longest contours would not be a finite number.
+pub const MIN_ROBOT_SPEED: f64 = 1e-3;
+
 /// A predictability request that cannot be invalid.
 #[derive(Debug, Clone)]
 pub struct PredictabilitySpec {
@@ -395,11 +415,12 @@ impl PredictabilitySpec {
             }
         };
         let robot_speed = req.robot_speed.unwrap_or(DEFAULT_ROBOT_SPEED);
-        if !(robot_speed.is_finite() && robot_speed > 0.0 && robot_speed <= MAX_ROBOT_SPEED) {
+        if !(MIN_ROBOT_SPEED..=MAX_ROBOT_SPEED).contains(&robot_speed) {
             problems.push(
                 "/robot_speed",
                 format!(
-                    "robot_speed = {robot_speed} is not allowed: expected a speed in (0, {MAX_ROBOT_SPEED}] m/s"
+                    "robot_speed = {robot_speed} is not allowed: expected a speed in \
+                     [{MIN_ROBOT_SPEED}, {MAX_ROBOT_SPEED}] m/s"
                 ),
             );
         }

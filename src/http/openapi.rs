@@ -7,6 +7,7 @@ use axum::response::IntoResponse;
 use utoipa::OpenApi;
 
 use super::AppState;
+use crate::config::Config;
 use crate::error::{FieldError, Problem};
 
 #[derive(OpenApi)]
@@ -26,9 +27,16 @@ use crate::error::{FieldError, Problem};
 )]
 struct ApiDoc;
 
-/// The document's fixed parts: info, tags, shared schemas.
+/// The document's fixed parts: info, tags, shared schemas, and the request
+/// schemas as [`crate::wire::schema`] states them (which take the place of
+/// the derived ones when the routes' documents are merged in).
 pub(crate) fn base() -> utoipa::openapi::OpenApi {
-    ApiDoc::openapi()
+    let mut doc = ApiDoc::openapi();
+    let components = doc.components.get_or_insert_with(Default::default);
+    components
+        .schemas
+        .extend(crate::wire::schema::request_schemas());
+    doc
 }
 
 /// This document.
@@ -41,6 +49,25 @@ pub(crate) fn base() -> utoipa::openapi::OpenApi {
 pub async fn get(State(state): State<AppState>) -> impl IntoResponse {
     (
         [(header::CONTENT_TYPE, "application/json")],
-        state.openapi().to_owned(),
+        for_config(state.openapi(), state.config()),
     )
+}
+
+/// `doc` (built for the default limits) with its request schemas stated for
+/// the limits `config` sets, so that the ranges it serves are this
+/// service's.
+fn for_config(doc: &str, config: &Config) -> String {
+    let schemas = crate::wire::schema::request_schemas_for(config);
+    if schemas == crate::wire::schema::request_schemas() {
+        return doc.to_owned();
+    }
+    let Ok(mut value) = serde_json::from_str::<serde_json::Value>(doc) else {
+        return doc.to_owned();
+    };
+    for (name, schema) in schemas {
+        if let Ok(schema) = serde_json::to_value(schema) {
+            value["components"]["schemas"][name] = schema;
+        }
+    }
+    serde_json::to_string_pretty(&value).unwrap_or_else(|_| doc.to_owned())
 }

@@ -184,7 +184,7 @@ pub struct PredictabilityRequest {
     pub chaos: Option<ChaosWire>,
     /// What the observer sees. Omitted: the default grid.
     pub observer: Option<ObserverWire>,
-    /// Robot speed for horizons in seconds, m/s, in (0, 1000]. Default 0.3
+    /// Robot speed for horizons in seconds, m/s, in [0.001, 1000]. Default 0.3
     /// (the paper's mean speed, §5).
     pub robot_speed: Option<f64>,
 }

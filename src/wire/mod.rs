@@ -9,6 +9,7 @@
 pub mod analysis;
 pub mod json;
 pub mod plan;
+pub mod schema;
 pub mod simulation;
 
 use serde::{Deserialize, Serialize};
@@ -132,21 +133,41 @@ enum ContourKind {
 }
 
 /// Every member any contour may have; [`ContourWire`]'s `TryFrom` checks
-/// that a contour has exactly the members of its type.
+/// that a contour has exactly the members of its type. A member given as
+/// `null` counts as given: a circle with `"vertices": null` is refused like
+/// one with vertices.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawContour {
     #[serde(rename = "type")]
     kind: ContourKind,
-    center: Option<PointWire>,
-    radius: Option<f64>,
-    theta0: Option<f64>,
-    direction: Option<DirectionWire>,
-    vertices: Option<Vec<PointWire>>,
-    points: Option<Vec<PointWire>>,
-    boundary: Option<BoundaryWire>,
-    parametrization: Option<ParametrizationWire>,
-    spacing: Option<SplineSpacingWire>,
+    #[serde(default, deserialize_with = "given")]
+    center: Option<Option<PointWire>>,
+    #[serde(default, deserialize_with = "given")]
+    radius: Option<Option<f64>>,
+    #[serde(default, deserialize_with = "given")]
+    theta0: Option<Option<f64>>,
+    #[serde(default, deserialize_with = "given")]
+    direction: Option<Option<DirectionWire>>,
+    #[serde(default, deserialize_with = "given")]
+    vertices: Option<Option<Vec<PointWire>>>,
+    #[serde(default, deserialize_with = "given")]
+    points: Option<Option<Vec<PointWire>>>,
+    #[serde(default, deserialize_with = "given")]
+    boundary: Option<Option<BoundaryWire>>,
+    #[serde(default, deserialize_with = "given")]
+    parametrization: Option<Option<ParametrizationWire>>,
+    #[serde(default, deserialize_with = "given")]
+    spacing: Option<Option<SplineSpacingWire>>,
+}
+
+/// A member that is present, `null` or not: `Some(None)` for `null`.
+fn given<'de, D, T>(d: D) -> Result<Option<Option<T>>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    Option::<T>::deserialize(d).map(Some)
 }
 
 impl TryFrom<RawContour> for ContourWire {
@@ -190,19 +211,19 @@ impl TryFrom<RawContour> for ContourWire {
         let missing = |name: &str| format!("missing field `{name}`");
         Ok(match raw.kind {
             ContourKind::Circle => Self::Circle(CircleWire {
-                center: raw.center.unwrap_or([0.0, 0.0]),
-                radius: raw.radius.ok_or_else(|| missing("radius"))?,
-                theta0: raw.theta0.unwrap_or(0.0),
-                direction: raw.direction.unwrap_or_default(),
+                center: raw.center.flatten().unwrap_or([0.0, 0.0]),
+                radius: raw.radius.flatten().ok_or_else(|| missing("radius"))?,
+                theta0: raw.theta0.flatten().unwrap_or(0.0),
+                direction: raw.direction.flatten().unwrap_or_default(),
             }),
             ContourKind::Polygon => Self::Polygon(PolygonWire {
-                vertices: raw.vertices.ok_or_else(|| missing("vertices"))?,
+                vertices: raw.vertices.flatten().ok_or_else(|| missing("vertices"))?,
             }),
             ContourKind::Spline => Self::Spline(SplineWire {
-                points: raw.points.ok_or_else(|| missing("points"))?,
-                boundary: raw.boundary.unwrap_or_default(),
-                parametrization: raw.parametrization.unwrap_or_default(),
-                spacing: raw.spacing.unwrap_or_default(),
+                points: raw.points.flatten().ok_or_else(|| missing("points"))?,
+                boundary: raw.boundary.flatten().unwrap_or_default(),
+                parametrization: raw.parametrization.flatten().unwrap_or_default(),
+                spacing: raw.spacing.flatten().unwrap_or_default(),
             }),
         })
     }
@@ -330,14 +351,21 @@ pub struct KeyWire {
     pub key: String,
 }
 
+/// Every member any seed may have. As for contours, a member given as
+/// `null` counts as given.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawSeed {
-    x: Option<f64>,
-    y: Option<f64>,
-    key: Option<String>,
-    secret: Option<SecretHex>,
-    secret_ref: Option<String>,
+    #[serde(default, deserialize_with = "given")]
+    x: Option<Option<f64>>,
+    #[serde(default, deserialize_with = "given")]
+    y: Option<Option<f64>>,
+    #[serde(default, deserialize_with = "given")]
+    key: Option<Option<String>>,
+    #[serde(default, deserialize_with = "given")]
+    secret: Option<Option<SecretHex>>,
+    #[serde(default, deserialize_with = "given")]
+    secret_ref: Option<Option<String>>,
 }
 
 impl TryFrom<RawSeed> for SeedWire {
@@ -361,11 +389,15 @@ impl TryFrom<RawSeed> for SeedWire {
                  `secret` or `secret_ref`"
             ));
         }
-        match (raw.x, raw.y, raw.key, raw.secret, raw.secret_ref) {
+        let (x, y) = (raw.x.flatten(), raw.y.flatten());
+        match (x, y, raw.key, raw.secret, raw.secret_ref) {
             (Some(x), Some(y), ..) => Ok(Self::State(StateWire { x, y })),
-            (_, _, Some(key), ..) => Ok(Self::Key(KeyWire { key })),
-            (.., Some(secret), _) => Ok(Self::Secret(SecretWire { secret })),
-            (.., Some(secret_ref)) => Ok(Self::SecretRef(SecretRefWire { secret_ref })),
+            (_, _, Some(Some(key)), ..) => Ok(Self::Key(KeyWire { key })),
+            (.., Some(Some(secret)), _) => Ok(Self::Secret(SecretWire { secret })),
+            (.., Some(Some(secret_ref))) => Ok(Self::SecretRef(SecretRefWire { secret_ref })),
+            (_, _, Some(None), ..) => Err("missing field `key`".into()),
+            (.., Some(None), _) => Err("missing field `secret`".into()),
+            (.., Some(None)) => Err("missing field `secret_ref`".into()),
             (None, ..) => Err("missing field `x`".into()),
             (_, None, ..) => Err("missing field `y`".into()),
         }

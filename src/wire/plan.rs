@@ -90,7 +90,17 @@ pub struct ResumeWire {
     /// to continue from a cursor alone, send `{"cursor": …}` as the body.
     #[serde(default, skip_serializing)]
     #[schema(value_type = Option<String>)]
-    pub cursor: Option<serde::de::IgnoredAny>,
+    pub cursor: Option<IgnoredString>,
+}
+
+/// A string read and set aside.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct IgnoredString;
+
+impl<'de> Deserialize<'de> for IgnoredString {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        String::deserialize(d).map(|_| Self)
+    }
 }
 
 /// One waypoint W_n in the world frame.
