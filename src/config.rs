@@ -381,10 +381,22 @@ settings! {
     header_timeout_ms: u64 = 10_000, "10000", "header-timeout-ms", "PATROL_HEADER_TIMEOUT_MS";
     /// Time limit for producing a response's head, in milliseconds (streams run on after it); a gRPC client's shorter `grpc-timeout` applies instead. Work past it stops.
     request_timeout_ms: u64 = 30_000, "30000", "request-timeout-ms", "PATROL_REQUEST_TIMEOUT_MS";
+    /// Time limit for a client to send a request's body once its headers are in, in milliseconds; slower requests get 408. A request takes its `concurrency_limit` slot only once its body is in.
+    body_timeout_ms: u64 = 10_000, "10000", "body-timeout-ms", "PATROL_BODY_TIMEOUT_MS";
+    /// Time limit for a client to take more of a response, in milliseconds: an HTTP connection on which nothing could be written for that long is closed, and a stream whose client has taken no chunk (or gRPC message) for that long ends, freeing its `max_streams` slot.
+    write_timeout_ms: u64 = 30_000, "30000", "write-timeout-ms", "PATROL_WRITE_TIMEOUT_MS";
     /// Most requests served at once, HTTP and gRPC together (a request holds its slot until its work has stopped); beyond it requests are shed with 503 or RESOURCE_EXHAUSTED.
     concurrency_limit: usize = 64, "64", "concurrency-limit", "PATROL_CONCURRENCY_LIMIT";
+    /// Heavy requests (simulations, sweeps, surveillance runs, analyses) computed at once, HTTP and gRPC together; 0 means one per CPU core. Each runs on one core at its unloaded speed.
+    heavy_workers: usize = 0, "0", "heavy-workers", "PATROL_HEAVY_WORKERS";
+    /// Heavy requests waiting for a worker; 0 means as many as `heavy_workers`, so that an admitted request waits at most about one run. Beyond it, or when the work ahead and a request's own estimated time would pass its deadline, a heavy request is refused at once with 503 or RESOURCE_EXHAUSTED.
+    heavy_queue: usize = 0, "0", "heavy-queue", "PATROL_HEAVY_QUEUE";
     /// Most streams (of waypoints or of robot states) open at once; beyond it new streams are shed with 503.
     max_streams: usize = 64, "64", "max-streams", "PATROL_MAX_STREAMS";
+    /// Most streams open at once from one client address, HTTP and gRPC together; beyond it new streams get 429 or RESOURCE_EXHAUSTED. Behind a proxy or NAT, its clients share one address.
+    max_streams_per_client: usize = 16, "16", "max-streams-per-client", "PATROL_MAX_STREAMS_PER_CLIENT";
+    /// Most HTTP connections open at once from one client address; a connection beyond it is answered 429 and closed (beyond twice it, closed unanswered). Behind a proxy or NAT, its clients share one address.
+    max_connections_per_client: usize = 256, "256", "max-connections-per-client", "PATROL_MAX_CONNECTIONS_PER_CLIENT";
     /// Chunks of 64 waypoints (or robot states) buffered per stream ahead of a slow client.
     stream_buffer: usize = 16, "16", "stream-buffer", "PATROL_STREAM_BUFFER";
     /// On shutdown, time spent reporting not-ready while still serving, in milliseconds, so load balancers stop routing here first.
@@ -485,12 +497,19 @@ impl Config {
         for (name, value) in [
             ("header_timeout_ms", self.header_timeout_ms),
             ("request_timeout_ms", self.request_timeout_ms),
+            ("body_timeout_ms", self.body_timeout_ms),
+            ("write_timeout_ms", self.write_timeout_ms),
         ] {
             check(name, value >= 1, value.to_string(), "at least 1".into());
         }
         for (name, value) in [
             ("concurrency_limit", self.concurrency_limit),
             ("max_streams", self.max_streams),
+            ("max_streams_per_client", self.max_streams_per_client),
+            (
+                "max_connections_per_client",
+                self.max_connections_per_client,
+            ),
             ("stream_buffer", self.stream_buffer),
             ("max_sessions", self.max_sessions),
             ("tls_max_handshakes", self.tls_max_handshakes),
@@ -556,6 +575,24 @@ impl Config {
         (self.cursor_ttl_seconds > 0).then_some(self.cursor_ttl_seconds)
     }
 
+    /// Heavy requests computed at once: [`Config::heavy_workers`], or one
+    /// per CPU core when it is 0.
+    pub fn heavy_workers(&self) -> usize {
+        match self.heavy_workers {
+            0 => std::thread::available_parallelism().map_or(1, usize::from),
+            n => n,
+        }
+    }
+
+    /// Heavy requests waiting for a worker at most:
+    /// [`Config::heavy_queue`], or [`Config::heavy_workers`] when it is 0.
+    pub fn heavy_queue(&self) -> usize {
+        match self.heavy_queue {
+            0 => self.heavy_workers(),
+            n => n,
+        }
+    }
+
     /// [`Config::request_timeout_ms`] as a duration.
     pub fn request_timeout(&self) -> Duration {
         Duration::from_millis(self.request_timeout_ms)
@@ -564,6 +601,16 @@ impl Config {
     /// [`Config::header_timeout_ms`] as a duration.
     pub fn header_timeout(&self) -> Duration {
         Duration::from_millis(self.header_timeout_ms)
+    }
+
+    /// [`Config::body_timeout_ms`] as a duration.
+    pub fn body_timeout(&self) -> Duration {
+        Duration::from_millis(self.body_timeout_ms)
+    }
+
+    /// [`Config::write_timeout_ms`] as a duration.
+    pub fn write_timeout(&self) -> Duration {
+        Duration::from_millis(self.write_timeout_ms)
     }
 
     /// [`Config::drain_delay_ms`] as a duration.
@@ -716,6 +763,37 @@ mod tests {
             ..ConfigLayer::default()
         };
         assert!(Config::load(None, &BTreeMap::new(), flags).is_err());
+    }
+
+    #[test]
+    fn slow_client_limits_must_be_positive() {
+        let flags = ConfigLayer {
+            body_timeout_ms: Some(0),
+            write_timeout_ms: Some(0),
+            max_streams_per_client: Some(0),
+            max_connections_per_client: Some(0),
+            ..ConfigLayer::default()
+        };
+        let err = Config::load(None, &BTreeMap::new(), flags).unwrap_err();
+        let ConfigError::Several(all) = &err else {
+            panic!("four errors expected, got {err}");
+        };
+        let names: Vec<&str> = all
+            .iter()
+            .map(|e| match e {
+                ConfigError::Invalid { name, .. } => *name,
+                other => panic!("unexpected {other}"),
+            })
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "body_timeout_ms",
+                "write_timeout_ms",
+                "max_streams_per_client",
+                "max_connections_per_client"
+            ]
+        );
     }
 
     /// The README's configuration table lists every setting as declared.

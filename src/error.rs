@@ -102,6 +102,14 @@ pub enum ServiceError {
         /// The limit.
         limit: usize,
     },
+    /// One client address holds as many of something as it may at once.
+    #[error("too many {what} from one client address ({limit} at once); retry once one has ended")]
+    ClientLimit {
+        /// What is limited ("streams", "connections").
+        what: &'static str,
+        /// The limit per client address.
+        limit: usize,
+    },
     /// The service is shutting down and takes no new work.
     #[error("the service is shutting down")]
     ShuttingDown,
@@ -109,6 +117,13 @@ pub enum ServiceError {
     /// `request_timeout_ms`, or a gRPC client's shorter `grpc-timeout`).
     #[error("the request took longer than {}", humantime(*.after))]
     Timeout {
+        /// The limit.
+        after: Duration,
+    },
+    /// The client sent the request's body too slowly: it was not all in
+    /// within `body_timeout_ms` of the headers.
+    #[error("the request body did not arrive within {} of its headers", humantime(*.after))]
+    BodyTimeout {
         /// The limit.
         after: Duration,
     },
@@ -238,6 +253,11 @@ impl ServiceError {
                 "overloaded",
                 "The service is at capacity",
             ),
+            Self::ClientLimit { .. } => (
+                StatusCode::TOO_MANY_REQUESTS,
+                "client-limit",
+                "Too many at once from this client",
+            ),
             Self::ShuttingDown => (
                 StatusCode::SERVICE_UNAVAILABLE,
                 "shutting-down",
@@ -247,6 +267,11 @@ impl ServiceError {
                 StatusCode::SERVICE_UNAVAILABLE,
                 "timeout",
                 "The request took too long",
+            ),
+            Self::BodyTimeout { .. } => (
+                StatusCode::REQUEST_TIMEOUT,
+                "body-timeout",
+                "The request body was sent too slowly",
             ),
             Self::Cancelled => (
                 StatusCode::SERVICE_UNAVAILABLE,
@@ -315,9 +340,9 @@ impl ServiceError {
             }
             Self::NotFound { .. } => Code::NotFound,
             Self::MethodNotAllowed { .. } => Code::Unimplemented,
-            Self::Overloaded { .. } => Code::ResourceExhausted,
+            Self::Overloaded { .. } | Self::ClientLimit { .. } => Code::ResourceExhausted,
             Self::ShuttingDown => Code::Unavailable,
-            Self::Timeout { .. } => Code::DeadlineExceeded,
+            Self::Timeout { .. } | Self::BodyTimeout { .. } => Code::DeadlineExceeded,
             Self::Cancelled => Code::Cancelled,
             Self::Cursor { reason, .. } => match reason {
                 CursorError::Forged => Code::PermissionDenied,
@@ -365,7 +390,10 @@ impl ServiceError {
     /// Whether the same request may succeed if sent again shortly, here or
     /// on another replica: the service was at capacity or shutting down.
     pub fn is_retryable(&self) -> bool {
-        matches!(self, Self::Overloaded { .. } | Self::ShuttingDown)
+        matches!(
+            self,
+            Self::Overloaded { .. } | Self::ClientLimit { .. } | Self::ShuttingDown
+        )
     }
 
     /// The problem details for this error.
@@ -412,6 +440,10 @@ impl IntoResponse for ServiceError {
         }
         if matches!(self, Self::Unauthenticated) {
             headers.insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
+        }
+        // The rest of a body that came too slowly is not waited for.
+        if matches!(self, Self::BodyTimeout { .. }) {
+            headers.insert(header::CONNECTION, HeaderValue::from_static("close"));
         }
         response
     }

@@ -1,5 +1,5 @@
 //! Service metrics in the Prometheus text format (version 0.0.4), kept by
-//! hand: a few counters, one gauge and one latency histogram family.
+//! hand: counters, gauges and latency histograms.
 //!
 //! Labels are bounded: routes are the router's path templates (or
 //! `unmatched`), methods and status codes come from small sets.
@@ -89,6 +89,65 @@ pub struct Metrics {
     in_flight: AtomicI64,
     /// Failed TLS handshakes, indexed by [`Listener`].
     tls_handshake_failures: [AtomicU64; 2],
+    bodies_in_progress: AtomicI64,
+    body_timeouts: AtomicU64,
+    /// Writes given up on, indexed by [`Stalled`].
+    write_timeouts: [AtomicU64; 2],
+    /// Refusals at a per-client limit, indexed by [`PerClient`].
+    client_limit_refusals: [AtomicU64; 2],
+}
+
+/// What was given up on because its client took nothing for
+/// `write_timeout_ms`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stalled {
+    /// A stream's producer, which ended and freed its stream slot.
+    Stream,
+    /// An HTTP connection, which was closed.
+    Connection,
+}
+
+impl Stalled {
+    /// The label value.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Stream => "stream",
+            Self::Connection => "connection",
+        }
+    }
+
+    fn index(self) -> usize {
+        match self {
+            Self::Stream => 0,
+            Self::Connection => 1,
+        }
+    }
+}
+
+/// A limit per client address.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PerClient {
+    /// `max_streams_per_client`.
+    Streams,
+    /// `max_connections_per_client`.
+    Connections,
+}
+
+impl PerClient {
+    /// The label value.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Streams => "streams",
+            Self::Connections => "connections",
+        }
+    }
+
+    fn index(self) -> usize {
+        match self {
+            Self::Streams => 0,
+            Self::Connections => 1,
+        }
+    }
 }
 
 /// Which listener a connection came to.
@@ -134,6 +193,16 @@ pub struct OpenStream(Arc<Metrics>);
 impl Drop for OpenStream {
     fn drop(&mut self) {
         self.0.streams_open.fetch_sub(1, Ordering::Relaxed);
+    }
+}
+
+/// Decrements the bodies-in-progress gauge when dropped.
+#[derive(Debug)]
+pub struct ReadingBody(Arc<Metrics>);
+
+impl Drop for ReadingBody {
+    fn drop(&mut self) {
+        self.0.bodies_in_progress.fetch_sub(1, Ordering::Relaxed);
     }
 }
 
@@ -238,6 +307,50 @@ impl Metrics {
         self.streams_open.load(Ordering::Relaxed)
     }
 
+    /// Counts an HTTP request as receiving its body until the guard is
+    /// dropped.
+    pub fn begin_body(self: &Arc<Self>) -> ReadingBody {
+        self.bodies_in_progress.fetch_add(1, Ordering::Relaxed);
+        ReadingBody(Arc::clone(self))
+    }
+
+    /// HTTP requests receiving their body now.
+    pub fn bodies_in_progress(&self) -> i64 {
+        self.bodies_in_progress.load(Ordering::Relaxed)
+    }
+
+    /// Counts a request refused because its body was not in within
+    /// `body_timeout_ms`.
+    pub fn add_body_timeout(&self) {
+        self.body_timeouts.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Requests refused so far because their body came too slowly.
+    pub fn body_timeouts(&self) -> u64 {
+        self.body_timeouts.load(Ordering::Relaxed)
+    }
+
+    /// Counts a stream or connection given up on because its client took
+    /// nothing for `write_timeout_ms`.
+    pub fn add_write_timeout(&self, what: Stalled) {
+        self.write_timeouts[what.index()].fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Streams or connections given up on so far for `write_timeout_ms`.
+    pub fn write_timeouts(&self, what: Stalled) -> u64 {
+        self.write_timeouts[what.index()].load(Ordering::Relaxed)
+    }
+
+    /// Counts a stream or connection refused at its client's limit.
+    pub fn add_client_limit_refusal(&self, limit: PerClient) {
+        self.client_limit_refusals[limit.index()].fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Streams or connections refused so far at their client's limit.
+    pub fn client_limit_refusals(&self, limit: PerClient) -> u64 {
+        self.client_limit_refusals[limit.index()].load(Ordering::Relaxed)
+    }
+
     /// The Prometheus text exposition.
     pub fn render(&self) -> String {
         let mut out = String::new();
@@ -325,6 +438,48 @@ impl Metrics {
                 self.tls_handshake_failures(listener)
             );
         }
+        out.push_str(
+            "# HELP patrol_http_bodies_in_progress HTTP requests whose body is still arriving (they hold no concurrency slot yet).\n",
+        );
+        out.push_str("# TYPE patrol_http_bodies_in_progress gauge\n");
+        let _ = writeln!(
+            out,
+            "patrol_http_bodies_in_progress {}",
+            self.bodies_in_progress()
+        );
+        out.push_str(
+            "# HELP patrol_http_body_timeouts_total HTTP requests refused with 408 because their body was not in within body_timeout_ms.\n",
+        );
+        out.push_str("# TYPE patrol_http_body_timeouts_total counter\n");
+        let _ = writeln!(
+            out,
+            "patrol_http_body_timeouts_total {}",
+            self.body_timeouts()
+        );
+        out.push_str(
+            "# HELP patrol_write_timeouts_total Streams ended and HTTP connections closed because their client took nothing for write_timeout_ms.\n",
+        );
+        out.push_str("# TYPE patrol_write_timeouts_total counter\n");
+        for what in [Stalled::Stream, Stalled::Connection] {
+            let _ = writeln!(
+                out,
+                "patrol_write_timeouts_total{{kind=\"{}\"}} {}",
+                what.as_str(),
+                self.write_timeouts(what)
+            );
+        }
+        out.push_str(
+            "# HELP patrol_client_limit_refusals_total Streams and HTTP connections refused because their client address held its limit.\n",
+        );
+        out.push_str("# TYPE patrol_client_limit_refusals_total counter\n");
+        for limit in [PerClient::Streams, PerClient::Connections] {
+            let _ = writeln!(
+                out,
+                "patrol_client_limit_refusals_total{{limit=\"{}\"}} {}",
+                limit.as_str(),
+                self.client_limit_refusals(limit)
+            );
+        }
         out.push_str("# HELP patrol_requests_in_flight Admitted requests (HTTP /v1 and gRPC planner calls) holding a permit: until the response head, or longer while their work stops.\n");
         out.push_str("# TYPE patrol_requests_in_flight gauge\n");
         let _ = writeln!(out, "patrol_requests_in_flight {}", self.in_flight());
@@ -352,7 +507,21 @@ mod tests {
         m.add_simulation_steps(12_345);
         let guard = m.open_stream();
         m.add_tls_handshake_failure(Listener::Grpc);
+        let reading = m.begin_body();
+        m.add_body_timeout();
+        m.add_write_timeout(Stalled::Stream);
+        m.add_write_timeout(Stalled::Stream);
+        m.add_write_timeout(Stalled::Connection);
+        m.add_client_limit_refusal(PerClient::Connections);
         let text = m.render();
+        assert!(text.contains("patrol_http_bodies_in_progress 1\n"));
+        assert!(text.contains("patrol_http_body_timeouts_total 1\n"));
+        assert!(text.contains("patrol_write_timeouts_total{kind=\"stream\"} 2\n"));
+        assert!(text.contains("patrol_write_timeouts_total{kind=\"connection\"} 1\n"));
+        assert!(text.contains("patrol_client_limit_refusals_total{limit=\"streams\"} 0\n"));
+        assert!(text.contains("patrol_client_limit_refusals_total{limit=\"connections\"} 1\n"));
+        drop(reading);
+        assert_eq!(m.bodies_in_progress(), 0);
         assert!(text.contains(
             "patrol_http_requests_total{route=\"/v1/plans\",method=\"POST\",status=\"200\"} 2"
         ));

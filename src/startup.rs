@@ -9,26 +9,37 @@
 //! chunk with a resume point (an endless stream would never finish by
 //! itself); connections still open `request_timeout_ms` later are dropped.
 //! A client that takes longer than `header_timeout_ms` to send its headers
-//! is disconnected. With TLS (see [`crate::tls`]) each connection's handshake
-//! runs in its own task, within the same limit.
+//! is disconnected, and so is one on whose connection nothing could be
+//! written for `write_timeout_ms` (it stopped reading a response or a
+//! stream). With TLS (see [`crate::tls`]) each connection's handshake runs
+//! in its own task, within the header limit. Each client address holds at
+//! most `max_connections_per_client` connections; the next ones are
+//! answered 429 and closed (see
+//! [`crate::service::Admission::admit_connection`]).
 
 use std::future::Future;
 use std::net::SocketAddr;
+use std::pin::Pin;
 use std::sync::Arc;
+use std::task::{Context, Poll};
 use std::time::Duration;
 
 use anyhow::Context as _;
 use axum::Router;
+use axum::extract::ConnectInfo;
+use axum::response::IntoResponse as _;
 use hyper::body::Incoming;
 use hyper_util::rt::{TokioIo, TokioTimer};
 use hyper_util::server::graceful::{GracefulShutdown, Watcher};
 use hyper_util::service::TowerToHyperService;
+use tokio::io::{AsyncRead, AsyncWrite, ReadBuf};
 use tokio::net::{TcpListener, TcpStream};
 use tower::ServiceExt as _;
 
 use crate::config::Config;
 use crate::http;
-use crate::metrics::{Listener, Metrics};
+use crate::metrics::{Listener, Metrics, Stalled};
+use crate::service::admission::{ClientSlot, ConnectionAdmission};
 use crate::service::{AppState, Settings};
 use crate::tls::{ClientCertified, Tls};
 
@@ -132,6 +143,7 @@ impl Application {
         let metrics = Arc::clone(state.metrics());
         tracing::info!(%local_addr, tls = tls.is_some(), "serving HTTP");
         let drain_delay = config.drain_delay();
+        let accepting = state.clone();
         let drained = async move {
             shutdown.await;
             tracing::info!(
@@ -151,39 +163,46 @@ impl Application {
         http1
             .timer(TokioTimer::new())
             .header_read_timeout(config.header_timeout());
+        // A connection over its client's limit: one answer, then closed.
+        let mut refusal = http1.clone();
+        refusal.keep_alive(false);
         let graceful = GracefulShutdown::new();
         loop {
             tokio::select! {
                 () = &mut drained => break,
                 accepted = listener.accept() => match accepted {
                     Ok((stream, peer)) => {
+                        let (slot, http1, router) = match accepting.admit_connection(peer.ip()) {
+                            ConnectionAdmission::Serve(slot) => (slot, http1.clone(), router.clone()),
+                            ConnectionAdmission::Refuse(slot, e) => {
+                                let refuse = Router::new().fallback(move || {
+                                    let e = e.clone();
+                                    async move { e.into_response() }
+                                });
+                                (slot, refusal.clone(), refuse)
+                            }
+                            ConnectionAdmission::Close => continue,
+                        };
                         // Small NDJSON chunks go out at once.
                         let _ = stream.set_nodelay(true);
                         // Watched from now, so that a shutdown waits for
                         // a TLS handshake (bounded) too.
                         let watcher = graceful.watcher();
+                        let connection = Connection {
+                            peer,
+                            slot,
+                            http1,
+                            router,
+                            watcher,
+                            write_timeout: config.write_timeout(),
+                            metrics: Arc::clone(&metrics),
+                        };
                         match &tls {
                             None => {
-                                let connection = serve_http1(
-                                    stream,
-                                    peer,
-                                    false,
-                                    http1.clone(),
-                                    router.clone(),
-                                    watcher,
-                                );
-                                tokio::spawn(connection);
+                                tokio::spawn(connection.serve(stream, false));
                             }
                             Some(tls) => {
-                                tokio::spawn(serve_tls_connection(
-                                    Arc::clone(tls),
-                                    stream,
-                                    peer,
-                                    http1.clone(),
-                                    router.clone(),
-                                    watcher,
-                                    Arc::clone(&metrics),
-                                ));
+                                tokio::spawn(serve_tls_connection(Arc::clone(tls), stream, connection));
                             }
                         }
                     }
@@ -223,47 +242,172 @@ impl Application {
 /// this task, so that the accept loop never waits for one), then HTTP/1.1,
 /// its requests marked [`ClientCertified`] when the client presented a
 /// certificate.
-async fn serve_tls_connection(
-    tls: Arc<Tls>,
-    stream: TcpStream,
-    peer: SocketAddr,
-    http1: hyper::server::conn::http1::Builder,
-    router: Router,
-    watcher: Watcher,
-    metrics: Arc<Metrics>,
-) {
-    let Some(stream) = tls.accept(Listener::Http, stream, peer, &metrics).await else {
+async fn serve_tls_connection(tls: Arc<Tls>, stream: TcpStream, connection: Connection) {
+    let Some(stream) = tls
+        .accept(Listener::Http, stream, connection.peer, &connection.metrics)
+        .await
+    else {
         return;
     };
     let certified = crate::tls::has_client_certificate(&stream);
-    serve_http1(stream, peer, certified, http1, router, watcher).await;
+    connection.serve(stream, certified).await;
 }
 
-/// Serves HTTP/1.1 on one connection of the HTTP listener, plain or past
-/// its TLS handshake, until the client closes it or the graceful shutdown
-/// behind `watcher` does; its requests are marked [`ClientCertified`] when
-/// `certified`. Plain connections take the same (then empty) marking step,
-/// one closure call a request, so that both kinds are served by one type.
-async fn serve_http1<I>(
-    io: I,
+/// One accepted connection of the HTTP listener and what serves it.
+struct Connection {
     peer: SocketAddr,
-    certified: bool,
+    /// Its place in its client's `max_connections_per_client`.
+    slot: ClientSlot,
     http1: hyper::server::conn::http1::Builder,
     router: Router,
     watcher: Watcher,
-) where
-    I: tokio::io::AsyncRead + tokio::io::AsyncWrite + Unpin + Send + 'static,
-{
-    let router = router.map_request(move |mut req: axum::http::Request<Incoming>| {
-        if certified {
-            req.extensions_mut().insert(ClientCertified);
+    write_timeout: Duration,
+    metrics: Arc<Metrics>,
+}
+
+impl Connection {
+    /// Serves HTTP/1.1 on the connection, plain or past its TLS handshake,
+    /// until the client closes it, lets a write wait for `write_timeout`,
+    /// or the graceful shutdown behind the watcher closes it. Its requests
+    /// carry the client's address as [`ConnectInfo`], and are marked
+    /// [`ClientCertified`] when `certified`. Plain connections take the
+    /// same (then empty) marking step, one closure call a request, so that
+    /// both kinds are served by one type.
+    async fn serve<I>(self, io: I, certified: bool)
+    where
+        I: AsyncRead + AsyncWrite + Unpin + Send + 'static,
+    {
+        let Self {
+            peer,
+            slot,
+            http1,
+            router,
+            watcher,
+            write_timeout,
+            metrics,
+        } = self;
+        let router = router.map_request(move |mut req: axum::http::Request<Incoming>| {
+            req.extensions_mut().insert(ConnectInfo(peer));
+            if certified {
+                req.extensions_mut().insert(ClientCertified);
+            }
+            req
+        });
+        let service = TowerToHyperService::new(router);
+        let io = WriteProgress::new(io, write_timeout, peer, metrics);
+        let connection = watcher.watch(http1.serve_connection(TokioIo::new(io), service));
+        if let Err(e) = connection.await {
+            tracing::debug!(error = %e, %peer, "connection ended with an error");
         }
-        req
-    });
-    let service = TowerToHyperService::new(router);
-    let connection = watcher.watch(http1.serve_connection(TokioIo::new(io), service));
-    if let Err(e) = connection.await {
-        tracing::debug!(error = %e, %peer, "connection ended with an error");
+        drop(slot);
+    }
+}
+
+/// A connection's I/O whose writes fail once the client has let one wait
+/// for `timeout`: a client that stops reading a response or a stream (its
+/// receive window full) is disconnected, which drops the response and with
+/// it whatever the response holds. Any byte written starts the wait anew.
+struct WriteProgress<I> {
+    io: I,
+    timeout: Duration,
+    /// When the pending write gives up; armed while writes are pending.
+    give_up: Pin<Box<tokio::time::Sleep>>,
+    waiting: bool,
+    peer: SocketAddr,
+    metrics: Arc<Metrics>,
+}
+
+impl<I> WriteProgress<I> {
+    fn new(io: I, timeout: Duration, peer: SocketAddr, metrics: Arc<Metrics>) -> Self {
+        Self {
+            io,
+            timeout,
+            give_up: Box::pin(tokio::time::sleep(timeout)),
+            waiting: false,
+            peer,
+            metrics,
+        }
+    }
+
+    /// `polled`, a write's outcome, unless it is still pending past the
+    /// timeout.
+    fn within<T>(
+        &mut self,
+        cx: &mut Context<'_>,
+        polled: Poll<std::io::Result<T>>,
+    ) -> Poll<std::io::Result<T>> {
+        if polled.is_ready() {
+            self.waiting = false;
+            return polled;
+        }
+        if !self.waiting {
+            self.waiting = true;
+            let deadline = tokio::time::Instant::now() + self.timeout;
+            self.give_up.as_mut().reset(deadline);
+        }
+        match self.give_up.as_mut().poll(cx) {
+            Poll::Pending => Poll::Pending,
+            Poll::Ready(()) => {
+                self.metrics.add_write_timeout(Stalled::Connection);
+                tracing::info!(
+                    peer = %self.peer,
+                    write_timeout_ms = self.timeout.as_millis() as u64,
+                    "connection closed: the client took nothing for write_timeout_ms"
+                );
+                Poll::Ready(Err(std::io::Error::new(
+                    std::io::ErrorKind::TimedOut,
+                    "the client took nothing for write_timeout_ms",
+                )))
+            }
+        }
+    }
+}
+
+impl<I: AsyncRead + Unpin> AsyncRead for WriteProgress<I> {
+    fn poll_read(
+        self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        buf: &mut ReadBuf<'_>,
+    ) -> Poll<std::io::Result<()>> {
+        Pin::new(&mut self.get_mut().io).poll_read(cx, buf)
+    }
+}
+
+impl<I: AsyncWrite + Unpin> AsyncWrite for WriteProgress<I> {
+    fn poll_write(
+        self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        buf: &[u8],
+    ) -> Poll<std::io::Result<usize>> {
+        let this = self.get_mut();
+        let polled = Pin::new(&mut this.io).poll_write(cx, buf);
+        this.within(cx, polled)
+    }
+
+    fn poll_write_vectored(
+        self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        bufs: &[std::io::IoSlice<'_>],
+    ) -> Poll<std::io::Result<usize>> {
+        let this = self.get_mut();
+        let polled = Pin::new(&mut this.io).poll_write_vectored(cx, bufs);
+        this.within(cx, polled)
+    }
+
+    fn is_write_vectored(&self) -> bool {
+        self.io.is_write_vectored()
+    }
+
+    fn poll_flush(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<std::io::Result<()>> {
+        let this = self.get_mut();
+        let polled = Pin::new(&mut this.io).poll_flush(cx);
+        this.within(cx, polled)
+    }
+
+    fn poll_shutdown(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<std::io::Result<()>> {
+        let this = self.get_mut();
+        let polled = Pin::new(&mut this.io).poll_shutdown(cx);
+        this.within(cx, polled)
     }
 }
 

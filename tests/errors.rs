@@ -421,3 +421,30 @@ async fn clients_that_never_finish_their_headers_are_disconnected() {
         200
     );
 }
+
+#[tokio::test]
+async fn wheels_too_small_for_finite_wheel_speeds_are_refused_at_their_field() {
+    let app = TestApp::spawn().await;
+    for (member, value) in [("wheel_radius", 1e-320), ("track_width", 1e-4)] {
+        let mut robot = json!({"wheel_radius": 0.05, "track_width": 0.3});
+        robot[member] = json!(value);
+        let body = json!({
+            "contour": {"type": "circle", "radius": 5},
+            "samples": 40,
+            "vicinity": {"diameter": 1.6},
+            "robot": robot,
+            "end": {"duration": 5}
+        });
+        for accept in ["application/json", "text/csv"] {
+            let r = app.post_accept("/v1/simulations", &body, accept).await;
+            let (status, problem) = problem(r).await;
+            assert_eq!(status, 422, "{member} = {value}: {problem:#}");
+            let pointer = format!("/robot/{member}");
+            assert!(pointers(&problem).contains(&pointer), "{problem:#}");
+            assert!(
+                problem.to_string().contains("from 0.001 to 1000"),
+                "{problem:#}"
+            );
+        }
+    }
+}

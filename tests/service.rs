@@ -349,3 +349,108 @@ async fn grpc_calls_appear_in_the_metrics_by_method_and_code() {
     // Health checks and reflection are not planner calls.
     assert!(!text.contains("method=\"unknown\""), "{text}");
 }
+
+/// One heavy worker and a queue of one: of six heavy requests sent at once,
+/// one runs, one waits its turn and runs, and the other four are refused at
+/// once as overloaded (before the first has finished), never timed out.
+#[tokio::test]
+async fn heavy_work_beyond_its_workers_and_queue_is_refused_at_once() {
+    const CALLS: usize = 6;
+    let app = heavy_app(|c| {
+        c.heavy_workers = 1;
+        c.heavy_queue = 1;
+    })
+    .await;
+    let iterations = 20_000_000;
+    let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
+    for _ in 0..CALLS {
+        let client = app.client.clone();
+        let url = app.url("/v1/analysis/lyapunov");
+        let tx = tx.clone();
+        tokio::spawn(async move {
+            let r = client
+                .post(url)
+                .json(&lyapunov(iterations))
+                .send()
+                .await
+                .unwrap();
+            let status = r.status().as_u16();
+            let kind = if status == 200 {
+                None
+            } else {
+                problem(r).await.1["type"].as_str().map(str::to_owned)
+            };
+            tx.send((status, kind)).unwrap();
+        });
+    }
+    drop(tx);
+    let mut answers = Vec::new();
+    while let Some(answer) = rx.recv().await {
+        answers.push(answer);
+    }
+    let refused = |(status, kind): &(u16, Option<String>)| {
+        *status == 503 && kind.as_deref() == Some("urn:patrol:problem:overloaded")
+    };
+    let first_success = answers
+        .iter()
+        .position(|(status, _)| *status == 200)
+        .expect("a request ran");
+    assert_eq!(
+        answers.iter().filter(|a| a.0 == 200).count(),
+        2,
+        "{answers:?}"
+    );
+    assert_eq!(
+        answers.iter().filter(|a| refused(a)).count(),
+        4,
+        "{answers:?}"
+    );
+    assert!(
+        answers[..first_success].iter().all(refused) && first_success == 4,
+        "the refusals came before any success: {answers:?}"
+    );
+}
+
+/// Heavy work that would finish past the client's deadline, given the work
+/// ahead of it, is refused at once (RESOURCE_EXHAUSTED) instead of being
+/// queued and timed out.
+#[tokio::test]
+async fn heavy_work_that_cannot_meet_its_deadline_is_refused_at_once() {
+    let app = heavy_app(|c| {
+        c.heavy_workers = 1;
+        c.heavy_queue = 8;
+    })
+    .await;
+    let iterations = 20_000_000;
+    let mut client = grpc_client(&app).await;
+    // One run alone teaches the service what such a request takes.
+    let started = std::time::Instant::now();
+    client.lyapunov(grpc_lyapunov(iterations)).await.unwrap();
+    let alone = started.elapsed();
+
+    let mut running = grpc_client(&app).await;
+    let ahead = tokio::spawn(async move { running.lyapunov(grpc_lyapunov(iterations)).await });
+    // Wait until it holds the worker.
+    let mut metrics_seen = false;
+    for _ in 0..200 {
+        if metrics(&app)
+            .await
+            .contains("patrol_requests_in_flight 1\n")
+        {
+            metrics_seen = true;
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    assert!(metrics_seen, "the first request never ran");
+    // Behind it, a request with less time than the wait and its own run.
+    let mut request = tonic::Request::new(grpc_lyapunov(iterations));
+    request.set_timeout(alone.mul_f64(1.2));
+    let refused = client.lyapunov(request).await.unwrap_err();
+    assert_eq!(refused.code(), Code::ResourceExhausted, "{refused:?}");
+    assert!(
+        !ahead.is_finished(),
+        "the refusal came before the request ahead finished"
+    );
+    ahead.await.unwrap().unwrap();
+}

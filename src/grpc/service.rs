@@ -2,6 +2,7 @@
 //! core and errors as the HTTP ones.
 
 use std::pin::Pin;
+use std::sync::Arc;
 use std::time::SystemTime;
 
 use tokio::sync::mpsc;
@@ -19,7 +20,7 @@ use crate::render;
 use crate::service::AppState;
 use crate::service::analyses;
 use crate::service::exec::{self, parse_plan, serve};
-use crate::service::stream::{Ending, Gone, PlanSource, Sink, drive};
+use crate::service::stream::{Ending, Gone, Outbox, PlanSource, Sink, drive};
 use crate::service::{Call, plans};
 use crate::session::{self, DEFAULT_ROBOT_ID};
 use crate::wire::plan::PlanRequest;
@@ -109,16 +110,28 @@ pub(crate) fn plan_wire(
     Ok((wire, robot_id.to_owned()))
 }
 
-/// The call the admission layer ([`super::admit`]) attached to a request.
+/// The call the admission layer ([`super::admit`]) attached to a request,
+/// from the client address the connection came from.
 ///
 /// # Errors
 /// INTERNAL when the request did not pass the layer.
 pub(crate) fn call_of<T>(request: &Request<T>) -> Result<Call, Status> {
-    request.extensions().get::<Call>().cloned().ok_or_else(|| {
+    let call = request.extensions().get::<Call>().cloned().ok_or_else(|| {
         Status::from(ServiceError::Internal(
             "a gRPC call reached the planner without passing admission".into(),
         ))
-    })
+    })?;
+    Ok(call.from_client(request.remote_addr().map(|peer| peer.ip())))
+}
+
+/// The sending end of a gRPC stream's channel, holding the client to
+/// `write_timeout_ms`.
+pub(crate) fn outbox<T>(state: &AppState, tx: mpsc::Sender<T>) -> Outbox<T> {
+    Outbox::new(
+        tx,
+        state.config().write_timeout(),
+        Arc::clone(state.metrics()),
+    )
 }
 
 #[tonic::async_trait]
@@ -207,15 +220,16 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         )
         .await
         .map_err(Status::from)?;
-        let permit = self.state.admit_stream().map_err(Status::from)?;
+        let permit = self.state.admit_stream(&call).map_err(Status::from)?;
         let (tx, rx) = mpsc::channel(self.state.config().stream_buffer);
+        let out = outbox(&self.state, tx);
         let state = self.state.clone();
         let span = Span::current();
         tokio::task::spawn_blocking(move || {
             let _entered = span.enter();
             let _permit = permit;
             let _open = state.metrics().open_stream();
-            produce_batches(&state, resolved, batch_size as usize, &tx);
+            produce_batches(&state, resolved, batch_size as usize, &out);
         });
         Ok(Response::new(ReceiverStream::new(rx)))
     }
@@ -319,7 +333,7 @@ struct WaypointBatches<'a> {
     state: &'a AppState,
     plan_bytes: Vec<u8>,
     robot_id: String,
-    tx: &'a mpsc::Sender<Result<pb::StreamWaypointsResponse, Status>>,
+    out: &'a Outbox<Result<pb::StreamWaypointsResponse, Status>>,
 }
 
 impl Sink<PlanSource> for WaypointBatches<'_> {
@@ -340,8 +354,8 @@ impl Sink<PlanSource> for WaypointBatches<'_> {
             ) {
                 Ok(c) => c,
                 Err(e) => {
-                    let _ = self.tx.blocking_send(Err(Status::from(e)));
-                    return Err(Gone);
+                    let _ = self.out.send(Err(Status::from(e)));
+                    return Err(Gone::Left);
                 }
             };
             self.state.metrics().add_waypoints(waypoints.len() as u64);
@@ -349,30 +363,29 @@ impl Sink<PlanSource> for WaypointBatches<'_> {
                 batch: Some(convert::batch(waypoints)),
                 cursor,
             };
-            self.tx.blocking_send(Ok(message)).map_err(|_| Gone)?;
+            self.out.send(Ok(message))?;
         }
         if let Some(Ending::Failed(e)) = ending {
-            let _ = self.tx.blocking_send(Err(e.to_grpc_status()));
+            let _ = self.out.send(Err(e.to_grpc_status()));
         }
         Ok(())
     }
 
     fn closing(&mut self, _: &PlanSource) {
         // The last batch's cursor resumes the stream elsewhere.
-        let _ = self
-            .tx
-            .blocking_send(Err(Status::from(ServiceError::ShuttingDown)));
+        let _ = self.out.send(Err(Status::from(ServiceError::ShuttingDown)));
     }
 }
 
-/// The producer of a waypoint stream: batches into `tx` until the plan ends,
-/// the client goes away (the send fails) or the service closes (the stream
-/// then ends with UNAVAILABLE, after a batch whose cursor resumes it).
+/// The producer of a waypoint stream: batches into `out` until the plan
+/// ends, the client goes away or stops reading (the send fails) or the
+/// service closes (the stream then ends with UNAVAILABLE, after a batch
+/// whose cursor resumes it).
 fn produce_batches(
     state: &AppState,
     resolved: ResolvedPlan,
     batch_size: usize,
-    tx: &mpsc::Sender<Result<pb::StreamWaypointsResponse, Status>>,
+    out: &Outbox<Result<pb::StreamWaypointsResponse, Status>>,
 ) {
     let ResolvedPlan {
         spec,
@@ -383,7 +396,7 @@ fn produce_batches(
         state,
         plan_bytes,
         robot_id,
-        tx,
+        out,
     };
     drive(
         &mut PlanSource::new(&spec),

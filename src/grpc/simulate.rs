@@ -10,13 +10,13 @@ use tracing::Span;
 
 use super::convert;
 use super::pb;
-use super::service::{BoxStream, MAX_BATCH};
+use super::service::{BoxStream, MAX_BATCH, outbox};
 use crate::domain::simulation::SimulationSpec;
 use crate::error::ServiceError;
 use crate::render;
 use crate::service::exec::serve;
 use crate::service::simulations;
-use crate::service::stream::{Ending, Gone, SimulationSource, Sink, drive};
+use crate::service::stream::{Ending, Gone, Outbox, SimulationSource, Sink, drive};
 use crate::service::{AppState, Call};
 use crate::wire::OrientationWire;
 use crate::wire::simulation::{
@@ -194,7 +194,8 @@ fn simulation_request(req: &pb::SimulateRequest) -> Result<SimulationRequest, Se
 ///
 /// # Errors
 /// INVALID_ARGUMENT naming the field; RESOURCE_EXHAUSTED beyond
-/// `max_streams`; UNAVAILABLE while shutting down.
+/// `max_streams` or `max_streams_per_client`; UNAVAILABLE while shutting
+/// down.
 pub async fn simulate(
     state: &AppState,
     call: &Call,
@@ -211,15 +212,16 @@ pub async fn simulate(
     let spec = simulations::open_stream(state, call, wire)
         .await
         .map_err(Status::from)?;
-    let permit = state.admit_stream().map_err(Status::from)?;
+    let permit = state.admit_stream(call).map_err(Status::from)?;
     let (tx, rx) = mpsc::channel(state.config().stream_buffer);
+    let out = outbox(state, tx);
     let state = state.clone();
     let span = Span::current();
     tokio::task::spawn_blocking(move || {
         let _entered = span.enter();
         let _permit = permit;
         let _open = state.metrics().open_stream();
-        produce(&state, &spec, per_message as usize, &tx);
+        produce(&state, &spec, per_message as usize, &out);
     });
     Ok(Response::new(Box::pin(ReceiverStream::new(rx))))
 }
@@ -229,7 +231,7 @@ pub async fn simulate(
 /// taken.
 struct SampleBatches<'a> {
     state: &'a AppState,
-    tx: &'a mpsc::Sender<Result<pb::SimulateResponse, Status>>,
+    out: &'a Outbox<Result<pb::SimulateResponse, Status>>,
     counted: u64,
 }
 
@@ -263,20 +265,16 @@ impl Sink<SimulationSource<'_>> for SampleBatches<'_> {
                 .iter()
                 .map(|s| sample(&RobotSampleWire::from(s)))
                 .collect();
-            self.tx
-                .blocking_send(Ok(pb::SimulateResponse { samples, end }))
-                .map_err(|_| Gone)?;
+            self.out.send(Ok(pb::SimulateResponse { samples, end }))?;
         }
         if let Some(Ending::Failed(e)) = ending {
-            let _ = self.tx.blocking_send(Err(e.to_grpc_status()));
+            let _ = self.out.send(Err(e.to_grpc_status()));
         }
         Ok(())
     }
 
     fn closing(&mut self, _: &SimulationSource<'_>) {
-        let _ = self
-            .tx
-            .blocking_send(Err(Status::from(ServiceError::ShuttingDown)));
+        let _ = self.out.send(Err(Status::from(ServiceError::ShuttingDown)));
     }
 }
 
@@ -284,11 +282,11 @@ fn produce(
     state: &AppState,
     spec: &SimulationSpec,
     per_message: usize,
-    tx: &mpsc::Sender<Result<pb::SimulateResponse, Status>>,
+    out: &Outbox<Result<pb::SimulateResponse, Status>>,
 ) {
     let mut sink = SampleBatches {
         state,
-        tx,
+        out,
         counted: 0,
     };
     drive(

@@ -4,9 +4,11 @@
 //! Outermost first: request id (from `x-request-id`, generated when
 //! missing or unfit for logs), a tracing span per request, the id echoed on the response,
 //! metrics, a panic guard (500 problem details); then, on `/v1` routes only,
-//! load shedding, the request timeout and the body limit. The operational
-//! routes (`/healthz`, `/readyz`, `/metrics`, `/openapi.json`) are never shed,
-//! so probes answer under overload.
+//! the body (read whole, within `body_limit` and `body_timeout_ms`, before
+//! anything is admitted: a client that sends its body slowly holds no
+//! concurrency slot), load shedding and the request timeout. The
+//! operational routes (`/healthz`, `/readyz`, `/metrics`, `/openapi.json`)
+//! are never shed, so probes answer under overload.
 
 pub mod bench;
 pub mod bifurcation;
@@ -23,15 +25,18 @@ pub mod stream;
 pub mod surveillance;
 pub mod vicinity;
 
+use std::net::SocketAddr;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use axum::Router;
-use axum::extract::{DefaultBodyLimit, MatchedPath, Request, State};
+use axum::body::{Body, Bytes};
+use axum::extract::{ConnectInfo, DefaultBodyLimit, MatchedPath, Request, State};
 use axum::http::{HeaderName, Method, Uri};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
+use tokio_stream::StreamExt as _;
 use tower::ServiceBuilder;
 use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
@@ -42,6 +47,7 @@ use utoipa_axum::routes;
 
 use crate::error::ServiceError;
 use crate::metrics::Metrics;
+use crate::service::stream::Outbox;
 use crate::service::{AppState, Call, Settings};
 
 /// The request-id header.
@@ -156,14 +162,23 @@ pub fn app(settings: Settings) -> (Router, AppState) {
     (router, state)
 }
 
-/// Admission for the `/v1` routes: a request permit (or 503 at once: load
-/// shedding), and the request's deadline. The admitted [`Call`] goes to the
-/// handler as a request extension; when the deadline passes first, the
-/// handler's future is dropped, which stops its work (see
+/// Admission for the `/v1` routes: first the whole body (see
+/// [`read_body`]), then a request permit (or 503 at once: load shedding),
+/// and the request's deadline. The admitted [`Call`] goes to the handler as
+/// a request extension, with the client's address; when the deadline
+/// passes first, the handler's future is dropped, which stops its work (see
 /// [`crate::service::exec`]).
-async fn guard(State(state): State<AppState>, mut req: Request, next: Next) -> Response {
+async fn guard(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let mut req = match read_body(&state, req).await {
+        Ok(req) => req,
+        Err(e) => return e.into_response(),
+    };
+    let client = req
+        .extensions()
+        .get::<ConnectInfo<SocketAddr>>()
+        .map(|ConnectInfo(peer)| peer.ip());
     let call = match state.admit(None) {
-        Ok(call) => call,
+        Ok(call) => call.from_client(client),
         Err(e) => return e.into_response(),
     };
     let remaining = call.remaining();
@@ -172,6 +187,63 @@ async fn guard(State(state): State<AppState>, mut req: Request, next: Next) -> R
     match tokio::time::timeout(remaining, next.run(req)).await {
         Ok(response) => response,
         Err(_) => ServiceError::Timeout { after: budget }.into_response(),
+    }
+}
+
+/// The request with its body read whole, so that the concurrency slot is
+/// taken only once the body is in: 408 when it is not all in within
+/// `body_timeout_ms` (counted in the metrics), 413 beyond `body_limit`
+/// (announced or sent), 400 when it breaks off.
+async fn read_body(state: &AppState, req: Request) -> Result<Request, ServiceError> {
+    let config = state.config();
+    let limit = config.body_limit;
+    let (parts, body) = req.into_parts();
+    let announced = parts
+        .headers
+        .get(axum::http::header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    if announced.is_some_and(|n| n > limit as u64) {
+        return Err(ServiceError::TooLarge { limit });
+    }
+    let collect = async {
+        // Memory follows what has arrived, not what was announced.
+        let mut data = body.into_data_stream();
+        let mut chunks: Vec<Bytes> = Vec::new();
+        let mut len = 0;
+        while let Some(chunk) = data.next().await {
+            let chunk = chunk.map_err(|e| ServiceError::Malformed {
+                detail: format!("the request body could not be read: {e}"),
+                pointer: None,
+            })?;
+            len += chunk.len();
+            if len > limit {
+                return Err(ServiceError::TooLarge { limit });
+            }
+            chunks.push(chunk);
+        }
+        Ok(match chunks.len() {
+            0 => Bytes::new(),
+            1 => chunks.swap_remove(0),
+            _ => Bytes::from(chunks.concat()),
+        })
+    };
+    let reading = state.metrics().begin_body();
+    let read = tokio::time::timeout(config.body_timeout(), collect).await;
+    drop(reading);
+    match read {
+        Ok(bytes) => Ok(Request::from_parts(parts, Body::from(bytes?))),
+        Err(_) => {
+            state.metrics().add_body_timeout();
+            tracing::info!(
+                body_timeout_ms = config.body_timeout_ms,
+                announced_bytes = announced,
+                "request refused: its body was not in within body_timeout_ms"
+            );
+            Err(ServiceError::BodyTimeout {
+                after: config.body_timeout(),
+            })
+        }
     }
 }
 
@@ -257,28 +329,28 @@ async fn method_not_allowed(method: Method) -> ServiceError {
     }
 }
 
-/// An NDJSON response fed by `produce` on the blocking pool, inside the
-/// request's span, through a channel of `stream_buffer` chunks; the stream
+/// An NDJSON response for `call` fed by `produce` on the blocking pool,
+/// inside the request's span, through a channel of `stream_buffer` chunks
+/// that the client must take from within `write_timeout_ms`; the stream
 /// counts as open until `produce` returns.
 pub(crate) fn ndjson_stream(
     state: &AppState,
-    produce: impl FnOnce(&tokio::sync::mpsc::Sender<axum::body::Bytes>, &AtomicBool, &Metrics)
-    + Send
-    + 'static,
+    call: &Call,
+    produce: impl FnOnce(&Outbox<Bytes>, &AtomicBool, &Metrics) + Send + 'static,
 ) -> Result<Response, ServiceError> {
-    use tokio_stream::StreamExt as _;
-    let permit = state.admit_stream()?;
+    let permit = state.admit_stream(call)?;
     let (tx, rx) = tokio::sync::mpsc::channel(state.config().stream_buffer);
     let metrics = Arc::clone(state.metrics());
+    let out = Outbox::new(tx, state.config().write_timeout(), Arc::clone(&metrics));
     let closing = state.closing_flag();
     let span = Span::current();
     let open = metrics.open_stream();
     tokio::task::spawn_blocking(move || {
         let _permit = permit;
         let _open = open;
-        span.in_scope(|| produce(&tx, &closing, &metrics));
+        span.in_scope(|| produce(&out, &closing, &metrics));
     });
-    let body = axum::body::Body::from_stream(
+    let body = Body::from_stream(
         tokio_stream::wrappers::ReceiverStream::new(rx).map(Ok::<_, std::convert::Infallible>),
     );
     Ok((

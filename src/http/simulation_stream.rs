@@ -4,8 +4,9 @@
 //! As for waypoint streams: a producer on the blocking pool runs the
 //! simulation and sends chunks of [`CHUNK`] states into a bounded channel
 //! of `stream_buffer` chunks that the response body drains. A slow client
-//! parks the producer (backpressure), a client that goes away stops it at
-//! its next send, and on shutdown it ends with a problem-details line. Each
+//! parks the producer (backpressure), a client that goes away (or takes
+//! nothing for `write_timeout_ms`) stops it at its next send, and on
+//! shutdown it ends with a problem-details line. Each
 //! stream holds the simulation's O(1) state, one chunk and the channel,
 //! whatever its length; its cost is capped by `max_steps`.
 
@@ -15,7 +16,6 @@ use axum::Extension;
 use axum::body::Bytes;
 use axum::extract::State;
 use axum::response::Response;
-use tokio::sync::mpsc;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call};
@@ -24,7 +24,7 @@ use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
 use crate::render::simulation::stream_end;
 use crate::service::simulations;
-use crate::service::stream::{EndReason, Ending, Gone, SimulationSource, Sink, drive};
+use crate::service::stream::{EndReason, Ending, Gone, Outbox, SimulationSource, Sink, drive};
 use crate::wire::simulation::{RobotSampleWire, SimulationRequest, SimulationStreamLine};
 use patrol_core::Simulation;
 use patrol_core::robot::RobotSample;
@@ -65,15 +65,15 @@ pub async fn create(
     ApiJson(request): ApiJson<SimulationRequest>,
 ) -> Result<Response, ServiceError> {
     let spec = simulations::open_stream(&state, &call, request).await?;
-    super::ndjson_stream(&state, move |tx, closing, metrics| {
-        produce(&spec, tx, closing, metrics);
+    super::ndjson_stream(&state, &call, move |out, closing, metrics| {
+        produce(&spec, out, closing, metrics);
     })
 }
 
 /// Turns batches of robot states into NDJSON chunks on the response's
 /// channel, counting the simulation's steps as they are taken.
 struct NdjsonStates<'a> {
-    tx: &'a mpsc::Sender<Bytes>,
+    out: &'a Outbox<Bytes>,
     metrics: &'a Metrics,
     chunk: Vec<u8>,
     counted: u64,
@@ -118,9 +118,7 @@ impl Sink<SimulationSource<'_>> for NdjsonStates<'_> {
             self.chunk.push(b'\n');
         }
         self.count_steps(sim);
-        self.tx
-            .blocking_send(Bytes::copy_from_slice(&self.chunk))
-            .map_err(|_| Gone)
+        self.out.send(Bytes::copy_from_slice(&self.chunk))
     }
 
     fn closing(&mut self, source: &SimulationSource<'_>) {
@@ -130,22 +128,23 @@ impl Sink<SimulationSource<'_>> for NdjsonStates<'_> {
             ServiceError::ShuttingDown.problem(),
         ));
         line.push(b'\n');
-        let _ = self.tx.blocking_send(Bytes::from(line));
+        let _ = self.out.send(Bytes::from(line));
         tracing::info!(time = sim.time(), "simulation stream ended: shutting down");
     }
 }
 
-/// Streams `spec`'s sampled states into `tx` in chunks of [`CHUNK`], then
-/// its lap metrics, until the run ends or fails, the client goes away, or
-/// the service closes (the stream then ends with a problem).
+/// Streams `spec`'s sampled states into `out` in chunks of [`CHUNK`], then
+/// its lap metrics, until the run ends or fails, the client goes away or
+/// stops reading, or the service closes (the stream then ends with a
+/// problem).
 pub fn produce(
     spec: &SimulationSpec,
-    tx: &mpsc::Sender<Bytes>,
+    out: &Outbox<Bytes>,
     closing: &AtomicBool,
     metrics: &Metrics,
 ) -> EndReason {
     let mut sink = NdjsonStates {
-        tx,
+        out,
         metrics,
         chunk: Vec::with_capacity(CHUNK * 160),
         counted: 0,
@@ -167,6 +166,13 @@ mod tests {
     use super::*;
     use crate::domain::Limits;
     use crate::domain::simulation::Output;
+    use std::sync::Arc;
+    use std::time::Duration;
+    use tokio::sync::mpsc;
+
+    fn outbox(tx: mpsc::Sender<Bytes>) -> Outbox<Bytes> {
+        Outbox::new(tx, Duration::from_secs(60), Arc::new(Metrics::default()))
+    }
 
     fn spec(json: &str) -> SimulationSpec {
         let req: SimulationRequest = serde_json::from_str(json).unwrap();
@@ -190,7 +196,7 @@ mod tests {
         );
         let (tx, mut rx) = mpsc::channel(1024);
         let metrics = Metrics::default();
-        let stopped = produce(&spec, &tx, &AtomicBool::new(false), &metrics);
+        let stopped = produce(&spec, &outbox(tx), &AtomicBool::new(false), &metrics);
         assert_eq!(stopped, EndReason::Finished);
         let lines = lines(&mut rx);
         let (end, samples) = lines.split_last().unwrap();
@@ -211,7 +217,7 @@ mod tests {
         drop(rx);
         let metrics = Metrics::default();
         assert_eq!(
-            produce(&spec, &tx, &AtomicBool::new(false), &metrics),
+            produce(&spec, &outbox(tx), &AtomicBool::new(false), &metrics),
             EndReason::ClientGone
         );
         // One chunk of states every 0.1 s: 63 intervals of 10 steps.
@@ -223,7 +229,12 @@ mod tests {
         let spec = spec(r#"{"contour":{"type":"circle","radius":5},"samples":40}"#);
         let (tx, mut rx) = mpsc::channel(4);
         assert_eq!(
-            produce(&spec, &tx, &AtomicBool::new(true), &Metrics::default()),
+            produce(
+                &spec,
+                &outbox(tx),
+                &AtomicBool::new(true),
+                &Metrics::default()
+            ),
             EndReason::Closing
         );
         let lines = lines(&mut rx);
@@ -244,7 +255,12 @@ mod tests {
         let spec = SimulationSpec::parse(&req, &limits, Output::Stream).unwrap();
         let (tx, mut rx) = mpsc::channel(64);
         assert_eq!(
-            produce(&spec, &tx, &AtomicBool::new(false), &Metrics::default()),
+            produce(
+                &spec,
+                &outbox(tx),
+                &AtomicBool::new(false),
+                &Metrics::default()
+            ),
             EndReason::Failed
         );
         let lines = lines(&mut rx);

@@ -4,7 +4,8 @@
 //! feeds them to a bounded channel of `stream_buffer` chunks; the response
 //! body drains the channel. A slow client fills the channel and parks the
 //! producer (backpressure); a client that goes away drops the receiver and
-//! the producer stops at its next send. Each stream holds one chunk being
+//! the producer stops at its next send, as it does when the client has
+//! taken nothing for `write_timeout_ms`. Each stream holds one chunk being
 //! built plus the channel: O(1) memory, whatever its length.
 
 use std::sync::atomic::AtomicBool;
@@ -14,7 +15,6 @@ use axum::body::Bytes;
 use axum::extract::State;
 use axum::response::Response;
 use serde::Serialize;
-use tokio::sync::mpsc;
 
 use super::extract::{Accept, ApiJson, offers};
 use super::{AppState, Call};
@@ -22,7 +22,7 @@ use crate::domain::plan::{Finiteness, PlanSpec};
 use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
 use crate::service::exec::parse_plan;
-use crate::service::stream::{EndReason, Ending, Gone, PlanSource, Sink, drive};
+use crate::service::stream::{EndReason, Ending, Gone, Outbox, PlanSource, Sink, drive};
 use crate::wire::plan::{NextWire, PlanRequest, WaypointWire};
 use patrol_core::Waypoint;
 
@@ -76,15 +76,15 @@ pub async fn create(
         Finiteness::MayBeEndless,
     )
     .await?;
-    super::ndjson_stream(&state, move |tx, closing, metrics| {
-        produce(&spec, tx, closing, metrics);
+    super::ndjson_stream(&state, &call, move |out, closing, metrics| {
+        produce(&spec, out, closing, metrics);
     })
 }
 
 /// Turns waypoint batches into NDJSON chunks on the response's channel.
 struct NdjsonWaypoints<'a> {
     spec: &'a PlanSpec,
-    tx: &'a mpsc::Sender<Bytes>,
+    out: &'a Outbox<Bytes>,
     metrics: &'a Metrics,
     chunk: Vec<u8>,
 }
@@ -114,9 +114,7 @@ impl Sink<PlanSource> for NdjsonWaypoints<'_> {
         if self.chunk.is_empty() {
             return Ok(());
         }
-        self.tx
-            .blocking_send(Bytes::copy_from_slice(&self.chunk))
-            .map_err(|_| Gone)
+        self.out.send(Bytes::copy_from_slice(&self.chunk))
     }
 
     fn closing(&mut self, source: &PlanSource) {
@@ -125,23 +123,23 @@ impl Sink<PlanSource> for NdjsonWaypoints<'_> {
             problem: ServiceError::ShuttingDown.problem(),
             next: Some(NextWire::new(state, &self.spec.plan)),
         };
-        send_line(self.tx, &end);
+        send_line(self.out, &end);
         tracing::info!(next_index = state.next_index, "stream ended: shutting down");
     }
 }
 
-/// Streams `spec`'s waypoints into `tx` in chunks of [`CHUNK`] until the
-/// plan ends, the client goes away or the service closes (the stream then
-/// ends with a resume point).
+/// Streams `spec`'s waypoints into `out` in chunks of [`CHUNK`] until the
+/// plan ends, the client goes away or stops reading, or the service closes
+/// (the stream then ends with a resume point).
 pub fn produce(
     spec: &PlanSpec,
-    tx: &mpsc::Sender<Bytes>,
+    out: &Outbox<Bytes>,
     closing: &AtomicBool,
     metrics: &Metrics,
 ) -> EndReason {
     let mut sink = NdjsonWaypoints {
         spec,
-        tx,
+        out,
         metrics,
         chunk: Vec::with_capacity(CHUNK * 64),
     };
@@ -152,16 +150,23 @@ pub fn produce(
     end
 }
 
-fn send_line<T: Serialize>(tx: &mpsc::Sender<Bytes>, value: &T) {
+fn send_line<T: Serialize>(out: &Outbox<Bytes>, value: &T) {
     let mut line = serde_json::to_vec(value).unwrap_or_default();
     line.push(b'\n');
-    let _ = tx.blocking_send(Bytes::from(line));
+    let _ = out.send(Bytes::from(line));
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::domain::Limits;
+    use std::sync::Arc;
+    use std::time::Duration;
+    use tokio::sync::mpsc;
+
+    fn outbox(tx: mpsc::Sender<Bytes>) -> Outbox<Bytes> {
+        Outbox::new(tx, Duration::from_secs(60), Arc::new(Metrics::default()))
+    }
 
     fn spec(json: &str) -> PlanSpec {
         let req: PlanRequest = serde_json::from_str(json).unwrap();
@@ -173,9 +178,10 @@ mod tests {
         let spec = spec(r#"{"contour":{"type":"circle","radius":5},"samples":40,"count":130}"#);
         let (tx, mut rx) = mpsc::channel(64);
         let metrics = Metrics::default();
-        let stopped = produce(&spec, &tx, &AtomicBool::new(false), &metrics);
+        let out = outbox(tx);
+        let stopped = produce(&spec, &out, &AtomicBool::new(false), &metrics);
         assert_eq!(stopped, EndReason::Finished);
-        drop(tx);
+        drop(out);
         let mut lines = Vec::new();
         while let Ok(chunk) = rx.try_recv() {
             lines.extend(
@@ -198,10 +204,31 @@ mod tests {
         drop(rx);
         let metrics = Metrics::default();
         assert_eq!(
-            produce(&spec, &tx, &AtomicBool::new(false), &metrics),
+            produce(&spec, &outbox(tx), &AtomicBool::new(false), &metrics),
             EndReason::ClientGone
         );
         assert_eq!(metrics.waypoints(), CHUNK as u64);
+    }
+
+    #[test]
+    fn an_endless_stream_nobody_reads_ends_at_its_write_timeout() {
+        let spec = spec(r#"{"contour":{"type":"circle","radius":5},"samples":40}"#);
+        let (tx, mut rx) = mpsc::channel(2);
+        let shared = Arc::new(Metrics::default());
+        let out = Outbox::new(tx, Duration::from_millis(20), Arc::clone(&shared));
+        let metrics = Metrics::default();
+        assert_eq!(
+            produce(&spec, &out, &AtomicBool::new(false), &metrics),
+            EndReason::Stalled
+        );
+        assert_eq!(shared.write_timeouts(crate::metrics::Stalled::Stream), 1);
+        // The two chunks the channel held, and the third that found no room.
+        assert_eq!(metrics.waypoints(), 3 * CHUNK as u64);
+        let mut chunks = 0;
+        while rx.try_recv().is_ok() {
+            chunks += 1;
+        }
+        assert_eq!(chunks, 2);
     }
 
     #[test]
@@ -210,7 +237,7 @@ mod tests {
         let (tx, mut rx) = mpsc::channel(4);
         let metrics = Metrics::default();
         assert_eq!(
-            produce(&spec, &tx, &AtomicBool::new(true), &metrics),
+            produce(&spec, &outbox(tx), &AtomicBool::new(true), &metrics),
             EndReason::Closing
         );
         let line = rx.try_recv().unwrap();

@@ -17,10 +17,15 @@
 //! work actually running, not just the responses pending.
 //!
 //! Streams and sessions take their own permits (`max_streams`,
-//! `max_sessions`) for their whole life.
+//! `max_sessions`) for their whole life. A stream also takes one of its
+//! client address's `max_streams_per_client`, and an HTTP connection one of
+//! its `max_connections_per_client`, so that one client cannot hold every
+//! slot.
 
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::net::IpAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use patrol_core::Progress;
@@ -39,11 +44,16 @@ pub struct Admission {
     sessions: Arc<Semaphore>,
     session_limit: usize,
     request_timeout: Duration,
+    client_streams: Arc<PerClientCount>,
+    streams_per_client: usize,
+    client_connections: Arc<PerClientCount>,
+    connections_per_client: usize,
 }
 
 impl Admission {
     /// Permits for `requests` requests at once, `streams` streams and
-    /// `sessions` sessions; requests get `request_timeout` at most.
+    /// `sessions` sessions; requests get `request_timeout` at most. No
+    /// client is limited further until [`Admission::per_client`] says so.
     pub fn new(
         requests: usize,
         streams: usize,
@@ -58,7 +68,19 @@ impl Admission {
             sessions: Arc::new(Semaphore::new(sessions)),
             session_limit: sessions,
             request_timeout,
+            client_streams: Arc::default(),
+            streams_per_client: streams,
+            client_connections: Arc::default(),
+            connections_per_client: usize::MAX,
         }
+    }
+
+    /// At most `streams` streams and `connections` connections at once from
+    /// one client address.
+    pub fn per_client(mut self, streams: usize, connections: usize) -> Self {
+        self.streams_per_client = streams;
+        self.connections_per_client = connections;
+        self
     }
 
     /// The server's deadline for one request.
@@ -85,6 +107,7 @@ impl Admission {
             })?;
         let budget = client_timeout.map_or(self.request_timeout, |t| t.min(self.request_timeout));
         Ok(Call {
+            client: None,
             inner: Arc::new(CallInner {
                 deadline: Instant::now() + budget,
                 budget,
@@ -95,17 +118,59 @@ impl Admission {
         })
     }
 
-    /// Admits one more stream, for its whole life.
+    /// Admits one more stream from `client` (when known), for its whole
+    /// life.
     ///
     /// # Errors
-    /// [`ServiceError::Overloaded`] beyond `max_streams`.
-    pub fn admit_stream(&self) -> Result<OwnedSemaphorePermit, ServiceError> {
-        Arc::clone(&self.streams)
-            .try_acquire_owned()
-            .map_err(|_| ServiceError::Overloaded {
+    /// [`ServiceError::ClientLimit`] when `client` already holds
+    /// `max_streams_per_client`; [`ServiceError::Overloaded`] beyond
+    /// `max_streams`.
+    pub fn admit_stream(&self, client: Option<IpAddr>) -> Result<StreamPermit, ServiceError> {
+        let client = client
+            .map(|ip| {
+                self.client_streams
+                    .acquire(ip, self.streams_per_client)
+                    .ok_or(ServiceError::ClientLimit {
+                        what: "streams",
+                        limit: self.streams_per_client,
+                    })
+            })
+            .transpose()?;
+        let permit = Arc::clone(&self.streams).try_acquire_owned().map_err(|_| {
+            ServiceError::Overloaded {
                 what: "streams",
                 limit: self.stream_limit,
-            })
+            }
+        })?;
+        Ok(StreamPermit {
+            _permit: permit,
+            _client: client,
+        })
+    }
+
+    /// What to do with a new connection from `client`: serve it while the
+    /// address holds fewer than `max_connections_per_client`; answer it
+    /// with [`ServiceError::ClientLimit`] and close it while it holds fewer
+    /// than twice that (so that a client is told why, within a bound); close
+    /// it at once beyond.
+    pub fn admit_connection(&self, client: IpAddr) -> ConnectionAdmission {
+        let limit = self.connections_per_client;
+        if let Some(slot) = self.client_connections.acquire(client, limit) {
+            return ConnectionAdmission::Serve(slot);
+        }
+        match self
+            .client_connections
+            .acquire(client, limit.saturating_mul(2))
+        {
+            Some(slot) => ConnectionAdmission::Refuse(
+                slot,
+                ServiceError::ClientLimit {
+                    what: "connections",
+                    limit,
+                },
+            ),
+            None => ConnectionAdmission::Close,
+        }
     }
 
     /// Admits one more patrol session, for its whole life.
@@ -122,11 +187,86 @@ impl Admission {
     }
 }
 
-/// One admitted request: its permit, its deadline and its stop signal.
-/// Clones share all three; the permit is returned when the last is dropped.
+/// A stream's permits: one of `max_streams`, and one of its client's
+/// `max_streams_per_client`; both are returned when it is dropped.
+#[derive(Debug)]
+pub struct StreamPermit {
+    _permit: OwnedSemaphorePermit,
+    _client: Option<ClientSlot>,
+}
+
+/// What the accept loop does with a new connection (see
+/// [`Admission::admit_connection`]).
+#[derive(Debug)]
+pub enum ConnectionAdmission {
+    /// Serve it, holding the slot for its life.
+    Serve(ClientSlot),
+    /// Answer its first request with the error, then close it; the slot is
+    /// held meanwhile.
+    Refuse(ClientSlot, ServiceError),
+    /// Close it unanswered.
+    Close,
+}
+
+/// How many of something each client address holds; addresses holding
+/// none are forgotten, so the map is as large as what is held.
+#[derive(Debug, Default)]
+struct PerClientCount {
+    held: Mutex<HashMap<IpAddr, usize>>,
+}
+
+impl PerClientCount {
+    /// One more for `client`, while it holds fewer than `limit`.
+    fn acquire(self: &Arc<Self>, client: IpAddr, limit: usize) -> Option<ClientSlot> {
+        // An IPv4 client is one address whether it came over IPv4 or as an
+        // IPv4-mapped IPv6 address.
+        let client = client.to_canonical();
+        let mut held = self.held.lock().unwrap_or_else(|e| e.into_inner());
+        let n = held.entry(client).or_insert(0);
+        if *n >= limit {
+            if *n == 0 {
+                held.remove(&client);
+            }
+            return None;
+        }
+        *n += 1;
+        Some(ClientSlot {
+            count: Arc::clone(self),
+            client,
+        })
+    }
+
+    fn release(&self, client: IpAddr) {
+        let mut held = self.held.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(n) = held.get_mut(&client) {
+            *n -= 1;
+            if *n == 0 {
+                held.remove(&client);
+            }
+        }
+    }
+}
+
+/// One of a client address's slots; returned when dropped.
+#[derive(Debug)]
+pub struct ClientSlot {
+    count: Arc<PerClientCount>,
+    client: IpAddr,
+}
+
+impl Drop for ClientSlot {
+    fn drop(&mut self) {
+        self.count.release(self.client);
+    }
+}
+
+/// One admitted request: its permit, its deadline and its stop signal, and
+/// the client address it came from when the transport knows it. Clones
+/// share the first three; the permit is returned when the last is dropped.
 #[derive(Debug, Clone)]
 pub struct Call {
     inner: Arc<CallInner>,
+    client: Option<IpAddr>,
 }
 
 #[derive(Debug)]
@@ -139,6 +279,17 @@ struct CallInner {
 }
 
 impl Call {
+    /// The same call, from `client`.
+    pub fn from_client(mut self, client: Option<IpAddr>) -> Self {
+        self.client = client;
+        self
+    }
+
+    /// The client address the request came from, when known.
+    pub fn client(&self) -> Option<IpAddr> {
+        self.client
+    }
+
     /// When the request must have been answered.
     pub fn deadline(&self) -> Instant {
         self.inner.deadline
@@ -265,9 +416,9 @@ mod tests {
     #[test]
     fn streams_and_sessions_have_their_own_limits() {
         let a = admission(1);
-        let stream = a.admit_stream().unwrap();
+        let stream = a.admit_stream(None).unwrap();
         assert!(matches!(
-            a.admit_stream(),
+            a.admit_stream(None),
             Err(ServiceError::Overloaded {
                 what: "streams",
                 ..
@@ -282,6 +433,85 @@ mod tests {
             })
         ));
         drop(stream);
-        assert!(a.admit_stream().is_ok());
+        assert!(a.admit_stream(None).is_ok());
+    }
+
+    #[test]
+    fn one_client_holds_at_most_its_share_of_streams() {
+        let a = Admission::new(1, 4, 1, Duration::from_secs(30)).per_client(2, 8);
+        let robot: IpAddr = "192.0.2.7".parse().unwrap();
+        let other: IpAddr = "192.0.2.8".parse().unwrap();
+        let first = a.admit_stream(Some(robot)).unwrap();
+        let _second = a.admit_stream(Some(robot)).unwrap();
+        assert!(matches!(
+            a.admit_stream(Some(robot)),
+            Err(ServiceError::ClientLimit {
+                what: "streams",
+                limit: 2
+            })
+        ));
+        // The same address, mapped into IPv6, is the same client.
+        let mapped: IpAddr = "::ffff:192.0.2.7".parse().unwrap();
+        assert!(a.admit_stream(Some(mapped)).is_err());
+        // Other clients still get the rest of max_streams.
+        let _third = a.admit_stream(Some(other)).unwrap();
+        let _fourth = a.admit_stream(None).unwrap();
+        assert!(matches!(
+            a.admit_stream(Some(other)),
+            Err(ServiceError::Overloaded {
+                what: "streams",
+                ..
+            })
+        ));
+        // The robot's first stream ends and another client takes its place
+        // in max_streams: the robot is under its own limit, but refused at
+        // max_streams.
+        drop(first);
+        let _fifth = a.admit_stream(None).unwrap();
+        assert!(matches!(
+            a.admit_stream(Some(robot)),
+            Err(ServiceError::Overloaded { .. })
+        ));
+        // Refused at max_streams, the client's slot came back.
+        assert_eq!(a.client_streams.held.lock().unwrap()[&robot], 1);
+    }
+
+    #[test]
+    fn connections_beyond_a_clients_limit_are_refused_then_closed() {
+        let a = Admission::new(1, 1, 1, Duration::from_secs(30)).per_client(1, 2);
+        let client: IpAddr = "2001:db8::1".parse().unwrap();
+        let served: Vec<_> = (0..2).map(|_| a.admit_connection(client)).collect();
+        assert!(
+            served
+                .iter()
+                .all(|c| matches!(c, ConnectionAdmission::Serve(_)))
+        );
+        let refused: Vec<_> = (0..2).map(|_| a.admit_connection(client)).collect();
+        for r in &refused {
+            assert!(
+                matches!(
+                    r,
+                    ConnectionAdmission::Refuse(
+                        _,
+                        ServiceError::ClientLimit {
+                            what: "connections",
+                            limit: 2
+                        }
+                    )
+                ),
+                "{r:?}"
+            );
+        }
+        assert!(matches!(
+            a.admit_connection(client),
+            ConnectionAdmission::Close
+        ));
+        drop(refused);
+        drop(served);
+        assert!(a.client_connections.held.lock().unwrap().is_empty());
+        assert!(matches!(
+            a.admit_connection(client),
+            ConnectionAdmission::Serve(_)
+        ));
     }
 }

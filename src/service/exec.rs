@@ -10,6 +10,7 @@
 use tracing::Span;
 
 use super::admission::Call;
+use super::cost::Estimate;
 use super::state::AppState;
 use crate::domain::Limits;
 use crate::domain::plan::{Finiteness, PlanSpec, is_light};
@@ -93,13 +94,16 @@ pub trait Effort {
 }
 
 /// Serves a heavy use case (a simulation, a sweep, an analysis) for a
-/// transport: `use_case` runs on the blocking pool under the call with the
+/// transport: once a worker of the [heavy-work budget](super::budget) is
+/// free, `use_case` runs on the blocking pool under the call with the
 /// service's limits, its work is counted, and `present` turns the result
 /// into the transport's response there too (a large SVG or CSV is CPU-bound
-/// as well).
+/// as well). The worker is held until the work has stopped.
 ///
 /// # Errors
-/// `use_case`'s and `present`'s, and [`blocking`]'s.
+/// The budget's refusals ([`ServiceError::Overloaded`],
+/// [`ServiceError::Timeout`]); `use_case`'s and `present`'s, and
+/// [`blocking`]'s.
 pub async fn serve<Request, Output, Response>(
     state: &AppState,
     call: &Call,
@@ -108,16 +112,28 @@ pub async fn serve<Request, Output, Response>(
     present: impl FnOnce(&Output) -> Result<Response, ServiceError> + Send + 'static,
 ) -> Result<Response, ServiceError>
 where
-    Request: Send + 'static,
+    Request: Estimate + Send + 'static,
     Output: Effort + 'static,
     Response: Send + 'static,
 {
-    let limits = state.limits().clone();
-    let metrics = std::sync::Arc::clone(state.metrics());
+    let worker = state
+        .budget()
+        .enter(
+            request.cost(state.limits()),
+            call.remaining(),
+            call.budget(),
+        )
+        .await?;
+    let state = state.clone();
     blocking(call, move |call| {
-        let output = use_case(&request, &limits, call)?;
-        metrics.add_simulation_steps(output.simulated_steps());
-        present(&output)
+        let done = use_case(&request, state.limits(), call).and_then(|output| {
+            state
+                .metrics()
+                .add_simulation_steps(output.simulated_steps());
+            present(&output)
+        });
+        state.budget().finish(worker, done.is_ok());
+        done
     })
     .await
 }

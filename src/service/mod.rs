@@ -7,6 +7,8 @@
 //! - [`admission`]: the request permits (one concurrency limit for both
 //!   transports, refused at once when spent), deadlines and stop signals,
 //!   and the stream and session permits.
+//! - [`budget`]: heavy work admitted by cost, one request per worker, with
+//!   a short queue and refusal of what could not meet its deadline.
 //! - [`exec`]: light work inline, heavy work on the blocking pool, stopped
 //!   when its caller goes away or its deadline passes.
 //! - The use cases, each from its wire request to the core's result, shared
@@ -21,6 +23,8 @@
 
 pub mod admission;
 pub mod analyses;
+pub mod budget;
+pub mod cost;
 pub mod exec;
 pub mod plans;
 pub mod sessions;

@@ -1,17 +1,19 @@
 //! The state every transport shares: configuration, limits, metrics, keys,
 //! admission and the service's phase in its life.
 
+use std::net::IpAddr;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use super::admission::{Admission, Call};
+use super::admission::{Admission, Call, ConnectionAdmission, StreamPermit};
+use super::budget::WorkBudget;
 use super::settings::Settings;
 use crate::auth::ApiKeys;
 use crate::config::Config;
 use crate::cursor::KeyRing;
 use crate::domain::Limits;
 use crate::error::ServiceError;
-use crate::metrics::Metrics;
+use crate::metrics::{Metrics, PerClient};
 
 /// Where the service is in its life.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -38,6 +40,7 @@ struct Shared {
     draining: Arc<AtomicBool>,
     closing: Arc<AtomicBool>,
     admission: Admission,
+    budget: WorkBudget,
     keys: Arc<KeyRing>,
     api_keys: Option<Arc<ApiKeys>>,
     /// Shutdown phase, for tasks that wait on it rather than poll.
@@ -67,7 +70,12 @@ impl AppState {
                     config.max_streams,
                     config.max_sessions,
                     config.request_timeout(),
+                )
+                .per_client(
+                    config.max_streams_per_client,
+                    config.max_connections_per_client,
                 ),
+                budget: WorkBudget::new(config.heavy_workers(), config.heavy_queue()),
                 keys: Arc::new(cursor_keys),
                 api_keys: api_keys.map(Arc::new),
                 phase: tokio::sync::watch::Sender::new(Phase::Serving),
@@ -87,6 +95,11 @@ impl AppState {
         &self.shared.keys
     }
 
+    /// The workers heavy work runs on, admitted by cost.
+    pub fn budget(&self) -> &WorkBudget {
+        &self.shared.budget
+    }
+
     /// The permits and deadlines of requests, streams and sessions.
     pub fn admission(&self) -> &Admission {
         &self.shared.admission
@@ -103,16 +116,47 @@ impl AppState {
             .admit(client_timeout, &self.shared.metrics)
     }
 
-    /// Admits one more stream: refused while closing, and beyond
-    /// `max_streams`. The permit is held for the stream's life.
+    /// Admits one more stream for `call`: refused while closing, beyond
+    /// its client's `max_streams_per_client` (counted in the metrics), and
+    /// beyond `max_streams`. The permit is held for the stream's life.
     ///
     /// # Errors
-    /// [`ServiceError::ShuttingDown`] or [`ServiceError::Overloaded`].
-    pub fn admit_stream(&self) -> Result<tokio::sync::OwnedSemaphorePermit, ServiceError> {
+    /// [`ServiceError::ShuttingDown`], [`ServiceError::ClientLimit`] or
+    /// [`ServiceError::Overloaded`].
+    pub fn admit_stream(&self, call: &Call) -> Result<StreamPermit, ServiceError> {
         if self.is_closing() {
             return Err(ServiceError::ShuttingDown);
         }
-        self.shared.admission.admit_stream()
+        let admitted = self.shared.admission.admit_stream(call.client());
+        if let Err(ServiceError::ClientLimit { limit, .. }) = &admitted {
+            self.shared
+                .metrics
+                .add_client_limit_refusal(PerClient::Streams);
+            tracing::debug!(
+                client = ?call.client(),
+                max_streams_per_client = limit,
+                "stream refused: its client holds max_streams_per_client"
+            );
+        }
+        admitted
+    }
+
+    /// What to do with a new HTTP connection from `client` (see
+    /// [`Admission::admit_connection`]); refusals are counted in the
+    /// metrics.
+    pub fn admit_connection(&self, client: IpAddr) -> ConnectionAdmission {
+        let admitted = self.shared.admission.admit_connection(client);
+        if !matches!(admitted, ConnectionAdmission::Serve(_)) {
+            self.shared
+                .metrics
+                .add_client_limit_refusal(PerClient::Connections);
+            tracing::debug!(
+                %client,
+                max_connections_per_client = self.shared.config.max_connections_per_client,
+                "connection refused: its client holds max_connections_per_client"
+            );
+        }
+        admitted
     }
 
     /// The API description served at `/openapi.json`.

@@ -4,20 +4,31 @@
 //!
 //! A [`BatchSource`] fills batches (waypoints from a planner, states from a
 //! simulation) and says when it has ended; a [`Sink`] turns each batch into
-//! the transport's bytes or messages and sends them. [`drive`] runs the
-//! loop on a blocking thread: before each batch it checks the service's
-//! closing flag (the stream then ends with the sink's resume point), and it
-//! stops as soon as a send fails (the client went away). It returns why the
-//! stream ended. The transports differ only in their sinks.
+//! the transport's bytes or messages and sends them through an [`Outbox`].
+//! [`drive`] runs the loop on a blocking thread: before each batch it
+//! checks the service's closing flag (the stream then ends with the sink's
+//! resume point), and it stops as soon as a send fails: the client went
+//! away, or took nothing for `write_timeout_ms` (a client that stops
+//! reading would otherwise hold its stream slot for as long as it keeps the
+//! connection open). It returns why the stream ended. The transports differ
+//! only in their sinks.
 
+use std::future::Future;
+use std::pin::pin;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::task::{Context, Poll, Wake, Waker};
+use std::time::{Duration, Instant};
 
 use patrol_core::Planner;
+use tokio::sync::mpsc;
+use tokio::sync::mpsc::error::TrySendError;
 
 use crate::domain::MAX_INDEX;
 use crate::domain::plan::{Length, PlanSpec};
 use crate::domain::simulation::SimulationSpec;
 use crate::error::ServiceError;
+use crate::metrics::{Metrics, Stalled};
 use patrol_core::Waypoint;
 use patrol_core::robot::{RobotSample, Simulation};
 
@@ -40,13 +51,94 @@ pub enum EndReason {
     Failed,
     /// A send failed: the client went away.
     ClientGone,
+    /// The client took nothing for `write_timeout_ms`.
+    Stalled,
     /// The service is closing; the client was told where to resume.
     Closing,
 }
 
-/// A send that failed because the receiver is gone.
+/// A send that failed: the client is gone, or as good as gone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Gone;
+pub enum Gone {
+    /// The receiver was dropped: the client went away.
+    Left,
+    /// The client took nothing for the write timeout.
+    Stalled,
+}
+
+/// The sending end of a stream: a bounded channel to the transport, and
+/// how long the client may take to make room in it.
+#[derive(Debug)]
+pub struct Outbox<T> {
+    tx: mpsc::Sender<T>,
+    write_timeout: Duration,
+    metrics: Arc<Metrics>,
+}
+
+impl<T> Outbox<T> {
+    /// Sends into `tx`, giving the client `write_timeout` to take each
+    /// item once the channel is full; stalls are counted in `metrics`.
+    pub fn new(tx: mpsc::Sender<T>, write_timeout: Duration, metrics: Arc<Metrics>) -> Self {
+        Self {
+            tx,
+            write_timeout,
+            metrics,
+        }
+    }
+
+    /// Sends `item`, waiting while the channel is full until the client
+    /// takes an earlier item, for at most the write timeout. Blocks the
+    /// thread: for producers on the blocking pool.
+    ///
+    /// # Errors
+    /// [`Gone::Left`] when the receiver is gone; [`Gone::Stalled`] (logged
+    /// and counted) when the client took nothing for the write timeout.
+    pub fn send(&self, item: T) -> Result<(), Gone> {
+        let item = match self.tx.try_send(item) {
+            Ok(()) => return Ok(()),
+            Err(TrySendError::Closed(_)) => return Err(Gone::Left),
+            Err(TrySendError::Full(item)) => item,
+        };
+        match block_on_within(self.tx.send(item), self.write_timeout) {
+            Some(Ok(())) => Ok(()),
+            Some(Err(_)) => Err(Gone::Left),
+            None => {
+                self.metrics.add_write_timeout(Stalled::Stream);
+                tracing::info!(
+                    write_timeout_ms = self.write_timeout.as_millis() as u64,
+                    "stream ended: the client took nothing for write_timeout_ms"
+                );
+                Err(Gone::Stalled)
+            }
+        }
+    }
+}
+
+/// Polls `future` on this thread until it is ready, or `None` once
+/// `timeout` has passed; the thread sleeps between wake-ups.
+fn block_on_within<F: Future>(future: F, timeout: Duration) -> Option<F::Output> {
+    struct Unpark(std::thread::Thread);
+    impl Wake for Unpark {
+        fn wake(self: Arc<Self>) {
+            self.0.unpark();
+        }
+    }
+    let deadline = Instant::now() + timeout;
+    let waker = Waker::from(Arc::new(Unpark(std::thread::current())));
+    let mut cx = Context::from_waker(&waker);
+    let mut future = pin!(future);
+    loop {
+        if let Poll::Ready(output) = future.as_mut().poll(&mut cx) {
+            return Some(output);
+        }
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return None;
+        }
+        // Woken early by the future or spuriously: poll again.
+        std::thread::park_timeout(left);
+    }
+}
 
 /// Where a stream's items come from.
 pub trait BatchSource {
@@ -64,7 +156,7 @@ pub trait Sink<S: BatchSource> {
     /// item), so that the transport can close the stream with it.
     ///
     /// # Errors
-    /// [`Gone`] when the client has gone away.
+    /// [`Gone`] when the client has gone away or stopped reading.
     fn batch(&mut self, source: &S, items: &[S::Item], ending: Option<&Ending>)
     -> Result<(), Gone>;
 
@@ -74,8 +166,8 @@ pub trait Sink<S: BatchSource> {
 }
 
 /// Runs a stream to its end: batches of up to `batch_size` items from
-/// `source` into `sink`, until the source ends, a send fails, or `closing`
-/// is set.
+/// `source` into `sink`, until the source ends, a send fails (the client
+/// left or stalled), or `closing` is set.
 pub fn drive<S: BatchSource, K: Sink<S>>(
     source: &mut S,
     sink: &mut K,
@@ -94,8 +186,10 @@ pub fn drive<S: BatchSource, K: Sink<S>>(
             // A source with nothing to give has ended.
             return EndReason::Finished;
         }
-        if sink.batch(source, &items, ending.as_ref()).is_err() {
-            return EndReason::ClientGone;
+        match sink.batch(source, &items, ending.as_ref()) {
+            Ok(()) => {}
+            Err(Gone::Left) => return EndReason::ClientGone,
+            Err(Gone::Stalled) => return EndReason::Stalled,
         }
         match ending {
             None => {}
@@ -221,18 +315,19 @@ mod tests {
         PlanSpec::parse(&req, &Limits::default(), Finiteness::MayBeEndless).unwrap()
     }
 
-    /// Records what the engine sends; gone after `accept` batches.
+    /// Records what the engine sends; `refusal` after `accept` batches.
     #[derive(Default)]
     struct Recorder {
         batches: Vec<(usize, bool)>,
         accept: Option<usize>,
+        refusal: Option<Gone>,
         closed: bool,
     }
 
     impl<S: BatchSource> Sink<S> for Recorder {
         fn batch(&mut self, _: &S, items: &[S::Item], ending: Option<&Ending>) -> Result<(), Gone> {
             if self.accept == Some(self.batches.len()) {
-                return Err(Gone);
+                return Err(self.refusal.unwrap_or(Gone::Left));
             }
             self.batches.push((items.len(), ending.is_some()));
             Ok(())
@@ -284,6 +379,20 @@ mod tests {
         assert_eq!(end, EndReason::ClientGone);
         assert_eq!(sink.batches.len(), 3);
 
+        let mut sink = Recorder {
+            accept: Some(2),
+            refusal: Some(Gone::Stalled),
+            ..Recorder::default()
+        };
+        let end = drive(
+            &mut PlanSource::new(&spec),
+            &mut sink,
+            16,
+            &AtomicBool::new(false),
+        );
+        assert_eq!(end, EndReason::Stalled);
+        assert_eq!(sink.batches.len(), 2);
+
         let mut sink = Recorder::default();
         let end = drive(
             &mut PlanSource::new(&spec),
@@ -293,6 +402,60 @@ mod tests {
         );
         assert_eq!(end, EndReason::Closing);
         assert!(sink.closed && sink.batches.is_empty());
+    }
+
+    fn outbox(
+        capacity: usize,
+        timeout: Duration,
+    ) -> (Outbox<u32>, mpsc::Receiver<u32>, Arc<Metrics>) {
+        let (tx, rx) = mpsc::channel(capacity);
+        let metrics = Arc::new(Metrics::default());
+        (Outbox::new(tx, timeout, Arc::clone(&metrics)), rx, metrics)
+    }
+
+    #[test]
+    fn a_client_that_takes_nothing_stalls_the_outbox() {
+        let (out, rx, metrics) = outbox(2, Duration::from_millis(20));
+        assert_eq!(out.send(1), Ok(()));
+        assert_eq!(out.send(2), Ok(()));
+        assert_eq!(out.send(3), Err(Gone::Stalled));
+        assert_eq!(metrics.write_timeouts(Stalled::Stream), 1);
+        drop(rx);
+        assert_eq!(out.send(4), Err(Gone::Left));
+        assert_eq!(metrics.write_timeouts(Stalled::Stream), 1);
+    }
+
+    #[test]
+    fn a_client_that_reads_keeps_the_outbox_going() {
+        // A write timeout no test run reaches: each send waits for the
+        // reader, which takes every item.
+        let (out, mut rx, metrics) = outbox(1, Duration::from_secs(60));
+        let reader = std::thread::spawn(move || {
+            let mut got = Vec::new();
+            while let Some(n) = rx.blocking_recv() {
+                got.push(n);
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            got
+        });
+        for n in 0..50 {
+            assert_eq!(out.send(n), Ok(()));
+        }
+        drop(out);
+        assert_eq!(reader.join().unwrap(), (0..50).collect::<Vec<_>>());
+        assert_eq!(metrics.write_timeouts(Stalled::Stream), 0);
+    }
+
+    #[test]
+    fn a_receiver_dropped_during_the_wait_ends_it_at_once() {
+        let (out, mut rx, _) = outbox(1, Duration::from_secs(60));
+        out.send(0).unwrap();
+        let dropper = std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_millis(20));
+            rx.close();
+        });
+        assert_eq!(out.send(1), Err(Gone::Left));
+        dropper.join().unwrap();
     }
 
     #[test]

@@ -33,7 +33,7 @@ use patrol_core::robot::params::{
 };
 use patrol_core::robot::simulation::MAX_OUTPUT_INTERVAL;
 use patrol_core::robot::sweep::{MAX_LAP_TIME, MAX_MEAN_SPEED};
-use patrol_core::robot::wheels::MAX_WHEEL_DIMENSION;
+use patrol_core::robot::wheels::{MAX_WHEEL_DIMENSION, MIN_WHEEL_DIMENSION};
 use patrol_core::vicinity::{MAX_DIAMETER, MIN_DIAMETER};
 use patrol_core::{HenonParams, chaos::MAX_SEED_KEY_BYTES};
 
@@ -254,8 +254,8 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
                 "omega_max": positive(MAX_LIMIT),
                 "linear_acceleration_max": positive(MAX_LIMIT),
                 "angular_acceleration_max": positive(MAX_LIMIT),
-                "wheel_radius": positive(MAX_WHEEL_DIMENSION),
-                "track_width": positive(MAX_WHEEL_DIMENSION),
+                "wheel_radius": {"minimum": MIN_WHEEL_DIMENSION, "maximum": MAX_WHEEL_DIMENSION},
+                "track_width": {"minimum": MIN_WHEEL_DIMENSION, "maximum": MAX_WHEEL_DIMENSION},
             }),
         );
         all_of(s, vec![together("wheel_radius", "track_width")]);

@@ -73,10 +73,10 @@ pub struct RobotWire {
     pub linear_acceleration_max: Option<f64>,
     /// Largest |dω/dt|, rad/s², in (0, 1e6]. Default: none.
     pub angular_acceleration_max: Option<f64>,
-    /// Wheel radius, metres, in (0, 1e3]; with `track_width`, the samples
+    /// Wheel radius, metres, in [0.001, 1e3]; with `track_width`, the samples
     /// carry wheel speeds.
     pub wheel_radius: Option<f64>,
-    /// Distance between the wheels, metres, in (0, 1e3]; with `wheel_radius`.
+    /// Distance between the wheels, metres, in [0.001, 1e3]; with `wheel_radius`.
     pub track_width: Option<f64>,
     /// Where the robot starts, at rest. Default: on the first contour
     /// sample, heading along the contour.

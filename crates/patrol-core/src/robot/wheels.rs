@@ -5,6 +5,11 @@
 use super::control::Command;
 use super::error::{SimulationError, SimulationField};
 
+/// Smallest accepted wheel radius or track width, metres (a millimetre):
+/// wheel speeds are divided by the radius, and a radius near zero would
+/// make them overflow to infinity.
+pub const MIN_WHEEL_DIMENSION: f64 = 1e-3;
+
 /// Largest accepted wheel radius or track width, metres.
 pub const MAX_WHEEL_DIMENSION: f64 = 1e3;
 
@@ -27,9 +32,9 @@ pub struct WheelGeometry {
 impl WheelGeometry {
     /// Validated geometry.
     ///
-    /// * `wheel_radius`: metres, in `(0, MAX_WHEEL_DIMENSION]`.
+    /// * `wheel_radius`: metres, in `[MIN_WHEEL_DIMENSION, MAX_WHEEL_DIMENSION]`.
     /// * `track_width`: distance between the wheels' contact points, metres,
-    ///   in `(0, MAX_WHEEL_DIMENSION]`.
+    ///   in `[MIN_WHEEL_DIMENSION, MAX_WHEEL_DIMENSION]`.
     ///
     /// # Errors
     /// [`SimulationError::InvalidParameter`] naming `wheel_radius` or
@@ -48,11 +53,13 @@ impl WheelGeometry {
             (SimulationField::WheelRadius, wheel_radius),
             (SimulationField::TrackWidth, track_width),
         ] {
-            if !(value.is_finite() && value > 0.0 && value <= MAX_WHEEL_DIMENSION) {
+            if !(MIN_WHEEL_DIMENSION..=MAX_WHEEL_DIMENSION).contains(&value) {
                 return Err(SimulationError::InvalidParameter {
                     field,
                     value,
-                    allowed: format!("a positive number of metres up to {MAX_WHEEL_DIMENSION}"),
+                    allowed: format!(
+                        "a number of metres from {MIN_WHEEL_DIMENSION} to {MAX_WHEEL_DIMENSION}"
+                    ),
                 });
             }
         }
