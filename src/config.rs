@@ -387,7 +387,7 @@ settings! {
     write_timeout_ms: u64 = 30_000, "30000", "write-timeout-ms", "PATROL_WRITE_TIMEOUT_MS";
     /// Most requests served at once, HTTP and gRPC together (a request holds its slot until its work has stopped); beyond it requests are shed with 503 or RESOURCE_EXHAUSTED.
     concurrency_limit: usize = 64, "64", "concurrency-limit", "PATROL_CONCURRENCY_LIMIT";
-    /// Heavy requests (simulations, sweeps, surveillance runs, analyses) computed at once, HTTP and gRPC together; 0 means one per CPU core. Each runs on one core at its unloaded speed.
+    /// Heavy requests (simulations, sweeps, surveillance runs, analyses, plans of 10,000 waypoints or more) computed at once, HTTP and gRPC together; 0 means one per CPU core. Each runs on one core at its unloaded speed.
     heavy_workers: usize = 0, "0", "heavy-workers", "PATROL_HEAVY_WORKERS";
     /// Heavy requests waiting for a worker; 0 means as many as `heavy_workers`, so that an admitted request waits at most about one run. Beyond it, or when the work ahead and a request's own estimated time would pass its deadline, a heavy request is refused at once with 503 or RESOURCE_EXHAUSTED.
     heavy_queue: usize = 0, "0", "heavy-queue", "PATROL_HEAVY_QUEUE";

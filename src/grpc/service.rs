@@ -19,6 +19,7 @@ use crate::error::ServiceError;
 use crate::render;
 use crate::service::AppState;
 use crate::service::analyses;
+use crate::service::cost::large_plan;
 use crate::service::exec::{self, parse_plan, serve};
 use crate::service::stream::{Ending, Gone, Outbox, PlanSource, Sink, drive};
 use crate::service::{Call, plans};
@@ -146,6 +147,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         let (request, robot_id) =
             plan_wire(&self.state, &req, &req.robot_id).map_err(Status::from)?;
         let light = is_light(&request);
+        let cost = large_plan(&request, self.state.limits());
         let keys_state = self.state.clone();
         let limits = self.state.limits().clone();
         let work = move |_: &mut Call| {
@@ -185,7 +187,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
                 }),
             })
         };
-        let response = exec::blocking_unless(light, &call, work)
+        let response = exec::plan_work(&self.state, &call, cost, light, work)
             .await
             .map_err(Status::from)?;
         self.state

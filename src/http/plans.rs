@@ -11,7 +11,8 @@ use super::{AppState, Call, respond};
 use crate::domain::plan::is_light;
 use crate::error::{Problem, ServiceError};
 use crate::render::{self, Format};
-use crate::service::exec::blocking_unless;
+use crate::service::cost::large_plan;
+use crate::service::exec::plan_work;
 use crate::service::plans::{plan, read};
 use crate::wire::plan::{PlanBody, PlanResponse};
 
@@ -53,6 +54,7 @@ pub async fn create(
     let now = SystemTime::now();
     let (request, robot_id) = read(body, Some(state.keys()), now)?;
     let light = format == Format::Json && is_light(&request);
+    let cost = large_plan(&request, state.limits());
     let keys_state = state.clone();
     let limits = state.limits().clone();
     let work = move |_: &mut Call| {
@@ -60,7 +62,7 @@ pub async fn create(
         let count = out.waypoints.len() as u64;
         Ok((render::plan::render(format, &spec, &out)?, count))
     };
-    let (rendered, count) = blocking_unless(light, &call, work).await?;
+    let (rendered, count) = plan_work(&state, &call, cost, light, work).await?;
     state.metrics().add_waypoints(count);
     Ok(respond(rendered))
 }

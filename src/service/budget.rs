@@ -1,5 +1,5 @@
-//! Admission of heavy work by cost: simulations, sweeps, surveillance runs
-//! and analyses run at most one per worker (the machine's cores by
+//! Admission of heavy work by cost: simulations, sweeps, surveillance runs,
+//! analyses and large plans run at most one per worker (the machine's cores by
 //! default), so that what is admitted runs at its unloaded speed; a short
 //! bounded queue absorbs bursts, and work that would not finish within its
 //! caller's deadline is refused at once instead of being started and timed
@@ -34,17 +34,21 @@ pub enum WorkKind {
     Bifurcation,
     /// A predictability attack.
     Predictability,
+    /// A plan of many waypoints ([`super::cost::LARGE_PLAN_WAYPOINTS`] or
+    /// more).
+    Plan,
 }
 
 impl WorkKind {
     /// Every kind, in the order of their estimates.
-    pub const ALL: [Self; 6] = [
+    pub const ALL: [Self; 7] = [
         Self::Simulation,
         Self::Sweep,
         Self::Surveillance,
         Self::Lyapunov,
         Self::Bifurcation,
         Self::Predictability,
+        Self::Plan,
     ];
 
     fn slot(self) -> usize {
@@ -60,6 +64,7 @@ impl WorkKind {
             Self::Lyapunov => "lyapunov",
             Self::Bifurcation => "bifurcation",
             Self::Predictability => "predictability",
+            Self::Plan => "plan",
         }
     }
 }

@@ -22,6 +22,7 @@ use super::budget::{Cost, WorkKind};
 use crate::domain::Limits;
 use crate::domain::simulation::{DEFAULT_LAPS, DEFAULT_SWEEP_LAPS, DEFAULT_SWEEP_STEPS};
 use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityRequest};
+use crate::wire::plan::PlanRequest;
 use crate::wire::simulation::{
     RobotWire, SimulationRequest, SurveillanceRequest, VicinitySweepRequest,
 };
@@ -215,6 +216,26 @@ impl Estimate for PredictabilityRequest {
     }
 }
 
+/// Waypoints from which a plan is heavy work: some 10 ms or more of
+/// planning and rendering (a light plan, see
+/// [`crate::domain::plan::is_light`], is at most 1,000).
+pub const LARGE_PLAN_WAYPOINTS: u64 = 10_000;
+
+/// The cost of a plan of [`LARGE_PLAN_WAYPOINTS`] or more, in waypoints;
+/// `None` for a smaller one, which is not counted against the heavy-work
+/// budget.
+pub fn large_plan(request: &PlanRequest, limits: &Limits) -> Option<Cost> {
+    let waypoints = match (request.count, request.laps) {
+        (Some(n), _) => n as f64,
+        (None, Some(laps)) => {
+            laps as f64 * samples_per_lap(&request.contour, request.samples, request.spacing)
+        }
+        (None, None) => return None,
+    };
+    let waypoints = waypoints.min(limits.max_count as f64);
+    (waypoints >= LARGE_PLAN_WAYPOINTS as f64).then(|| Cost::new(WorkKind::Plan, waypoints))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -262,6 +283,32 @@ mod tests {
         )
         .unwrap();
         assert_eq!(sweep.cost(&limits).units, limits.max_steps as f64);
+    }
+
+    #[test]
+    fn only_large_plans_are_heavy_work() {
+        let limits = limits();
+        let plan = |members: &str| -> Option<Cost> {
+            let request: PlanRequest = parse_json(
+                format!(r#"{{"contour": {{"type": "circle", "radius": 5}}, {members}}}"#)
+                    .as_bytes(),
+            )
+            .unwrap();
+            large_plan(&request, &limits)
+        };
+        assert_eq!(plan(r#""samples": 40, "count": 1000"#), None);
+        assert_eq!(plan(r#""samples": 40"#), None);
+        assert_eq!(
+            plan(r#""samples": 40, "count": 100000"#).map(|c| c.units),
+            Some(100_000.0)
+        );
+        // 100 laps of about 31.4 m at 0.1 m: some 31,416 waypoints.
+        let laps = plan(r#""spacing": 0.1, "laps": 100"#).unwrap();
+        assert!((laps.units - 31_415.9).abs() < 1.0, "{laps:?}");
+        assert_eq!(laps.kind, WorkKind::Plan);
+        // Never more than max_count.
+        let most = plan(r#""spacing": 0.1, "laps": 1000"#).unwrap();
+        assert_eq!(most.units, limits.max_count as f64);
     }
 
     #[test]

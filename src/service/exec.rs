@@ -10,6 +10,7 @@
 use tracing::Span;
 
 use super::admission::Call;
+use super::budget::Cost;
 use super::cost::Estimate;
 use super::state::AppState;
 use crate::domain::Limits;
@@ -81,6 +82,36 @@ pub async fn parse_plan(
     let light = is_light(&request);
     blocking_unless(light, call, move |_| {
         Ok((PlanSpec::parse(&request, &limits, finiteness)?, request))
+    })
+    .await
+}
+
+/// Runs `work` for a plan, as [`blocking_unless`] does; a large plan, one
+/// with a `cost` ([`super::cost::large_plan`]), first takes a worker of the
+/// heavy-work budget, held until `work` has stopped.
+///
+/// # Errors
+/// The budget's refusals ([`ServiceError::Overloaded`],
+/// [`ServiceError::Timeout`]); `work`'s.
+pub async fn plan_work<T: Send + 'static>(
+    state: &AppState,
+    call: &Call,
+    cost: Option<Cost>,
+    light: bool,
+    work: impl FnOnce(&mut Call) -> Result<T, ServiceError> + Send + 'static,
+) -> Result<T, ServiceError> {
+    let Some(cost) = cost else {
+        return blocking_unless(light, call, work).await;
+    };
+    let worker = state
+        .budget()
+        .enter(cost, call.remaining(), call.budget())
+        .await?;
+    let state = state.clone();
+    blocking(call, move |call| {
+        let done = work(call);
+        state.budget().finish(worker, done.is_ok());
+        done
     })
     .await
 }
