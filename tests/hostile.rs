@@ -183,7 +183,8 @@ async fn eventually(what: &str, tries: usize, mut check: impl AsyncFnMut() -> bo
 
 #[tokio::test]
 async fn a_slow_body_flood_leaves_plans_served() {
-    const LIMIT: usize = 4;
+    // 64 slow bodies, as in the flood that once held every slot.
+    const LIMIT: usize = 16;
     let app = TestApp::spawn_with(|c| {
         c.concurrency_limit = LIMIT;
         // Longer than the test: every slow body is still arriving at its end.
@@ -247,7 +248,8 @@ async fn a_body_past_its_deadline_gets_408_naming_the_body() {
 
 #[tokio::test]
 async fn stuck_stream_readers_free_every_slot_at_their_write_timeout() {
-    const STREAMS: usize = 4;
+    // The default max_streams, all held by readers that stopped reading.
+    const STREAMS: usize = 64;
     let app = TestApp::spawn_with(|c| {
         c.max_streams = STREAMS;
         // All from one address: only the global limit is in play.
