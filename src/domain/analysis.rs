@@ -14,7 +14,9 @@ use patrol_core::{HenonParams, HenonState, NoProgress, Plan, Progress, Vicinity}
 
 use super::{DEFAULT_SEED, Limits, Problems, chaos_parts, chaos_spec, geometry};
 use crate::error::{FieldError, ServiceError};
-use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityRequest};
+use crate::wire::analysis::{
+    BifurcationRequest, LyapunovRequest, ObserverWire, PredictabilityRequest,
+};
 
 /// Maps an analysis error to the request member at fault; `seed_at` is the
 /// pointer of the map and seed (`/chaos` or `/seed`).
@@ -373,6 +375,23 @@ pub struct PredictabilitySpec {
     pub robot_speed: f64,
 }
 
+/// The observer a request describes, each member it leaves out at the
+/// default grid's value ([`Observer::default_grid`]); not yet validated.
+pub fn observer_of(wire: Option<&ObserverWire>) -> Observer {
+    let defaults = Observer::default_grid();
+    wire.map_or(defaults.clone(), |o| Observer {
+        noise: o.noise.clone().unwrap_or(defaults.noise.clone()),
+        observations: o
+            .observations
+            .clone()
+            .unwrap_or(defaults.observations.clone()),
+        tolerance: o.tolerance.unwrap_or(defaults.tolerance),
+        trials: o.trials.unwrap_or(defaults.trials),
+        horizon_cap: o.horizon_cap.unwrap_or(defaults.horizon_cap),
+        seed: o.seed.unwrap_or(defaults.seed),
+    })
+}
+
 impl PredictabilitySpec {
     /// Parses a request against the service limits; the bound on the
     /// attack's work ([`Observer::cost_for`]) counts against
@@ -391,21 +410,7 @@ impl PredictabilitySpec {
             &mut problems,
         );
         let chaos = problems.part("/chaos", chaos_spec(req.chaos.as_ref(), limits));
-        let defaults = Observer::default_grid();
-        let observer = req
-            .observer
-            .as_ref()
-            .map_or(defaults.clone(), |o| Observer {
-                noise: o.noise.clone().unwrap_or(defaults.noise.clone()),
-                observations: o
-                    .observations
-                    .clone()
-                    .unwrap_or(defaults.observations.clone()),
-                tolerance: o.tolerance.unwrap_or(defaults.tolerance),
-                trials: o.trials.unwrap_or(defaults.trials),
-                horizon_cap: o.horizon_cap.unwrap_or(defaults.horizon_cap),
-                seed: o.seed.unwrap_or(defaults.seed),
-            });
+        let observer = observer_of(req.observer.as_ref());
         let observer_valid = match observer.validate() {
             Ok(()) => true,
             Err(e) => {

@@ -15,11 +15,11 @@
 //! service's own bound on the work (`max_steps`, `max_iterations`,
 //! `max_attack_cost`), which the run cannot pass.
 
-use patrol_core::analysis::predictability::Observer;
 use patrol_core::robot::params::{DEFAULT_DT, DEFAULT_SWITCH_RADIUS};
 
 use super::budget::{Cost, WorkKind};
 use crate::domain::Limits;
+use crate::domain::analysis::observer_of;
 use crate::domain::simulation::{DEFAULT_LAPS, DEFAULT_SWEEP_LAPS, DEFAULT_SWEEP_STEPS};
 use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityRequest};
 use crate::wire::plan::PlanRequest;
@@ -129,33 +129,27 @@ fn run_steps(
     steps.min(limits.max_steps as f64)
 }
 
-impl Estimate for SimulationRequest {
-    fn cost(&self, limits: &Limits) -> Cost {
-        let steps = run_steps(
-            &self.contour,
-            self.samples,
-            self.spacing,
-            self.robot.as_ref(),
-            self.end.as_ref(),
-            limits,
-        );
-        Cost::new(WorkKind::Simulation, steps)
-    }
+/// A robot run's request costs its [`run_steps`].
+macro_rules! run_estimate {
+    ($request:ty, $kind:expr) => {
+        impl Estimate for $request {
+            fn cost(&self, limits: &Limits) -> Cost {
+                let steps = run_steps(
+                    &self.contour,
+                    self.samples,
+                    self.spacing,
+                    self.robot.as_ref(),
+                    self.end.as_ref(),
+                    limits,
+                );
+                Cost::new($kind, steps)
+            }
+        }
+    };
 }
 
-impl Estimate for SurveillanceRequest {
-    fn cost(&self, limits: &Limits) -> Cost {
-        let steps = run_steps(
-            &self.contour,
-            self.samples,
-            self.spacing,
-            self.robot.as_ref(),
-            self.end.as_ref(),
-            limits,
-        );
-        Cost::new(WorkKind::Surveillance, steps)
-    }
-}
+run_estimate!(SimulationRequest, WorkKind::Simulation);
+run_estimate!(SurveillanceRequest, WorkKind::Surveillance);
 
 impl Estimate for VicinitySweepRequest {
     fn cost(&self, limits: &Limits) -> Cost {
@@ -197,20 +191,7 @@ impl Estimate for BifurcationRequest {
 
 impl Estimate for PredictabilityRequest {
     fn cost(&self, limits: &Limits) -> Cost {
-        let defaults = Observer::default_grid();
-        let observer = match &self.observer {
-            Some(o) => Observer {
-                noise: o.noise.clone().unwrap_or(defaults.noise.clone()),
-                observations: o
-                    .observations
-                    .clone()
-                    .unwrap_or(defaults.observations.clone()),
-                trials: o.trials.unwrap_or(defaults.trials),
-                horizon_cap: o.horizon_cap.unwrap_or(defaults.horizon_cap),
-                ..defaults
-            },
-            None => defaults,
-        };
+        let observer = observer_of(self.observer.as_ref());
         let units = (observer.cost() as f64).min(limits.max_attack_cost as f64);
         Cost::new(WorkKind::Predictability, units)
     }
