@@ -54,7 +54,7 @@ SEMANTIC = [
     (r"/(transient|columns)", r"columns × \(transient \+ points\) = \d+ iterations is more than"),
     (r"/observer", r"this grid may cost up to"),
     # Members ordered against one another.
-    (r"/diameter_max", r"diameter_max = \S+ must be more than diameter_min"),
+    (r"/diameter_max", r"diameter_max = \S+ must be (more than|at least) diameter_min"),
     (r"/a_max", r"a_max = "),
     (r"/robot/dt", r"dt = \S+ is not allowed: expected at most 0.5 / max\(k1, k2\)"),
     (r"/robot/(stall_timeout|output_interval)", r"\w+ = \S+ is not allowed: expected a number of seconds in \[dt\b"),

@@ -40,7 +40,7 @@ use patrol_core::{HenonParams, chaos::MAX_SEED_KEY_BYTES};
 use super::analysis::{BifurcationRequest, LyapunovRequest, ObserverWire, PredictabilityRequest};
 use super::plan::{ContinueRequest, PlanBody, PlanRequest, ResumeWire};
 use super::simulation::{
-    EndWire, PoseWire, RobotWire, SimulationRequest, SurveillanceRequest, SurveillanceWire,
+    EndWire, RobotWire, SimulationRequest, SurveillanceRequest, SurveillanceWire,
     VicinitySweepRequest,
 };
 use super::{
@@ -256,19 +256,23 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
                 "angular_acceleration_max": positive(MAX_LIMIT),
                 "wheel_radius": {"minimum": MIN_WHEEL_DIMENSION, "maximum": MAX_WHEEL_DIMENSION},
                 "track_width": {"minimum": MIN_WHEEL_DIMENSION, "maximum": MAX_WHEEL_DIMENSION},
+                // The ranges of a pose the robot starts from; `PoseWire` as
+                // such also describes where a run ended, which may lie
+                // beyond them.
+                "initial_pose": {"oneOf": [
+                    {"type": "null"},
+                    {"allOf": [
+                        {"$ref": "#/components/schemas/PoseWire"},
+                        {"type": "object", "properties": {
+                            "x": {"type": "number", "minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE},
+                            "y": {"type": "number", "minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE},
+                            "theta": {"type": "number", "minimum": -MAX_INITIAL_HEADING, "maximum": MAX_INITIAL_HEADING},
+                        }},
+                    ]},
+                ]},
             }),
         );
         all_of(s, vec![together("wheel_radius", "track_width")]);
-    }));
-    out.push(patched::<PoseWire>(|s| {
-        members(
-            s,
-            json!({
-                "x": {"minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE},
-                "y": {"minimum": -MAX_COORDINATE, "maximum": MAX_COORDINATE},
-                "theta": {"minimum": -MAX_INITIAL_HEADING, "maximum": MAX_INITIAL_HEADING},
-            }),
-        );
     }));
     out.push(patched::<EndWire>(|s| {
         members(
