@@ -100,9 +100,25 @@ pub async fn plan_work<T: Send + 'static>(
     light: bool,
     work: impl FnOnce(&mut Call) -> Result<T, ServiceError> + Send + 'static,
 ) -> Result<T, ServiceError> {
-    let Some(cost) = cost else {
-        return blocking_unless(light, call, work).await;
-    };
+    match cost {
+        Some(cost) => on_worker(state, call, cost, work).await,
+        None => blocking_unless(light, call, work).await,
+    }
+}
+
+/// Runs `work` of `cost` on the blocking pool under the call, once a worker
+/// of the [heavy-work budget](super::budget) is free; the worker is held
+/// until `work` has stopped, and learns from it when it succeeded.
+///
+/// # Errors
+/// The budget's refusals ([`ServiceError::Overloaded`],
+/// [`ServiceError::Timeout`]); `work`'s, and [`blocking`]'s.
+async fn on_worker<T: Send + 'static>(
+    state: &AppState,
+    call: &Call,
+    cost: Cost,
+    work: impl FnOnce(&mut Call) -> Result<T, ServiceError> + Send + 'static,
+) -> Result<T, ServiceError> {
     let worker = state
         .budget()
         .enter(cost, call.remaining(), call.budget())
@@ -147,24 +163,14 @@ where
     Output: Effort + 'static,
     Response: Send + 'static,
 {
-    let worker = state
-        .budget()
-        .enter(
-            request.cost(state.limits()),
-            call.remaining(),
-            call.budget(),
-        )
-        .await?;
-    let state = state.clone();
-    blocking(call, move |call| {
-        let done = use_case(&request, state.limits(), call).and_then(|output| {
-            state
-                .metrics()
-                .add_simulation_steps(output.simulated_steps());
-            present(&output)
-        });
-        state.budget().finish(worker, done.is_ok());
-        done
+    let cost = request.cost(state.limits());
+    let shared = state.clone();
+    on_worker(state, call, cost, move |call| {
+        let output = use_case(&request, shared.limits(), call)?;
+        shared
+            .metrics()
+            .add_simulation_steps(output.simulated_steps());
+        present(&output)
     })
     .await
 }
