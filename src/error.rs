@@ -82,6 +82,16 @@ pub enum ServiceError {
         /// What the resource offers.
         offered: &'static [&'static str],
     },
+    /// A geographic representation of a plan in local metres that has no
+    /// `origin` to place it on the Earth.
+    #[error(
+        "{format} is in longitude and latitude, and this plan is in local metres: give the \
+         request an `origin` ([lon, lat] of its local frame's (0, 0)), or a contour in WGS 84"
+    )]
+    NeedsOrigin {
+        /// The representation asked for.
+        format: &'static str,
+    },
     /// No such resource.
     #[error("no resource at {path}")]
     NotFound {
@@ -237,7 +247,7 @@ impl ServiceError {
                 "unsupported-media-type",
                 "The request body's media type is not supported",
             ),
-            Self::UnsupportedFormat { .. } => (
+            Self::UnsupportedFormat { .. } | Self::NeedsOrigin { .. } => (
                 StatusCode::NOT_ACCEPTABLE,
                 "not-acceptable",
                 "No acceptable representation is available",
@@ -335,9 +345,9 @@ impl ServiceError {
         match self {
             Self::Malformed { .. } | Self::Invalid(_) => Code::InvalidArgument,
             Self::TooLarge { .. } => Code::ResourceExhausted,
-            Self::UnsupportedEncoding { .. } | Self::UnsupportedFormat { .. } => {
-                Code::InvalidArgument
-            }
+            Self::UnsupportedEncoding { .. }
+            | Self::UnsupportedFormat { .. }
+            | Self::NeedsOrigin { .. } => Code::InvalidArgument,
             Self::NotFound { .. } => Code::NotFound,
             Self::MethodNotAllowed { .. } => Code::Unimplemented,
             Self::Overloaded { .. } | Self::ClientLimit { .. } => Code::ResourceExhausted,

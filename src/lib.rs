@@ -14,6 +14,7 @@ pub mod config;
 pub mod cursor;
 pub mod domain;
 pub mod error;
+pub mod geo;
 pub mod grpc;
 pub mod http;
 pub mod metrics;

@@ -29,10 +29,13 @@ use patrol_core::keyed::{ChaosSecret, DEFAULT_RESEED_EVERY, Reseeding};
 use crate::chaos_secrets::ChaosSecrets;
 use crate::config::Config;
 use crate::error::{FieldError, ServiceError};
+use crate::geo::LocalFrame;
+use crate::render::export::ExportOptions;
+use crate::wire::plan::ExportWire;
 use crate::wire::{
-    AdaptationWire, BoundaryWire, ChaosWire, ContourWire, DirectionWire, OrientationWire,
-    ParametrizationWire, PointWire, SecretRefWire, SecretWire, SeedWire, SplineSpacingWire,
-    StateWire, VicinityWire,
+    AdaptationWire, BoundaryWire, ChaosWire, CircleWire, ContourWire, CrsWire, DirectionWire,
+    OrientationWire, ParametrizationWire, PointWire, PolygonWire, SecretRefWire, SecretWire,
+    SeedWire, SplineSpacingWire, SplineWire, StateWire, VicinityWire,
 };
 
 /// The largest waypoint index a plan may reach: 2⁵³ − 1, so every index is
@@ -177,8 +180,24 @@ fn contour_error(e: &ContourError) -> FieldError {
 impl TryFrom<&ContourWire> for Contour {
     type Error = Vec<FieldError>;
 
+    /// Builds a contour in local metres; a geographic one is first placed
+    /// with [`crate::geo::place`] (here it is refused at its `crs`).
     fn try_from(wire: &ContourWire) -> Result<Self, Self::Error> {
+        let unplaced = || {
+            vec![FieldError::new(
+                "",
+                "a geographic contour must be placed in a local frame before it is sampled",
+            )]
+        };
         let built = match wire {
+            ContourWire::Geojson(_) => return Err(unplaced()),
+            ContourWire::Circle(CircleWire { crs, .. })
+            | ContourWire::Polygon(PolygonWire { crs, .. })
+            | ContourWire::Spline(SplineWire { crs, .. })
+                if *crs == CrsWire::Wgs84 =>
+            {
+                return Err(unplaced());
+            }
             ContourWire::Circle(c) => Circle::new(
                 point(c.center),
                 c.radius,
@@ -349,9 +368,113 @@ pub(crate) fn chaos_spec(
     ChaosSpec::keyed(params, reseeding).map_err(|e| vec![chaos_error(&e)])
 }
 
+/// Longest name an export takes (`frame_id`, `order_id`, …), bytes.
+const MAX_EXPORT_NAME: usize = 128;
+/// Most nodes an order update releases, or holds unreleased.
+const MAX_ORDER_WINDOW: u64 = 1024;
+
+/// The export names and sizes of a request, checked; errors at
+/// `/export/...`.
+pub(crate) fn export_options(
+    wire: Option<&ExportWire>,
+    robot_id: Option<&str>,
+    problems: &mut Problems,
+) -> ExportOptions {
+    let mut options = ExportOptions {
+        serial_number: robot_id.unwrap_or(crate::session::DEFAULT_ROBOT_ID).to_owned(),
+        ..ExportOptions::default()
+    };
+    let Some(wire) = wire else {
+        return options;
+    };
+    let mut name = |member: &str, value: &Option<String>, into: &mut String| {
+        let Some(value) = value else { return };
+        if value.is_empty() || value.len() > MAX_EXPORT_NAME || value.chars().any(char::is_control) {
+            problems.push(
+                format!("/export/{member}"),
+                format!(
+                    "{member} must be 1 to {MAX_EXPORT_NAME} bytes of text without control characters"
+                ),
+            );
+        } else {
+            *into = value.clone();
+        }
+    };
+    name("frame_id", &wire.frame_id, &mut options.frame_id);
+    name("map_id", &wire.map_id, &mut options.map_id);
+    name("order_id", &wire.order_id, &mut options.order_id);
+    name("manufacturer", &wire.manufacturer, &mut options.manufacturer);
+    name("serial_number", &wire.serial_number, &mut options.serial_number);
+    if let Some(t) = &wire.timestamp {
+        if is_utc_timestamp(t) {
+            options.timestamp = t.clone();
+        } else {
+            problems.push(
+                "/export/timestamp",
+                "expected an ISO 8601 time in UTC, as YYYY-MM-DDTHH:MM:SS.ffZ (fraction optional)",
+            );
+        }
+    }
+    for (member, value, into) in [
+        ("window", wire.window, &mut options.window),
+        ("horizon", wire.horizon, &mut options.horizon),
+    ] {
+        let Some(v) = value else { continue };
+        let least = u64::from(member == "window");
+        if (least..=MAX_ORDER_WINDOW).contains(&v) {
+            *into = v as usize;
+        } else {
+            problems.push(
+                format!("/export/{member}"),
+                format!("{member} = {v} is out of range: expected {least} to {MAX_ORDER_WINDOW} nodes"),
+            );
+        }
+    }
+    options
+}
+
+/// Whether `t` is `YYYY-MM-DDTHH:MM:SS[.f…]Z` with fields in range.
+fn is_utc_timestamp(t: &str) -> bool {
+    let b = t.as_bytes();
+    let digits = |r: std::ops::Range<usize>| {
+        b.get(r.clone())
+            .filter(|d| d.iter().all(u8::is_ascii_digit))
+            .map(|d| d.iter().fold(0u32, |n, c| n * 10 + u32::from(c - b'0')))
+    };
+    let (Some(_), Some(month), Some(day), Some(hour), Some(minute), Some(second)) = (
+        digits(0..4),
+        digits(5..7),
+        digits(8..10),
+        digits(11..13),
+        digits(14..16),
+        digits(17..19),
+    ) else {
+        return false;
+    };
+    let separators = b.len() >= 20
+        && b[4] == b'-'
+        && b[7] == b'-'
+        && b[10] == b'T'
+        && b[13] == b':'
+        && b[16] == b':';
+    let tail = &b[19.min(b.len())..];
+    let tail_ok = match tail {
+        [b'Z'] => true,
+        [b'.', fraction @ .., b'Z'] => !fraction.is_empty() && fraction.iter().all(u8::is_ascii_digit),
+        _ => false,
+    };
+    separators
+        && tail_ok
+        && (1..=12).contains(&month)
+        && (1..=31).contains(&day)
+        && hour < 24
+        && minute < 60
+        && second < 61
+}
+
 /// A contour, sampled, with its vicinity: the geometry shared by plans and
 /// analyses. Errors point at `/contour/...`, `/samples`, `/spacing` and
-/// `/vicinity/...`.
+/// `/vicinity/...`. A geographic contour is placed about its own centre.
 pub(crate) fn geometry(
     contour: &ContourWire,
     samples: Option<u64>,
@@ -360,11 +483,33 @@ pub(crate) fn geometry(
     limits: &Limits,
     problems: &mut Problems,
 ) -> Option<(Contour, SampledContour, Vicinity)> {
+    placed_geometry(contour, None, samples, spacing, vicinity, limits, problems)
+        .map(|(curve, sampled, vicinity, _)| (curve, sampled, vicinity))
+}
+
+/// [`geometry`] for a request with an `origin`: also where the local frame
+/// lies on the Earth, when the contour is geographic or the origin given.
+pub(crate) fn placed_geometry(
+    contour: &ContourWire,
+    origin: Option<PointWire>,
+    samples: Option<u64>,
+    spacing: Option<f64>,
+    vicinity: Option<&VicinityWire>,
+    limits: &Limits,
+    problems: &mut Problems,
+) -> Option<(Contour, SampledContour, Vicinity, Option<LocalFrame>)> {
     let points = match contour {
-        ContourWire::Circle(_) => 0,
+        ContourWire::Circle(_) | ContourWire::Geojson(_) => 0,
         ContourWire::Polygon(p) => p.vertices.len(),
         ContourWire::Spline(s) => s.points.len(),
     };
+    // How far waypoints may stray from the contour: a vicinity's diameter,
+    // or the Hénon state itself (within 2 m) without one.
+    let margin = vicinity
+        .and_then(|v| v.diameter)
+        .filter(|d| d.is_finite())
+        .map_or(2.0, f64::abs);
+    let mut frame = None;
     let curve = if points > limits.max_points {
         let field = match contour {
             ContourWire::Spline(_) => "points",
@@ -379,7 +524,49 @@ pub(crate) fn geometry(
         );
         None
     } else {
-        problems.part("/contour", Contour::try_from(contour))
+        match crate::geo::place(contour, origin, margin) {
+            Err(errors) => {
+                for e in errors {
+                    problems.push(e.pointer, e.detail);
+                }
+                None
+            }
+            Ok(placed) => {
+                frame = placed.frame;
+                if let Some(ring) = placed.ring_pointer.as_deref()
+                    && let ContourWire::Polygon(p) = placed.contour.as_ref()
+                    && p.vertices.len() > limits.max_points
+                {
+                    problems.push(
+                        ring,
+                        format!(
+                            "a ring accepts at most {} positions here, got {}",
+                            limits.max_points,
+                            p.vertices.len() + 1
+                        ),
+                    );
+                    None
+                } else {
+                    match Contour::try_from(placed.contour.as_ref()) {
+                        Ok(curve) => Some(curve),
+                        Err(errors) => {
+                            for e in errors {
+                                let pointer = match placed.ring_pointer.as_deref() {
+                                    // A GeoJSON ring's positions are the polygon's vertices.
+                                    Some(ring) => match e.pointer.strip_prefix("/vertices") {
+                                        Some(rest) => format!("{ring}{rest}"),
+                                        None => ring.to_owned(),
+                                    },
+                                    None => format!("/contour{}", e.pointer),
+                                };
+                                problems.push(pointer, e.detail);
+                            }
+                            None
+                        }
+                    }
+                }
+            }
+        }
     };
     let vicinity = match vicinity {
         Some(v) => problems.part("/vicinity", Vicinity::try_from(v)),
@@ -433,7 +620,7 @@ pub(crate) fn geometry(
             return None;
         }
     };
-    Some((curve, sampled, vicinity?))
+    Some((curve, sampled, vicinity?, frame))
 }
 
 #[cfg(test)]

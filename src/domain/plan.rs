@@ -4,8 +4,10 @@ use patrol_core::analysis::{Containment, containment_of};
 use patrol_core::contour::Contour;
 use patrol_core::{ChaosSpec, HenonState, Plan, PlanState, Waypoint, trapping};
 
-use super::{Limits, MAX_INDEX, Problems, chaos_spec, geometry};
+use super::{Limits, MAX_INDEX, Problems, chaos_spec, export_options, placed_geometry};
 use crate::error::ServiceError;
+use crate::geo::LocalFrame;
+use crate::render::export::ExportOptions;
 use crate::wire::plan::PlanRequest;
 
 /// How many waypoints a plan yields.
@@ -28,6 +30,13 @@ pub struct PlanSpec {
     pub start: PlanState,
     /// How many waypoints.
     pub length: Length,
+    /// Where the local frame lies on the Earth: set for a contour in
+    /// WGS 84, or a request with an `origin`.
+    pub frame: Option<LocalFrame>,
+    /// How exports name frames, maps, orders and vehicles.
+    pub export: ExportOptions,
+    /// Whether the JSON plan gives each waypoint its heading.
+    pub headings: bool,
 }
 
 /// Whether a plan may be endless.
@@ -51,8 +60,9 @@ impl PlanSpec {
         finiteness: Finiteness,
     ) -> Result<Self, ServiceError> {
         let mut problems = Problems::default();
-        let geometry = geometry(
+        let geometry = placed_geometry(
             &req.contour,
+            req.origin,
             req.samples,
             req.spacing,
             req.vicinity.as_ref(),
@@ -64,7 +74,8 @@ impl PlanSpec {
         // lists every invalid member.
         let p = geometry
             .as_ref()
-            .map(|(_, sampled, _)| sampled.len() as u64);
+            .map(|(_, sampled, _, _)| sampled.len() as u64);
+        let export = export_options(req.export.as_ref(), req.robot_id.as_deref(), &mut problems);
         let length = parse_length(req, p, limits, finiteness, &mut problems);
         let start = parse_start(req, chaos.as_ref(), limits, &mut problems);
         let first_index = match start {
@@ -80,7 +91,7 @@ impl PlanSpec {
                 );
             }
         }
-        let (Some((curve, sampled, vicinity)), Some(chaos), Some(length), Some(start)) =
+        let (Some((curve, sampled, vicinity, frame)), Some(chaos), Some(length), Some(start)) =
             (geometry, chaos, length, start)
         else {
             return problems.finish(None);
@@ -102,6 +113,9 @@ impl PlanSpec {
             plan,
             start,
             length,
+            frame,
+            export,
+            headings: req.headings.unwrap_or(false),
         })
     }
 
@@ -126,10 +140,18 @@ impl PlanSpec {
         // Measured on the waypoints just computed, not on a second pass.
         let containment = containment_of(&self.plan, &self.curve, &waypoints)
             .map_err(|e| ServiceError::Internal(format!("containment settings: {e}")))?;
+        let next = planner.state();
+        let following = match self.plan.waypoints_from(next).next() {
+            Some(Ok(w)) => Some(w),
+            // Past the largest index, or out of the validated region: the
+            // last heading repeats the one before.
+            _ => None,
+        };
         Ok(PlanOutput {
             waypoints,
             containment,
-            next: planner.state(),
+            next,
+            following,
             cursor: None,
         })
     }
@@ -159,9 +181,10 @@ const LIGHT_MAX_START_INDEX: u64 = 4_096;
 pub fn is_light(req: &PlanRequest) -> bool {
     use crate::wire::ContourWire;
     let vertices = match &req.contour {
-        ContourWire::Circle(_) => 0,
-        ContourWire::Polygon(p) => p.vertices.len(),
-        ContourWire::Spline(_) => return false,
+        ContourWire::Circle(c) if c.crs.is_local() => 0,
+        ContourWire::Polygon(p) if p.crs.is_local() => p.vertices.len(),
+        // Geographic contours are projected and checked for simplicity.
+        _ => return false,
     };
     let (Some(samples), None) = (req.samples, req.spacing) else {
         return false;
@@ -351,6 +374,8 @@ pub struct PlanOutput {
     pub containment: Containment,
     /// Where to continue.
     pub next: PlanState,
+    /// The waypoint after the last one, which the last one's heading faces.
+    pub following: Option<Waypoint>,
     /// `next`, sealed for the requesting robot; set by the transport, which
     /// holds the keys.
     pub cursor: Option<String>,

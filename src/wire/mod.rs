@@ -31,6 +31,43 @@ pub enum ContourWire {
     Polygon(PolygonWire),
     /// A closed cubic spline through its points.
     Spline(SplineWire),
+    /// A GeoJSON geometry or Feature in WGS 84 (RFC 7946): a Polygon's
+    /// exterior ring, or a closed LineString, patrolled as a polygon in the
+    /// order of its positions.
+    Geojson(GeoJsonContourWire),
+}
+
+/// The coordinate reference system of a contour's points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CrsWire {
+    /// Metres in the plan's local frame (east and north of `origin` when
+    /// the request gives one).
+    #[default]
+    Local,
+    /// WGS 84: points are `[lon, lat]` in degrees; radii, spacings and the
+    /// vicinity stay in metres. The plan is made in the local east-north-up
+    /// plane about the request's `origin` (default: the contour's centre).
+    Wgs84,
+}
+
+impl CrsWire {
+    /// Whether this is the default, local metres.
+    pub fn is_local(&self) -> bool {
+        *self == Self::Local
+    }
+}
+
+/// A contour given as GeoJSON.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[schema(example = json!({"type": "geojson", "geojson": {"type": "Polygon", "coordinates": [[[2.2945, 48.8584], [2.2960, 48.8576], [2.2950, 48.8566], [2.2932, 48.8574], [2.2945, 48.8584]]]}}))]
+pub struct GeoJsonContourWire {
+    /// A GeoJSON Polygon (its exterior ring; no holes), a closed
+    /// LineString, or a Feature with one of them as its geometry; positions
+    /// `[lon, lat]` or `[lon, lat, altitude]` in degrees (the altitude is
+    /// ignored).
+    #[schema(value_type = Object)]
+    pub geojson: serde_json::Value,
 }
 
 /// A circle: sample n lies at angle `theta0 ± 2πn/p`.
@@ -49,6 +86,10 @@ pub struct CircleWire {
     /// Sense of travel. Default `ccw`.
     #[schema(required = false)]
     pub direction: DirectionWire,
+    /// What `center` is in. Default `local`.
+    #[serde(skip_serializing_if = "CrsWire::is_local")]
+    #[schema(required = false)]
+    pub crs: CrsWire,
 }
 
 /// A closed polygon: samples at equal arc length from vertex 0.
@@ -58,6 +99,10 @@ pub struct PolygonWire {
     /// At least two vertices `[x, y]`, metres.
     #[schema(value_type = Vec<[f64; 2]>, min_items = 2)]
     pub vertices: Vec<PointWire>,
+    /// What the vertices are in. Default `local`.
+    #[serde(skip_serializing_if = "CrsWire::is_local")]
+    #[schema(required = false)]
+    pub crs: CrsWire,
 }
 
 /// A closed cubic spline through at least three points.
@@ -76,6 +121,10 @@ pub struct SplineWire {
     /// Where the samples fall. Default `arc_length`.
     #[schema(required = false)]
     pub spacing: SplineSpacingWire,
+    /// What the points are in. Default `local`.
+    #[serde(skip_serializing_if = "CrsWire::is_local")]
+    #[schema(required = false)]
+    pub crs: CrsWire,
 }
 
 /// Sense of travel along a circle.
@@ -130,6 +179,7 @@ enum ContourKind {
     Circle,
     Polygon,
     Spline,
+    Geojson,
 }
 
 /// Every member any contour may have; [`ContourWire`]'s `TryFrom` checks
@@ -159,6 +209,10 @@ struct RawContour {
     parametrization: Option<Option<ParametrizationWire>>,
     #[serde(default, deserialize_with = "given")]
     spacing: Option<Option<SplineSpacingWire>>,
+    #[serde(default, deserialize_with = "given")]
+    crs: Option<Option<CrsWire>>,
+    #[serde(default, deserialize_with = "given")]
+    geojson: Option<Option<serde_json::Value>>,
 }
 
 /// A member that is present, `null` or not: `Some(None)` for `null`.
@@ -186,14 +240,20 @@ impl TryFrom<RawContour> for ContourWire {
             ("boundary", raw.boundary.is_some()),
             ("parametrization", raw.parametrization.is_some()),
             ("spacing", raw.spacing.is_some()),
+            ("crs", raw.crs.is_some()),
+            ("geojson", raw.geojson.is_some()),
         ];
         let (kind, allowed): (&str, &[&str]) = match raw.kind {
-            ContourKind::Circle => ("circle", &["center", "radius", "theta0", "direction"]),
-            ContourKind::Polygon => ("polygon", &["vertices"]),
+            ContourKind::Circle => (
+                "circle",
+                &["center", "radius", "theta0", "direction", "crs"],
+            ),
+            ContourKind::Polygon => ("polygon", &["vertices", "crs"]),
             ContourKind::Spline => (
                 "spline",
-                &["points", "boundary", "parametrization", "spacing"],
+                &["points", "boundary", "parametrization", "spacing", "crs"],
             ),
+            ContourKind::Geojson => ("geojson contour", &["geojson"]),
         };
         if let Some((name, _)) = present
             .iter()
@@ -209,21 +269,28 @@ impl TryFrom<RawContour> for ContourWire {
             ));
         }
         let missing = |name: &str| format!("missing field `{name}`");
+        let crs = raw.crs.flatten().unwrap_or_default();
         Ok(match raw.kind {
             ContourKind::Circle => Self::Circle(CircleWire {
                 center: raw.center.flatten().unwrap_or([0.0, 0.0]),
                 radius: raw.radius.flatten().ok_or_else(|| missing("radius"))?,
                 theta0: raw.theta0.flatten().unwrap_or(0.0),
                 direction: raw.direction.flatten().unwrap_or_default(),
+                crs,
             }),
             ContourKind::Polygon => Self::Polygon(PolygonWire {
                 vertices: raw.vertices.flatten().ok_or_else(|| missing("vertices"))?,
+                crs,
             }),
             ContourKind::Spline => Self::Spline(SplineWire {
                 points: raw.points.flatten().ok_or_else(|| missing("points"))?,
                 boundary: raw.boundary.flatten().unwrap_or_default(),
                 parametrization: raw.parametrization.flatten().unwrap_or_default(),
                 spacing: raw.spacing.flatten().unwrap_or_default(),
+                crs,
+            }),
+            ContourKind::Geojson => Self::Geojson(GeoJsonContourWire {
+                geojson: raw.geojson.flatten().ok_or_else(|| missing("geojson"))?,
             }),
         })
     }
@@ -428,7 +495,8 @@ mod tests {
                 center: [0.0, 0.0],
                 radius: 5.0,
                 theta0: 0.0,
-                direction: DirectionWire::Ccw
+                direction: DirectionWire::Ccw,
+                crs: CrsWire::Local,
             })
         );
         let c: ContourWire =

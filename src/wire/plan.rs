@@ -45,6 +45,57 @@ pub struct PlanRequest {
     /// bytes). Default `anonymous`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robot_id: Option<String>,
+    /// `[lon, lat]` in degrees of the local frame's (0, 0): x metres east, y
+    /// metres north of it. Places a plan in metres on the Earth (for GeoJSON
+    /// and the geographic exports); for a contour in WGS 84, the centre of
+    /// its local plane (default: the contour's centre). Within 50 km of the
+    /// contour.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<[f64; 2]>, min_items = 2, max_items = 2, example = json!([2.2945, 48.8584]))]
+    pub origin: Option<PointWire>,
+    /// Give each waypoint its heading `yaw` toward the next one (REP 103:
+    /// radians, 0 east, counter-clockwise). Default false.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub headings: Option<bool>,
+    /// How the robot-stack exports name frames, maps, orders and vehicles.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub export: Option<ExportWire>,
+}
+
+/// Names and sizes for the exports (Nav2, VDA 5050, QGroundControl,
+/// Foxglove). Each member has a default.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({"frame_id": "map", "map_id": "site-north", "order_id": "patrol-42", "manufacturer": "acme", "serial_number": "agv-7", "window": 16, "horizon": 16}))]
+pub struct ExportWire {
+    /// ROS `frame_id` of every pose. Default `map`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame_id: Option<String>,
+    /// VDA 5050 `mapId` of every node. Default `map`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub map_id: Option<String>,
+    /// VDA 5050 `orderId`. Default `patrol`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub order_id: Option<String>,
+    /// VDA 5050 `manufacturer`. Default `patrol`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub manufacturer: Option<String>,
+    /// VDA 5050 `serialNumber`. Default: `robot_id`, or `anonymous`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub serial_number: Option<String>,
+    /// VDA 5050 `timestamp`, ISO 8601 in UTC (`2026-12-19T08:30:00.00Z`).
+    /// Default `1970-01-01T00:00:00.000Z`, so that the same request gives
+    /// the same bytes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timestamp: Option<String>,
+    /// Order updates on a stream: nodes released by each, 1 to 1024.
+    /// Default 16.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<u64>,
+    /// Order updates on a stream: unreleased nodes after the released ones,
+    /// 0 to 1024. Default 16.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub horizon: Option<u64>,
 }
 
 /// The body of `POST /v1/plans`: a plan request, or a continuation (any body
@@ -113,6 +164,34 @@ pub struct WaypointWire {
     pub x: f64,
     /// Ordinate, metres.
     pub y: f64,
+    /// Longitude, degrees (WGS 84): for a plan placed on the Earth.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lon: Option<f64>,
+    /// Latitude, degrees (WGS 84): for a plan placed on the Earth.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lat: Option<f64>,
+    /// Heading toward the next waypoint (REP 103: radians, 0 east,
+    /// counter-clockwise), when the request asks for `headings`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub yaw: Option<f64>,
+}
+
+/// Where a plan's local frame lies on the Earth, and how true its lengths
+/// are there.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[schema(example = json!({"origin": [2.2945, 48.8584], "max_scale_error": 1.2e-9, "max_length_error": 1.4e-6}))]
+pub struct ProjectionWire {
+    /// `[lon, lat]`, degrees, of the local (0, 0); x points east, y north.
+    #[schema(value_type = [f64; 2])]
+    pub origin: PointWire,
+    /// The most a length in the local plane falls short of the same length
+    /// on the ellipsoid, as a fraction, over the contour (about ρ²/2R² at ρ
+    /// metres from the origin).
+    pub max_scale_error: f64,
+    /// The most any length along the contour, a lap included, differs
+    /// between the plane and the ground, metres: the perimeter times
+    /// `max_scale_error`.
+    pub max_length_error: f64,
 }
 
 /// The sampled contour C[0..p).
@@ -184,4 +263,8 @@ pub struct PlanResponse {
     pub containment: ContainmentWire,
     /// Where to continue.
     pub next: NextWire,
+    /// Where the plan lies on the Earth: for a contour in WGS 84 or a
+    /// request with an `origin`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub projection: Option<ProjectionWire>,
 }

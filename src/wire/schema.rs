@@ -43,10 +43,12 @@ use super::simulation::{
     EndWire, RobotWire, SimulationRequest, SurveillanceRequest, SurveillanceWire,
     VicinitySweepRequest,
 };
+use super::plan::ExportWire;
 use super::{
-    ChaosWire, CircleWire, ContourWire, KeyWire, PolygonWire, SecretRefWire, SecretWire, SeedWire,
-    SplineWire, StateWire, VicinityWire,
+    ChaosWire, CircleWire, ContourWire, GeoJsonContourWire, KeyWire, PolygonWire, SecretRefWire,
+    SecretWire, SeedWire, SplineWire, StateWire, VicinityWire,
 };
+use crate::geo::frame::{MAX_EXTENT, MAX_LATITUDE};
 use crate::config::Config;
 use crate::domain::MAX_INDEX;
 use crate::domain::analysis::{MAX_ROBOT_SPEED, MIN_ROBOT_SPEED};
@@ -90,9 +92,16 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
                 "radius": {"type": "number", "exclusiveMinimum": 0, "maximum": MAX_COORDINATE},
                 "theta0": {"type": ["number", "null"], "minimum": -MAX_THETA0, "maximum": MAX_THETA0},
                 "direction": nullable_ref("DirectionWire"),
+                "crs": nullable_ref("CrsWire"),
             }),
             &["type", "radius"],
         );
+        // In WGS 84 the centre is a position, and the radius within the
+        // extent of one local plane.
+        geographic_variant(s, "center", json!({
+            "center": geo_position(),
+            "radius": {"type": "number", "exclusiveMinimum": 0, "maximum": MAX_EXTENT},
+        }));
     }));
     out.push(patched::<PolygonWire>(|s| {
         replace_properties(
@@ -100,9 +109,13 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
             json!({
                 "type": {"type": "string", "enum": ["polygon"]},
                 "vertices": {"type": "array", "items": point(), "minItems": 2, "maxItems": max_points},
+                "crs": nullable_ref("CrsWire"),
             }),
             &["type", "vertices"],
         );
+        geographic_variant(s, "vertices", json!({
+            "vertices": {"type": "array", "items": geo_position(), "minItems": 2, "maxItems": max_points},
+        }));
     }));
     out.push(patched::<SplineWire>(|s| {
         replace_properties(
@@ -113,8 +126,51 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
                 "boundary": nullable_ref("BoundaryWire"),
                 "parametrization": nullable_ref("ParametrizationWire"),
                 "spacing": nullable_ref("SplineSpacingWire"),
+                "crs": nullable_ref("CrsWire"),
             }),
             &["type", "points"],
+        );
+        geographic_variant(s, "points", json!({
+            "points": {"type": "array", "items": geo_position(), "minItems": 3, "maxItems": max_points},
+        }));
+    }));
+    out.push(patched::<GeoJsonContourWire>(|s| {
+        let ring = |positions_min: u64| {
+            json!({"type": "array", "items": geo_position_with_altitude(), "minItems": positions_min, "maxItems": max_points + 1})
+        };
+        let polygon = json!({
+            "type": "object",
+            "required": ["type", "coordinates"],
+            "properties": {
+                "type": {"type": "string", "enum": ["Polygon"]},
+                "coordinates": {"type": "array", "items": ring(4), "minItems": 1, "maxItems": 1},
+            },
+        });
+        let line = json!({
+            "type": "object",
+            "required": ["type", "coordinates"],
+            "properties": {
+                "type": {"type": "string", "enum": ["LineString"]},
+                "coordinates": ring(4),
+            },
+        });
+        let geometry = json!({"oneOf": [polygon, line]});
+        let feature = json!({
+            "type": "object",
+            "required": ["type", "geometry"],
+            "properties": {
+                "type": {"type": "string", "enum": ["Feature"]},
+                "geometry": geometry,
+                "properties": {"type": ["object", "null"]},
+            },
+        });
+        replace_properties(
+            s,
+            json!({
+                "type": {"type": "string", "enum": ["geojson"]},
+                "geojson": {"oneOf": [polygon, line, feature]},
+            }),
+            &["type", "geojson"],
         );
     }));
     out.push(patched::<ContourWire>(|s| {
@@ -123,10 +179,24 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
             {"$ref": "#/components/schemas/CircleWire"},
             {"$ref": "#/components/schemas/PolygonWire"},
             {"$ref": "#/components/schemas/SplineWire"},
+            {"$ref": "#/components/schemas/GeoJsonContourWire"},
         ]});
         if let Some(d) = description {
             s["description"] = d;
         }
+    }));
+    out.push(patched::<ExportWire>(|s| {
+        let name = json!({"minLength": 1, "maxLength": 128, "pattern": "^[^\\u0000-\\u001f\\u007f-\\u009f]+$"});
+        members(
+            s,
+            json!({
+                "frame_id": name, "map_id": name, "order_id": name,
+                "manufacturer": name, "serial_number": name,
+                "timestamp": {"pattern": "^[0-9]{4}-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])T([01][0-9]|2[0-3]):[0-5][0-9]:([0-5][0-9]|60)(\\.[0-9]+)?Z$"},
+                "window": {"minimum": 1, "maximum": 1024},
+                "horizon": {"minimum": 0, "maximum": 1024},
+            }),
+        );
     }));
     out.push(patched::<VicinityWire>(|s| {
         members(
@@ -195,6 +265,8 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
             json!({
                 "start_index": {"maximum": MAX_INDEX},
                 "robot_id": {"minLength": 1, "maxLength": 128},
+                "origin": nullable_geo_position(),
+                "export": nullable_ref("ExportWire"),
             }),
         );
         all_of(
@@ -234,6 +306,10 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
     // Simulations and their analyses.
     out.push(patched::<SimulationRequest>(|s| {
         sampling_members(s, max_samples);
+        members(
+            s,
+            json!({"origin": nullable_geo_position(), "export": nullable_ref("ExportWire")}),
+        );
         all_of(
             s,
             vec![exactly_one(("samples", "integer"), ("spacing", "number"))],
@@ -423,6 +499,79 @@ fn point() -> Value {
         "minItems": 2,
         "maxItems": 2,
     })
+}
+
+/// A position `[lon, lat]` in degrees, within the latitudes planned.
+fn geo_position() -> Value {
+    json!({
+        "type": "array",
+        "prefixItems": [
+            {"type": "number", "minimum": -180, "maximum": 180},
+            {"type": "number", "minimum": -MAX_LATITUDE, "maximum": MAX_LATITUDE},
+        ],
+        "items": false,
+        "minItems": 2,
+        "maxItems": 2,
+    })
+}
+
+/// A GeoJSON position: `[lon, lat]`, or `[lon, lat, altitude]`.
+fn geo_position_with_altitude() -> Value {
+    json!({
+        "type": "array",
+        "prefixItems": [
+            {"type": "number", "minimum": -180, "maximum": 180},
+            {"type": "number", "minimum": -MAX_LATITUDE, "maximum": MAX_LATITUDE},
+            {"type": "number"},
+        ],
+        "items": false,
+        "minItems": 2,
+        "maxItems": 3,
+    })
+}
+
+/// Makes a contour's schema `oneOf` its local form and its WGS 84 form,
+/// where `crs` is `wgs84` and `geographic` replaces the members in metres.
+fn geographic_variant(schema: &mut Value, first: &str, geographic: Value) {
+    let mut local = schema.clone();
+    local["properties"]["crs"] = json!({"type": ["string", "null"], "enum": ["local", null]});
+    let mut wgs84 = schema.clone();
+    wgs84["properties"]["crs"] = json!({"type": "string", "enum": ["wgs84"]});
+    if let (Some(props), Value::Object(geo)) = (wgs84["properties"].as_object_mut(), geographic) {
+        for (name, keys) in geo {
+            let description = props.get(&name).and_then(description_of);
+            let mut keys = keys;
+            if let Some(d) = description {
+                keys["description"] = d;
+            }
+            props.insert(name, keys);
+        }
+    }
+    if let Some(required) = wgs84["required"].as_array_mut() {
+        required.push(json!("crs"));
+        if !required.contains(&json!(first)) {
+            required.push(json!(first));
+        }
+    }
+    let description = schema.get("description").cloned();
+    let example = schema.get("example").cloned();
+    for variant in [&mut local, &mut wgs84] {
+        if let Some(object) = variant.as_object_mut() {
+            object.remove("description");
+            object.remove("example");
+        }
+    }
+    *schema = json!({"oneOf": [local, wgs84]});
+    if let Some(d) = description {
+        schema["description"] = d;
+    }
+    if let Some(e) = example {
+        schema["example"] = e;
+    }
+}
+
+fn nullable_geo_position() -> Value {
+    json!({"oneOf": [{"type": "null"}, geo_position()]})
 }
 
 fn nullable_point() -> Value {

@@ -5,8 +5,8 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::plan::{SampledContourWire, WaypointWire};
-use super::{ChaosWire, ContourWire, VicinityWire};
+use super::plan::{ExportWire, SampledContourWire, WaypointWire};
+use super::{ChaosWire, ContourWire, PointWire, VicinityWire};
 use crate::error::Problem;
 
 /// A simulation request: a plan (as for `/v1/plans`, without its length or
@@ -40,6 +40,13 @@ pub struct SimulationRequest {
     pub end: Option<EndWire>,
     /// Watch the boundary with a sensor of this range.
     pub surveillance: Option<SurveillanceWire>,
+    /// `[lon, lat]` of the local frame's (0, 0), as for plans.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<[f64; 2]>, min_items = 2, max_items = 2, example = json!([2.2945, 48.8584]))]
+    pub origin: Option<PointWire>,
+    /// How the exports name frames, as for plans.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub export: Option<ExportWire>,
 }
 
 /// A differential-drive robot under the Lee et al. control law (the paper's

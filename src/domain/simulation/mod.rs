@@ -27,7 +27,8 @@ use patrol_core::robot::{
     SimulationError, SimulationField, SurveillanceConfig,
 };
 
-use super::{Limits, Problems, chaos_spec, geometry};
+use super::{Limits, Problems, chaos_spec, placed_geometry};
+use crate::geo::LocalFrame;
 use crate::error::{FieldError, ServiceError};
 use crate::wire::simulation::{EndWire, RobotWire, SurveillanceWire};
 use crate::wire::{ChaosWire, ContourWire, VicinityWire};
@@ -300,6 +301,7 @@ struct RunRequest<'a> {
     end: Option<&'a EndWire>,
     surveillance: Option<&'a SurveillanceWire>,
     samples_states: bool,
+    origin: Option<crate::wire::PointWire>,
 }
 
 /// A validated run: the contour curve, the simulation (not started) and the
@@ -307,10 +309,11 @@ struct RunRequest<'a> {
 fn build_run(
     req: RunRequest<'_>,
     limits: &Limits,
-) -> Result<(Contour, Simulation, &'static str), ServiceError> {
+) -> Result<(Contour, Simulation, &'static str, Option<LocalFrame>), ServiceError> {
     let mut problems = Problems::default();
-    let geometry = geometry(
+    let geometry = placed_geometry(
         req.contour,
+        req.origin,
         req.samples,
         req.spacing,
         req.vicinity,
@@ -320,8 +323,12 @@ fn build_run(
     let chaos = problems.part("/chaos", chaos_spec(req.chaos, limits));
     let robot = robot_params(req.robot, req.samples_states, &mut problems);
     let end = end_condition(req.end, &mut problems);
-    let (Some((curve, sampled, vicinity)), Some(chaos), Some(robot), Some((end, end_pointer))) =
-        (geometry, chaos, robot, end)
+    let (
+        Some((curve, sampled, vicinity, frame)),
+        Some(chaos),
+        Some(robot),
+        Some((end, end_pointer)),
+    ) = (geometry, chaos, robot, end)
     else {
         return problems.finish(None);
     };
@@ -343,7 +350,7 @@ fn build_run(
     let plan = Plan::new(sampled, vicinity, chaos);
     let simulation = Simulation::new(plan, &curve, robot, run)
         .map_err(|e| invalid(simulation_error(&e, end_pointer)))?;
-    Ok((curve, simulation, end_pointer))
+    Ok((curve, simulation, end_pointer, frame))
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ use patrol_core::robot::{
 use patrol_core::{NoProgress, Progress, Waypoint};
 
 use super::{DEFAULT_LAPS, RunRequest, SAMPLES_PER_REPORT, build_run, simulation_failure};
-use crate::domain::Limits;
+use crate::domain::{Limits, Problems, export_options};
 use crate::error::ServiceError;
 use crate::wire::simulation::SimulationRequest;
 
@@ -31,6 +31,10 @@ pub struct SimulationSpec {
     pub curve: Contour,
     /// The simulation, validated and not started.
     pub simulation: Simulation,
+    /// Where the local frame lies on the Earth, when it is known.
+    pub frame: Option<crate::geo::LocalFrame>,
+    /// How exports name frames, maps, orders and vehicles.
+    pub export: crate::render::export::ExportOptions,
     /// Pointer of the end condition.
     end_pointer: &'static str,
     /// Most states and waypoints in a response.
@@ -68,7 +72,10 @@ impl SimulationSpec {
         limits: &Limits,
         output: Output,
     ) -> Result<Self, ServiceError> {
-        let (curve, simulation, end_pointer) = build_run(
+        let mut problems = Problems::default();
+        let export = export_options(req.export.as_ref(), None, &mut problems);
+        problems.finish(Some(()))?;
+        let (curve, simulation, end_pointer, frame) = build_run(
             RunRequest {
                 contour: &req.contour,
                 samples: req.samples,
@@ -79,12 +86,15 @@ impl SimulationSpec {
                 end: req.end.as_ref(),
                 surveillance: req.surveillance.as_ref(),
                 samples_states: true,
+                origin: req.origin,
             },
             limits,
         )?;
         let spec = Self {
             curve,
             simulation,
+            frame,
+            export,
             end_pointer,
             max_samples: limits.max_samples_out,
             max_waypoints: limits.max_count,

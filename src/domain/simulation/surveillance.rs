@@ -36,7 +36,7 @@ impl SurveillanceSpec {
     /// # Errors
     /// [`ServiceError::Invalid`].
     pub fn parse(req: &SurveillanceRequest, limits: &Limits) -> Result<Self, ServiceError> {
-        let (_, simulation, end_pointer) = build_run(
+        let (_, simulation, end_pointer, _) = build_run(
             RunRequest {
                 contour: &req.contour,
                 samples: req.samples,
@@ -47,6 +47,7 @@ impl SurveillanceSpec {
                 end: req.end.as_ref(),
                 surveillance: Some(&req.surveillance),
                 samples_states: false,
+                origin: None,
             },
             limits,
         )?;
