@@ -12,7 +12,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use crate::config::{CONFIG_FILE_ENV, Config, ConfigLayer};
 use crate::domain::Limits;
 use crate::error::ServiceError;
-use crate::render::{self, Format, Rendered};
+use crate::render::{self, Format, Nav2Message, Rendered, Syntax};
 use crate::service::{analyses, simulations};
 use crate::startup::{Application, shutdown_signal};
 use crate::wire::json::parse_json;
@@ -101,6 +101,24 @@ pub enum PlanFormat {
     Csv,
     /// A plot.
     Svg,
+    /// A Nav2 `nav_msgs/Path`, JSON.
+    Nav2Path,
+    /// A Nav2 `nav_msgs/Path`, YAML.
+    Nav2PathYaml,
+    /// A Nav2 `FollowWaypoints` goal, JSON.
+    Nav2Waypoints,
+    /// A Nav2 `FollowWaypoints` goal, YAML.
+    Nav2WaypointsYaml,
+    /// A Nav2 `FollowGPSWaypoints` goal, JSON (geographic plans).
+    Nav2Gps,
+    /// A Nav2 `FollowGPSWaypoints` goal, YAML (geographic plans).
+    Nav2GpsYaml,
+    /// A VDA 5050 2.1 order.
+    Vda5050,
+    /// A QGroundControl mission plan for a rover (geographic plans).
+    Qgc,
+    /// An MCAP recording for Foxglove.
+    Mcap,
 }
 
 /// Representations of a simulation.
@@ -115,6 +133,8 @@ pub enum SimulationFormat {
     Csv,
     /// A plot.
     Svg,
+    /// An MCAP recording for Foxglove.
+    Mcap,
 }
 
 impl From<SimulationFormat> for Format {
@@ -124,6 +144,7 @@ impl From<SimulationFormat> for Format {
             SimulationFormat::Geojson => Format::GeoJson,
             SimulationFormat::Csv => Format::Csv,
             SimulationFormat::Svg => Format::Svg,
+            SimulationFormat::Mcap => Format::Mcap,
         }
     }
 }
@@ -146,6 +167,17 @@ impl From<PlanFormat> for Format {
             PlanFormat::Geojson => Format::GeoJson,
             PlanFormat::Csv => Format::Csv,
             PlanFormat::Svg => Format::Svg,
+            PlanFormat::Nav2Path => Format::Nav2(Nav2Message::Path, Syntax::Json),
+            PlanFormat::Nav2PathYaml => Format::Nav2(Nav2Message::Path, Syntax::Yaml),
+            PlanFormat::Nav2Waypoints => Format::Nav2(Nav2Message::FollowWaypoints, Syntax::Json),
+            PlanFormat::Nav2WaypointsYaml => {
+                Format::Nav2(Nav2Message::FollowWaypoints, Syntax::Yaml)
+            }
+            PlanFormat::Nav2Gps => Format::Nav2(Nav2Message::FollowGpsWaypoints, Syntax::Json),
+            PlanFormat::Nav2GpsYaml => Format::Nav2(Nav2Message::FollowGpsWaypoints, Syntax::Yaml),
+            PlanFormat::Vda5050 => Format::Vda5050Order,
+            PlanFormat::Qgc => Format::QgcPlan,
+            PlanFormat::Mcap => Format::Mcap,
         }
     }
 }

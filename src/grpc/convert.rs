@@ -17,7 +17,7 @@ use crate::wire::analysis::{
 };
 use crate::wire::plan::{PlanRequest, ResumeWire};
 use crate::wire::{
-    AdaptationWire, BoundaryWire, ChaosWire, CircleWire, ContourWire, DirectionWire, KeyWire,
+    AdaptationWire, BoundaryWire, ChaosWire, CircleWire, ContourWire, CrsWire, DirectionWire, KeyWire,
     OrientationWire, ParametrizationWire, PointWire, PolygonWire, SecretHex, SecretRefWire,
     SecretWire, SeedWire, SplineSpacingWire, SplineWire, StateWire, VicinityWire,
 };
@@ -59,9 +59,11 @@ pub fn contour(c: Option<&pb::Contour>, pointer: &str) -> Result<ContourWire, Se
                 pb::Direction::Unspecified | pb::Direction::CounterClockwise => DirectionWire::Ccw,
                 pb::Direction::Clockwise => DirectionWire::Cw,
             },
+            crs: CrsWire::Local,
         }),
         Shape::Polygon(p) => ContourWire::Polygon(PolygonWire {
             vertices: points(&p.vertices),
+            crs: CrsWire::Local,
         }),
         Shape::Spline(s) => ContourWire::Spline(SplineWire {
             points: points(&s.points),
@@ -84,6 +86,7 @@ pub fn contour(c: Option<&pb::Contour>, pointer: &str) -> Result<ContourWire, Se
                 }
                 pb::SplineSpacing::Parameter => SplineSpacingWire::Parameter,
             },
+            crs: CrsWire::Local,
         }),
     })
 }
@@ -178,6 +181,9 @@ pub fn plan_request(req: &pb::PlanRequest) -> Result<(PlanRequest, ResumeFrom), 
         start_index,
         resume,
         robot_id: (!req.robot_id.is_empty()).then(|| req.robot_id.clone()),
+        origin: None,
+        headings: None,
+        export: None,
     };
     Ok((wire, resume_from))
 }

@@ -184,6 +184,8 @@ fn simulation_request(req: &pb::SimulateRequest) -> Result<SimulationRequest, Se
         robot: robot(req.robot.as_ref()),
         end: end(req.end.as_ref()),
         surveillance: surveillance_settings(req.surveillance.as_ref()),
+        origin: None,
+        export: None,
     })
 }
 

@@ -67,12 +67,16 @@ pub struct Accept<const OFFER: u8>(pub Format);
 
 /// Offers for [`Accept`].
 pub mod offers {
-    /// Plans: JSON, GeoJSON, CSV, SVG.
+    /// Plans: JSON, GeoJSON, CSV, SVG and the robot-stack exports.
     pub const PLAN: u8 = 0;
     /// Analyses: JSON, CSV, SVG.
     pub const ANALYSIS: u8 = 1;
     /// Streams: NDJSON.
     pub const STREAM: u8 = 2;
+    /// Simulations: JSON, GeoJSON, CSV, SVG, MCAP.
+    pub const SIMULATION: u8 = 3;
+    /// Streams of plans: NDJSON, or VDA 5050 order updates.
+    pub const PLAN_STREAM: u8 = 4;
 }
 
 impl<S: Send + Sync, const OFFER: u8> FromRequestParts<S> for Accept<OFFER> {
@@ -82,6 +86,8 @@ impl<S: Send + Sync, const OFFER: u8> FromRequestParts<S> for Accept<OFFER> {
         let offered = match OFFER {
             offers::PLAN => render::PLAN_FORMATS,
             offers::ANALYSIS => render::ANALYSIS_FORMATS,
+            offers::SIMULATION => render::SIMULATION_FORMATS,
+            offers::PLAN_STREAM => render::PLAN_STREAM_FORMATS,
             _ => render::STREAM_FORMATS,
         };
         let accept: Option<String> = {

@@ -336,6 +336,7 @@ async fn method_not_allowed(method: Method) -> ServiceError {
 pub(crate) fn ndjson_stream(
     state: &AppState,
     call: &Call,
+    format: crate::render::Format,
     produce: impl FnOnce(&Outbox<Bytes>, &AtomicBool, &Metrics) + Send + 'static,
 ) -> Result<Response, ServiceError> {
     let permit = state.admit_stream(call)?;
@@ -357,7 +358,7 @@ pub(crate) fn ndjson_stream(
         [
             (
                 axum::http::header::CONTENT_TYPE,
-                crate::render::Format::Ndjson.content_type(),
+                format.content_type(),
             ),
             (axum::http::header::CACHE_CONTROL, "no-store"),
         ],

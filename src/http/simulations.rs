@@ -54,7 +54,7 @@ use crate::wire::simulation::{SimulationRequest, SimulationResponse};
 pub async fn create(
     State(state): State<AppState>,
     Extension(call): Extension<Call>,
-    Accept(format): Accept<{ offers::PLAN }>,
+    Accept(format): Accept<{ offers::SIMULATION }>,
     ApiJson(request): ApiJson<SimulationRequest>,
 ) -> Result<Response, ServiceError> {
     let rendered = serve(&state, &call, request, simulations::simulate, move |run| {

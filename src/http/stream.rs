@@ -21,6 +21,8 @@ use super::{AppState, Call};
 use crate::domain::plan::{Finiteness, PlanSpec};
 use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
+use crate::render::Format;
+use crate::render::vda5050::OrderUpdates;
 use crate::service::exec::parse_plan;
 use crate::service::stream::{EndReason, Ending, Gone, Outbox, PlanSource, Sink, drive};
 use crate::wire::plan::{NextWire, PlanRequest, WaypointWire};
@@ -66,7 +68,7 @@ struct StreamEnd {
 pub async fn create(
     State(state): State<AppState>,
     Extension(call): Extension<Call>,
-    Accept(_ndjson): Accept<{ offers::STREAM }>,
+    Accept(format): Accept<{ offers::PLAN_STREAM }>,
     ApiJson(request): ApiJson<PlanRequest>,
 ) -> Result<Response, ServiceError> {
     let (spec, _) = parse_plan(
@@ -76,8 +78,8 @@ pub async fn create(
         Finiteness::MayBeEndless,
     )
     .await?;
-    super::ndjson_stream(&state, &call, move |out, closing, metrics| {
-        produce(&spec, out, closing, metrics);
+    super::ndjson_stream(&state, &call, format, move |out, closing, metrics| {
+        produce(&spec, format, out, closing, metrics);
     })
 }
 
@@ -87,6 +89,25 @@ struct NdjsonWaypoints<'a> {
     out: &'a Outbox<Bytes>,
     metrics: &'a Metrics,
     chunk: Vec<u8>,
+    /// For `application/vnd.vda5050.order+x-ndjson`: the order updates the
+    /// waypoints are gathered into, one a line.
+    orders: Option<OrderUpdates>,
+}
+
+impl NdjsonWaypoints<'_> {
+    /// One waypoint's line, with its longitude and latitude when the plan
+    /// is placed on the Earth.
+    fn waypoint_line(&mut self, w: &Waypoint) {
+        let lon_lat = self.spec.frame.as_ref().map(|f| f.to_geographic([w.x, w.y]));
+        let wire = WaypointWire {
+            lon: lon_lat.map(|p| p[0]),
+            lat: lon_lat.map(|p| p[1]),
+            ..WaypointWire::from(w)
+        };
+        // Writing to a Vec cannot fail; a waypoint always serialises.
+        let _ = serde_json::to_writer(&mut self.chunk, &wire);
+        self.chunk.push(b'\n');
+    }
 }
 
 impl Sink<PlanSource> for NdjsonWaypoints<'_> {
@@ -98,8 +119,20 @@ impl Sink<PlanSource> for NdjsonWaypoints<'_> {
     ) -> Result<(), Gone> {
         self.chunk.clear();
         for w in waypoints {
-            // Writing to a Vec cannot fail; a waypoint always serialises.
-            let _ = serde_json::to_writer(&mut self.chunk, &WaypointWire::from(w));
+            match self.orders.as_mut() {
+                Some(orders) => {
+                    if let Some(update) = orders.push(*w) {
+                        self.chunk.extend_from_slice(&update);
+                        self.chunk.push(b'\n');
+                    }
+                }
+                None => self.waypoint_line(w),
+            }
+        }
+        if matches!(ending, Some(Ending::Finished))
+            && let Some(last) = self.orders.take().and_then(OrderUpdates::finish)
+        {
+            self.chunk.extend_from_slice(&last);
             self.chunk.push(b'\n');
         }
         if let Some(Ending::Failed(e)) = ending {
@@ -133,15 +166,25 @@ impl Sink<PlanSource> for NdjsonWaypoints<'_> {
 /// (the stream then ends with a resume point).
 pub fn produce(
     spec: &PlanSpec,
+    format: Format,
     out: &Outbox<Bytes>,
     closing: &AtomicBool,
     metrics: &Metrics,
 ) -> EndReason {
+    let orders = (format == Format::Vda5050OrderUpdates).then(|| {
+        OrderUpdates::new(
+            spec.export.clone(),
+            spec.export.window,
+            spec.export.horizon,
+            spec.plan.vicinity().diameter(),
+        )
+    });
     let mut sink = NdjsonWaypoints {
         spec,
         out,
         metrics,
         chunk: Vec::with_capacity(CHUNK * 64),
+        orders,
     };
     let end = drive(&mut PlanSource::new(spec), &mut sink, CHUNK, closing);
     if end == EndReason::ClientGone {
@@ -179,7 +222,7 @@ mod tests {
         let (tx, mut rx) = mpsc::channel(64);
         let metrics = Metrics::default();
         let out = outbox(tx);
-        let stopped = produce(&spec, &out, &AtomicBool::new(false), &metrics);
+        let stopped = produce(&spec, Format::Ndjson, &out, &AtomicBool::new(false), &metrics);
         assert_eq!(stopped, EndReason::Finished);
         drop(out);
         let mut lines = Vec::new();
@@ -204,7 +247,7 @@ mod tests {
         drop(rx);
         let metrics = Metrics::default();
         assert_eq!(
-            produce(&spec, &outbox(tx), &AtomicBool::new(false), &metrics),
+            produce(&spec, Format::Ndjson, &outbox(tx), &AtomicBool::new(false), &metrics),
             EndReason::ClientGone
         );
         assert_eq!(metrics.waypoints(), CHUNK as u64);
@@ -218,7 +261,7 @@ mod tests {
         let out = Outbox::new(tx, Duration::from_millis(20), Arc::clone(&shared));
         let metrics = Metrics::default();
         assert_eq!(
-            produce(&spec, &out, &AtomicBool::new(false), &metrics),
+            produce(&spec, Format::Ndjson, &out, &AtomicBool::new(false), &metrics),
             EndReason::Stalled
         );
         assert_eq!(shared.write_timeouts(crate::metrics::Stalled::Stream), 1);
@@ -237,7 +280,7 @@ mod tests {
         let (tx, mut rx) = mpsc::channel(4);
         let metrics = Metrics::default();
         assert_eq!(
-            produce(&spec, &outbox(tx), &AtomicBool::new(true), &metrics),
+            produce(&spec, Format::Ndjson, &outbox(tx), &AtomicBool::new(true), &metrics),
             EndReason::Closing
         );
         let line = rx.try_recv().unwrap();

@@ -60,7 +60,7 @@ pub fn lyapunov(format: Format, out: &LyapunovOutput) -> Result<Rendered, Servic
             }
         }),
         Format::Svg => lyapunov_svg(out).into_bytes(),
-        Format::GeoJson | Format::Ndjson => {
+        _ => {
             return Err(ServiceError::Internal(format!(
                 "analyses are not offered as {}",
                 format.media_type()
@@ -181,7 +181,7 @@ pub fn bifurcation(
             }
         }),
         Format::Svg => bifurcation_svg(b, composite, columns).into_bytes(),
-        Format::GeoJson | Format::Ndjson => {
+        _ => {
             return Err(ServiceError::Internal(format!(
                 "analyses are not offered as {}",
                 format.media_type()
@@ -312,7 +312,7 @@ pub fn predictability(
             }
         }),
         Format::Svg => predictability_svg(spec, &response).into_bytes(),
-        Format::GeoJson | Format::Ndjson => {
+        _ => {
             return Err(ServiceError::Internal(format!(
                 "analyses are not offered as {}",
                 format.media_type()

@@ -9,37 +9,53 @@
 //! Tests hold the bytes equal to those of the same collection built as a
 //! `Value` tree.
 //!
-//! Coordinates are the plan's local metric frame (metres), not WGS 84.
+//! Coordinates are WGS 84 `[lon, lat]` in degrees, as RFC 7946 requires:
+//! a plan in local metres needs the request's `origin` to be placed on the
+//! Earth, and without one is refused (406).
 
 use patrol_core::Waypoint;
 use patrol_core::contour::SampledContour;
 
+use super::export::headings;
 use super::writer::{Writer, exact};
 use crate::domain::plan::{PlanOutput, PlanSpec};
 use crate::domain::simulation::{SimulationOutput, SimulationSpec};
 use crate::error::ServiceError;
+use crate::geo::LocalFrame;
+use crate::geo::ring::twice_signed_area;
 use crate::render::simulation::run_report;
 use crate::wire::plan::NextWire;
 use crate::wire::simulation::LapSummaryWire;
 
-/// A plan: the sampled contour as a closed LineString, the path as a
+/// The media type, for the 406 of a plan that is not on the Earth.
+const GEOJSON: &str = "application/geo+json";
+
+/// A plan: the sampled contour as a closed LineString in the order of
+/// travel and as a Polygon (its ring counter-clockwise), the path as a
 /// LineString (with where to continue), and each waypoint as a Point with
-/// its index.
+/// its index and heading.
 ///
 /// # Errors
-/// [`ServiceError::Internal`] if `next` cannot be made a JSON value.
+/// [`ServiceError::NeedsOrigin`] for a plan in local metres without an
+/// origin; [`ServiceError::Internal`] if `next` cannot be made a JSON value.
 pub fn plan(spec: &PlanSpec, out: &PlanOutput) -> Result<Vec<u8>, ServiceError> {
+    let frame = spec
+        .frame
+        .as_ref()
+        .ok_or(ServiceError::NeedsOrigin { format: GEOJSON })?;
     let next = value(&NextWire {
         cursor: out.cursor.clone(),
         ..NextWire::new(out.next, &spec.plan)
     })?;
     let contour = spec.plan.contour();
     let diameter = spec.plan.vicinity().diameter();
+    let yaws = super::plan::yaws(out);
     Ok(exact(|w| {
         w.raw(b"{\"features\":[");
-        contour_feature(w, contour, diameter);
+        contour_features(w, frame, contour, diameter);
         w.raw(b",");
-        line_feature(w, b"path", out.waypoints.iter().map(|p| [p.x, p.y]), |w| {
+        let path = out.waypoints.iter().map(|p| frame.to_geographic([p.x, p.y]));
+        line_feature(w, b"path", path, |w| {
             w.raw(b"{\"first_index\":");
             match out.waypoints.first() {
                 Some(first) => w.integer(first.index),
@@ -49,48 +65,51 @@ pub fn plan(spec: &PlanSpec, out: &PlanOutput) -> Result<Vec<u8>, ServiceError> 
             w.serialize(&next);
             w.raw(b",\"role\":\"path\"}");
         });
-        waypoint_features(w, &out.waypoints);
+        waypoint_features(w, frame, &out.waypoints, &yaws);
         w.raw(b"],\"type\":\"FeatureCollection\"}");
     }))
 }
 
-/// A simulation: the sampled contour (a closed LineString), the robot's
-/// path (a LineString through the sampled positions, with their times and
-/// the run's figures), and each waypoint reached (a Point with its index).
+/// A simulation: the sampled contour (a closed LineString and a Polygon),
+/// the robot's path (a LineString through the sampled positions, with their
+/// times and the run's figures), and each waypoint reached (a Point with its
+/// index and heading).
 ///
 /// # Errors
-/// [`ServiceError::Internal`] if the run's figures cannot be made JSON
-/// values.
+/// [`ServiceError::NeedsOrigin`] for a run in local metres without an
+/// origin; [`ServiceError::Internal`] if the run's figures cannot be made
+/// JSON values.
 pub fn simulation(spec: &SimulationSpec, out: &SimulationOutput) -> Result<Vec<u8>, ServiceError> {
+    let frame = spec
+        .frame
+        .as_ref()
+        .ok_or(ServiceError::NeedsOrigin { format: GEOJSON })?;
     let report = value(&run_report(&out.report, out.output_interval))?;
     let summary = value(&out.summary.as_ref().map(LapSummaryWire::from))?;
     let plan = spec.simulation.plan();
     let contour = plan.contour();
     let diameter = plan.vicinity().diameter();
+    let yaws = headings(&out.waypoints, None);
     Ok(exact(|w| {
         w.raw(b"{\"features\":[");
-        contour_feature(w, contour, diameter);
+        contour_features(w, frame, contour, diameter);
         w.raw(b",");
-        line_feature(
-            w,
-            b"robot_path",
-            out.samples.iter().map(|s| [s.x, s.y]),
-            |w| {
-                w.raw(b"{\"report\":");
-                w.serialize(&report);
-                w.raw(b",\"role\":\"robot_path\",\"summary\":");
-                w.serialize(&summary);
-                w.raw(b",\"times\":[");
-                for (i, s) in out.samples.iter().enumerate() {
-                    if i > 0 {
-                        w.raw(b",");
-                    }
-                    w.number(s.t);
+        let path = out.samples.iter().map(|s| frame.to_geographic([s.x, s.y]));
+        line_feature(w, b"robot_path", path, |w| {
+            w.raw(b"{\"report\":");
+            w.serialize(&report);
+            w.raw(b",\"role\":\"robot_path\",\"summary\":");
+            w.serialize(&summary);
+            w.raw(b",\"times\":[");
+            for (i, s) in out.samples.iter().enumerate() {
+                if i > 0 {
+                    w.raw(b",");
                 }
-                w.raw(b"]}");
-            },
-        );
-        waypoint_features(w, &out.waypoints);
+                w.number(s.t);
+            }
+            w.raw(b"]}");
+        });
+        waypoint_features(w, frame, &out.waypoints, &yaws);
         w.raw(b"],\"type\":\"FeatureCollection\"}");
     }))
 }
@@ -100,11 +119,33 @@ fn value<T: serde::Serialize>(wire: &T) -> Result<serde_json::Value, ServiceErro
     serde_json::to_value(wire).map_err(|e| ServiceError::Internal(format!("serialising JSON: {e}")))
 }
 
-/// The sampled contour, closed back to its first sample.
-fn contour_feature(w: &mut Writer<'_>, contour: &SampledContour, diameter: Option<f64>) {
-    let points = contour.samples().iter().map(|s| [s.point.x, s.point.y]);
-    let first = contour.samples().first().map(|s| [s.point.x, s.point.y]);
-    line_feature(w, b"contour", points.chain(first), |w| {
+/// The sampled contour in lon/lat, closed back to its first sample, in the
+/// order of travel, and whether that order is counter-clockwise.
+fn ring(frame: &LocalFrame, contour: &SampledContour) -> (Vec<[f64; 2]>, bool) {
+    let local: Vec<[f64; 2]> = contour
+        .samples()
+        .iter()
+        .map(|s| [s.point.x, s.point.y])
+        .collect();
+    let ccw = twice_signed_area(&local) >= 0.0;
+    let mut ring: Vec<[f64; 2]> = local.iter().map(|&p| frame.to_geographic(p)).collect();
+    if let Some(&first) = ring.first() {
+        ring.push(first);
+    }
+    (ring, ccw)
+}
+
+/// The sampled contour as a closed LineString in the order of travel, then
+/// (when it encloses an area) as a Polygon whose exterior ring runs
+/// counter-clockwise (RFC 7946 §3.1.6).
+fn contour_features(
+    w: &mut Writer<'_>,
+    frame: &LocalFrame,
+    contour: &SampledContour,
+    diameter: Option<f64>,
+) {
+    let (ring, ccw) = ring(frame, contour);
+    line_feature(w, b"contour", ring.iter().copied(), |w| {
         w.raw(b"{\"perimeter\":");
         w.number(contour.perimeter());
         w.raw(b",\"role\":\"contour\",\"samples\":");
@@ -116,6 +157,23 @@ fn contour_feature(w: &mut Writer<'_>, contour: &SampledContour, diameter: Optio
         }
         w.raw(b"}");
     });
+    // Three samples at least make an area; a segment patrolled back and
+    // forth does not.
+    if ring.len() >= 4 {
+        w.raw(b",{\"geometry\":{\"coordinates\":[[");
+        let mut write = |i: usize, p: &[f64; 2]| {
+            if i > 0 {
+                w.raw(b",");
+            }
+            w.point(*p);
+        };
+        if ccw {
+            ring.iter().enumerate().for_each(|(i, p)| write(i, p));
+        } else {
+            ring.iter().rev().enumerate().for_each(|(i, p)| write(i, p));
+        }
+        w.raw(b"]],\"type\":\"Polygon\"},\"id\":\"area\",\"properties\":{\"role\":\"area\"},\"type\":\"Feature\"}");
+    }
 }
 
 /// A LineString feature named `id`; `properties` writes its object.
@@ -139,13 +197,56 @@ fn line_feature(
     w.raw(b",\"type\":\"Feature\"}");
 }
 
-/// A Point feature per waypoint, each after a comma.
-fn waypoint_features(w: &mut Writer<'_>, waypoints: &[Waypoint]) {
-    for p in waypoints {
+/// A Point feature per waypoint, each after a comma, with its index and
+/// heading (REP 103, radians).
+fn waypoint_features(w: &mut Writer<'_>, frame: &LocalFrame, waypoints: &[Waypoint], yaws: &[f64]) {
+    for (p, yaw) in waypoints.iter().zip(yaws) {
         w.raw(b",{\"geometry\":{\"coordinates\":");
-        w.point([p.x, p.y]);
+        w.point(frame.to_geographic([p.x, p.y]));
         w.raw(b",\"type\":\"Point\"},\"properties\":{\"index\":");
         w.integer(p.index);
-        w.raw(b",\"role\":\"waypoint\"},\"type\":\"Feature\"}");
+        w.raw(b",\"role\":\"waypoint\",\"yaw\":");
+        w.number(*yaw);
+        w.raw(b"},\"type\":\"Feature\"}");
     }
+}
+
+/// The contour features of the reference GeoJSON, as a `Value` tree: the
+/// closed ring in the order of travel, and the counter-clockwise Polygon.
+#[cfg(test)]
+pub(crate) fn contour_features_value(
+    frame: &crate::geo::LocalFrame,
+    contour: &patrol_core::contour::SampledContour,
+    diameter: Option<f64>,
+) -> Vec<serde_json::Value> {
+    use serde_json::json;
+    let local: Vec<[f64; 2]> = contour.samples().iter().map(|s| [s.point.x, s.point.y]).collect();
+    let mut ring: Vec<[f64; 2]> = local.iter().map(|&p| frame.to_geographic(p)).collect();
+    if let Some(&first) = ring.first() {
+        ring.push(first);
+    }
+    let mut features = vec![json!({
+        "type": "Feature",
+        "id": "contour",
+        "geometry": {"type": "LineString", "coordinates": ring},
+        "properties": {
+            "role": "contour",
+            "samples": contour.len(),
+            "perimeter": contour.perimeter(),
+            "vicinity_diameter": diameter,
+        }
+    })];
+    if ring.len() >= 4 {
+        let mut area = ring.clone();
+        if twice_signed_area(&local) < 0.0 {
+            area.reverse();
+        }
+        features.push(json!({
+            "type": "Feature",
+            "id": "area",
+            "geometry": {"type": "Polygon", "coordinates": [area]},
+            "properties": {"role": "area"}
+        }));
+    }
+    features
 }

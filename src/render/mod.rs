@@ -9,11 +9,16 @@
 //! the pixels, their intermediates by the points drawn.
 
 pub mod analysis;
+pub mod export;
 pub mod geojson;
+pub mod mcap;
+pub mod nav2;
 pub mod plan;
 pub mod plan_json;
+pub mod qgc;
 pub mod simulation;
 pub mod svg;
+pub mod vda5050;
 mod writer;
 
 pub(crate) use writer::json;
@@ -33,6 +38,39 @@ pub enum Format {
     Svg,
     /// `application/x-ndjson`: one JSON object per line (streams).
     Ndjson,
+    /// A Nav2 (ROS 2) message, as JSON or YAML.
+    Nav2(Nav2Message, Syntax),
+    /// `application/vnd.vda5050.order+json`: a VDA 5050 2.1 order.
+    Vda5050Order,
+    /// `application/vnd.vda5050.order+x-ndjson`: VDA 5050 2.1 order
+    /// updates, one a line (streams).
+    Vda5050OrderUpdates,
+    /// `application/vnd.qgroundcontrol.plan+json`: a QGroundControl mission
+    /// plan for a rover.
+    QgcPlan,
+    /// `application/x-mcap`: an MCAP recording with Foxglove schemas.
+    Mcap,
+}
+
+/// Which Nav2 message an export is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Nav2Message {
+    /// `nav_msgs/msg/Path`: stamped poses in the local frame.
+    Path,
+    /// A `nav2_msgs/action/FollowWaypoints` goal.
+    FollowWaypoints,
+    /// A `nav2_msgs/action/FollowGPSWaypoints` goal: latitude, longitude
+    /// and yaw (geographic plans only).
+    FollowGpsWaypoints,
+}
+
+/// The syntax of a structured export.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Syntax {
+    /// JSON.
+    Json,
+    /// YAML, as `ros2 topic pub` and `ros2 action send_goal` take it.
+    Yaml,
 }
 
 impl Format {
@@ -44,6 +82,24 @@ impl Format {
             Self::Csv => "text/csv",
             Self::Svg => "image/svg+xml",
             Self::Ndjson => "application/x-ndjson",
+            Self::Nav2(Nav2Message::Path, Syntax::Json) => "application/vnd.nav2.path+json",
+            Self::Nav2(Nav2Message::Path, Syntax::Yaml) => "application/vnd.nav2.path+yaml",
+            Self::Nav2(Nav2Message::FollowWaypoints, Syntax::Json) => {
+                "application/vnd.nav2.follow-waypoints+json"
+            }
+            Self::Nav2(Nav2Message::FollowWaypoints, Syntax::Yaml) => {
+                "application/vnd.nav2.follow-waypoints+yaml"
+            }
+            Self::Nav2(Nav2Message::FollowGpsWaypoints, Syntax::Json) => {
+                "application/vnd.nav2.follow-gps-waypoints+json"
+            }
+            Self::Nav2(Nav2Message::FollowGpsWaypoints, Syntax::Yaml) => {
+                "application/vnd.nav2.follow-gps-waypoints+yaml"
+            }
+            Self::Vda5050Order => "application/vnd.vda5050.order+json",
+            Self::Vda5050OrderUpdates => "application/vnd.vda5050.order+x-ndjson",
+            Self::QgcPlan => "application/vnd.qgroundcontrol.plan+json",
+            Self::Mcap => "application/x-mcap",
         }
     }
 
@@ -63,19 +119,54 @@ impl Format {
             "csv" => Some(Self::Csv),
             "svg" => Some(Self::Svg),
             "ndjson" => Some(Self::Ndjson),
+            "nav2-path" => Some(Self::Nav2(Nav2Message::Path, Syntax::Json)),
+            "nav2-path-yaml" => Some(Self::Nav2(Nav2Message::Path, Syntax::Yaml)),
+            "nav2-waypoints" => Some(Self::Nav2(Nav2Message::FollowWaypoints, Syntax::Json)),
+            "nav2-waypoints-yaml" => Some(Self::Nav2(Nav2Message::FollowWaypoints, Syntax::Yaml)),
+            "nav2-gps" => Some(Self::Nav2(Nav2Message::FollowGpsWaypoints, Syntax::Json)),
+            "nav2-gps-yaml" => Some(Self::Nav2(Nav2Message::FollowGpsWaypoints, Syntax::Yaml)),
+            "vda5050" => Some(Self::Vda5050Order),
+            "qgc" => Some(Self::QgcPlan),
+            "mcap" => Some(Self::Mcap),
             _ => None,
         }
     }
 }
 
 /// Formats offered for plans, in order of preference.
-pub const PLAN_FORMATS: &[Format] = &[Format::Json, Format::GeoJson, Format::Csv, Format::Svg];
+pub const PLAN_FORMATS: &[Format] = &[
+    Format::Json,
+    Format::GeoJson,
+    Format::Csv,
+    Format::Svg,
+    Format::Nav2(Nav2Message::Path, Syntax::Json),
+    Format::Nav2(Nav2Message::Path, Syntax::Yaml),
+    Format::Nav2(Nav2Message::FollowWaypoints, Syntax::Json),
+    Format::Nav2(Nav2Message::FollowWaypoints, Syntax::Yaml),
+    Format::Nav2(Nav2Message::FollowGpsWaypoints, Syntax::Json),
+    Format::Nav2(Nav2Message::FollowGpsWaypoints, Syntax::Yaml),
+    Format::Vda5050Order,
+    Format::QgcPlan,
+    Format::Mcap,
+];
+
+/// Formats offered for simulations, in order of preference.
+pub const SIMULATION_FORMATS: &[Format] = &[
+    Format::Json,
+    Format::GeoJson,
+    Format::Csv,
+    Format::Svg,
+    Format::Mcap,
+];
 
 /// Formats offered for analyses, in order of preference.
 pub const ANALYSIS_FORMATS: &[Format] = &[Format::Json, Format::Csv, Format::Svg];
 
 /// Formats offered for streams.
 pub const STREAM_FORMATS: &[Format] = &[Format::Ndjson];
+
+/// Formats offered for streams of plans.
+pub const PLAN_STREAM_FORMATS: &[Format] = &[Format::Ndjson, Format::Vda5050OrderUpdates];
 
 /// Picks the representation for an `Accept` header (RFC 9110 §12.5.1): the
 /// offered format with the highest quality, the most specific matching range
@@ -149,19 +240,34 @@ pub fn negotiate(accept: Option<&str>, offered: &'static [Format]) -> Result<For
         })
 }
 
+/// The media types of a list of offers, for a 406's message.
 fn offered_names(offered: &'static [Format]) -> &'static [&'static str] {
-    if offered == PLAN_FORMATS {
-        &[
-            "application/json",
-            "application/geo+json",
-            "text/csv",
-            "image/svg+xml",
-        ]
-    } else if offered == ANALYSIS_FORMATS {
-        &["application/json", "text/csv", "image/svg+xml"]
-    } else {
-        &["application/x-ndjson"]
+    macro_rules! names {
+        ($($list:ident),*) => {{
+            $(
+                if offered == $list {
+                    const NAMES: [&str; $list.len()] = {
+                        let mut names = [""; $list.len()];
+                        let mut i = 0;
+                        while i < names.len() {
+                            names[i] = $list[i].media_type();
+                            i += 1;
+                        }
+                        names
+                    };
+                    return &NAMES;
+                }
+            )*
+        }};
     }
+    names!(
+        PLAN_FORMATS,
+        SIMULATION_FORMATS,
+        ANALYSIS_FORMATS,
+        PLAN_STREAM_FORMATS
+    );
+    const STREAM: [&str; 1] = [Format::Ndjson.media_type()];
+    &STREAM
 }
 
 /// A rendered result: its format and bytes.

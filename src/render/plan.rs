@@ -2,16 +2,19 @@
 
 use std::fmt::Write as _;
 
+use patrol_core::contour::{Contour, SampledContour};
 use patrol_core::{Adaptation, PlanState, Waypoint};
 
+use super::export::{Route, headings};
 use super::svg::{Axis, Plot, Stroke, palette};
 use super::writer::exact;
 use super::{Format, Rendered};
 use crate::domain::plan::{PlanOutput, PlanSpec};
 use crate::error::ServiceError;
 use crate::wire::StateWire;
+use crate::geo::LocalFrame;
 use crate::wire::plan::{
-    ContainmentWire, NextWire, PlanResponse, SampledContourWire, WaypointWire,
+    ContainmentWire, NextWire, PlanResponse, ProjectionWire, SampledContourWire, WaypointWire,
 };
 
 /// Above this many waypoints the SVG shows them as dots only, without the
@@ -24,8 +27,48 @@ impl From<&Waypoint> for WaypointWire {
             index: w.index,
             x: w.x,
             y: w.y,
+            lon: None,
+            lat: None,
+            yaw: None,
         }
     }
+}
+
+/// Where a plan's frame lies on the Earth and how true its lengths are
+/// there. The scale error grows with the distance from the origin, so it is
+/// measured where the curve is farthest: at the samples, a polygon's
+/// vertices, and a circle's point farthest from the origin (a spline keeps
+/// within a few centimetres of its samples' hull at the spacings used, and
+/// the error changes by parts in 10⁹ over such distances).
+pub fn projection(
+    frame: Option<&LocalFrame>,
+    curve: &Contour,
+    contour: &SampledContour,
+) -> Option<ProjectionWire> {
+    let frame = frame?;
+    let extremes: Vec<[f64; 2]> = match curve {
+        Contour::Polygon(p) => p.vertices().iter().map(|v| [v.x, v.y]).collect(),
+        Contour::Circle(c) => {
+            let centre = c.center();
+            let distance = centre.x.hypot(centre.y);
+            let (ux, uy) = if distance > 0.0 {
+                (centre.x / distance, centre.y / distance)
+            } else {
+                (1.0, 0.0)
+            };
+            vec![[centre.x + c.radius() * ux, centre.y + c.radius() * uy]]
+        }
+        Contour::Spline(_) => Vec::new(),
+    };
+    let points = extremes
+        .into_iter()
+        .chain(contour.samples().iter().map(|s| [s.point.x, s.point.y]));
+    let max_scale_error = points.map(|p| frame.scale_error(p)).fold(0.0, f64::max);
+    Some(ProjectionWire {
+        origin: frame.origin(),
+        max_scale_error,
+        max_length_error: contour.perimeter() * max_scale_error,
+    })
 }
 
 impl NextWire {
@@ -46,8 +89,22 @@ impl NextWire {
 /// The JSON response: the core's numbers, unchanged.
 pub fn response(spec: &PlanSpec, out: &PlanOutput) -> PlanResponse {
     let contour = spec.plan.contour();
+    let yaws = spec.headings.then(|| yaws(out));
     PlanResponse {
-        waypoints: out.waypoints.iter().map(WaypointWire::from).collect(),
+        waypoints: out
+            .waypoints
+            .iter()
+            .enumerate()
+            .map(|(i, w)| {
+                let lon_lat = spec.frame.as_ref().map(|f| f.to_geographic([w.x, w.y]));
+                WaypointWire {
+                    lon: lon_lat.map(|p| p[0]),
+                    lat: lon_lat.map(|p| p[1]),
+                    yaw: yaws.as_ref().map(|y| y[i]),
+                    ..WaypointWire::from(w)
+                }
+            })
+            .collect(),
         contour: SampledContourWire {
             samples: contour.len() as u64,
             perimeter: contour.perimeter(),
@@ -67,6 +124,7 @@ pub fn response(spec: &PlanSpec, out: &PlanOutput) -> PlanResponse {
             cursor: out.cursor.clone(),
             ..NextWire::new(out.next, &spec.plan)
         },
+        projection: projection(spec.frame.as_ref(), &spec.curve, contour),
     }
 }
 
@@ -80,13 +138,35 @@ pub fn render(format: Format, spec: &PlanSpec, out: &PlanOutput) -> Result<Rende
         Format::GeoJson => super::geojson::plan(spec, out)?,
         Format::Csv => csv(&out.waypoints),
         Format::Svg => svg(spec, out).into_bytes(),
-        Format::Ndjson => {
+        Format::Nav2(message, syntax) => {
+            super::nav2::render(&route(spec, out, &yaws(out)), &spec.export, message, syntax)?
+        }
+        Format::Vda5050Order => super::vda5050::order(&route(spec, out, &yaws(out)), &spec.export)?,
+        Format::QgcPlan => super::qgc::plan(&route(spec, out, &yaws(out)), &spec.export)?,
+        Format::Mcap => super::mcap::plan(&route(spec, out, &yaws(out)), &spec.export)?,
+        Format::Ndjson | Format::Vda5050OrderUpdates => {
             return Err(ServiceError::Internal(
                 "plans are not offered as NDJSON; streams are".into(),
             ));
         }
     };
     Ok(Rendered { format, body })
+}
+
+/// The heading of each waypoint of a computed plan (REP 103).
+pub fn yaws(out: &PlanOutput) -> Vec<f64> {
+    headings(&out.waypoints, out.following.as_ref())
+}
+
+/// A computed plan as a route to export.
+pub fn route<'a>(spec: &'a PlanSpec, out: &'a PlanOutput, yaws: &'a [f64]) -> Route<'a> {
+    Route {
+        waypoints: &out.waypoints,
+        yaws,
+        contour: spec.plan.contour(),
+        vicinity_diameter: spec.plan.vicinity().diameter(),
+        frame: spec.frame.as_ref(),
+    }
 }
 
 /// `index,x,y`, one row per waypoint; numbers in the shortest text that
@@ -187,46 +267,32 @@ mod tests {
     /// The GeoJSON built as a `Value` tree, the plainest statement of its
     /// shape: the reference for the bytes written directly.
     fn geojson_value(spec: &PlanSpec, out: &PlanOutput) -> serde_json::Value {
+        let frame = spec.frame.as_ref().unwrap();
         let contour = spec.plan.contour();
-        let mut ring: Vec<[f64; 2]> = contour
-            .samples()
-            .iter()
-            .map(|s| [s.point.x, s.point.y])
-            .collect();
-        if let Some(&first) = ring.first() {
-            ring.push(first);
-        }
-        let mut features = vec![
+        let mut features = crate::render::geojson::contour_features_value(
+            frame,
+            contour,
+            spec.plan.vicinity().diameter(),
+        );
+        features.push(json!({
+            "type": "Feature",
+            "id": "path",
+            "geometry": {
+                "type": "LineString",
+                "coordinates": out.waypoints.iter().map(|w| frame.to_geographic([w.x, w.y])).collect::<Vec<_>>(),
+            },
+            "properties": {
+                "role": "path",
+                "first_index": out.waypoints.first().map(|w| w.index),
+                "next": NextWire { cursor: out.cursor.clone(), ..NextWire::new(out.next, &spec.plan) },
+            }
+        }));
+        let yaws = yaws(out);
+        features.extend(out.waypoints.iter().zip(&yaws).map(|(w, yaw)| {
             json!({
                 "type": "Feature",
-                "id": "contour",
-                "geometry": {"type": "LineString", "coordinates": ring},
-                "properties": {
-                    "role": "contour",
-                    "samples": contour.len(),
-                    "perimeter": contour.perimeter(),
-                    "vicinity_diameter": spec.plan.vicinity().diameter(),
-                }
-            }),
-            json!({
-                "type": "Feature",
-                "id": "path",
-                "geometry": {
-                    "type": "LineString",
-                    "coordinates": out.waypoints.iter().map(|w| [w.x, w.y]).collect::<Vec<_>>(),
-                },
-                "properties": {
-                    "role": "path",
-                    "first_index": out.waypoints.first().map(|w| w.index),
-                    "next": NextWire { cursor: out.cursor.clone(), ..NextWire::new(out.next, &spec.plan) },
-                }
-            }),
-        ];
-        features.extend(out.waypoints.iter().map(|w| {
-            json!({
-                "type": "Feature",
-                "geometry": {"type": "Point", "coordinates": [w.x, w.y]},
-                "properties": {"role": "waypoint", "index": w.index}
+                "geometry": {"type": "Point", "coordinates": frame.to_geographic([w.x, w.y])},
+                "properties": {"role": "waypoint", "index": w.index, "yaw": yaw}
             })
         }));
         json!({"type": "FeatureCollection", "features": features})
@@ -244,14 +310,14 @@ mod tests {
     #[test]
     fn geojson_is_the_value_trees_bytes_for_every_contour_kind_with_and_without_a_cursor() {
         let requests = [
-            r#"{"contour":{"type":"circle","center":[0,0],"radius":5},"samples":40,"vicinity":{"diameter":1.6,"adaptation":"fit"},"count":1000}"#,
-            r#"{"contour":{"type":"circle","center":[-3.5,1e-9],"radius":1e-3,"theta0":2},"samples":7,"vicinity":{"diameter":1e-4,"orientation":"tangent"},"count":1}"#,
-            r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]},"samples":4,"count":3}"#,
-            r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0]]},"samples":2,"vicinity":{"diameter":0.5},"count":9}"#,
-            r#"{"contour":{"type":"spline","points":[[0,0],[10,0],[12,8],[1e3,1e3],[-4,7]]},"spacing":50,"vicinity":{"diameter":0.6,"adaptation":"paper"},"chaos":{"a":1.4,"b":0.3,"seed":{"x":-0.7,"y":0.2}},"count":257}"#,
-            r#"{"contour":{"type":"circle","radius":2},"samples":12,"chaos":{"a":1.2,"b":0.3,"seed":{"x":0.1,"y":0.1}},"start_index":1000,"count":50}"#,
+            r#"{"contour":{"type":"circle","center":[0,0],"radius":5},"samples":40,"vicinity":{"diameter":1.6,"adaptation":"fit"},"origin":[7.5,46.9],"count":1000}"#,
+            r#"{"contour":{"type":"circle","center":[-3.5,1e-9],"radius":1e-3,"theta0":2},"samples":7,"vicinity":{"diameter":1e-4,"orientation":"tangent"},"origin":[7.5,46.9],"count":1}"#,
+            r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]},"samples":4,"origin":[7.5,46.9],"count":3}"#,
+            r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0]]},"samples":2,"vicinity":{"diameter":0.5},"origin":[7.5,46.9],"count":9}"#,
+            r#"{"contour":{"type":"spline","points":[[0,0],[10,0],[12,8],[1e3,1e3],[-4,7]]},"spacing":50,"vicinity":{"diameter":0.6,"adaptation":"paper"},"chaos":{"a":1.4,"b":0.3,"seed":{"x":-0.7,"y":0.2}},"origin":[7.5,46.9],"count":257}"#,
+            r#"{"contour":{"type":"circle","radius":2},"samples":12,"chaos":{"a":1.2,"b":0.3,"seed":{"x":0.1,"y":0.1}},"start_index":1000,"origin":[7.5,46.9],"count":50}"#,
             // Keyed: `next` has no state.
-            r#"{"contour":{"type":"circle","radius":5},"samples":40,"vicinity":{"diameter":1.6},"chaos":{"seed":{"secret":"000102030405060708090a0b0c0d0e0f"}},"count":100}"#,
+            r#"{"contour":{"type":"circle","radius":5},"samples":40,"vicinity":{"diameter":1.6},"chaos":{"seed":{"secret":"000102030405060708090a0b0c0d0e0f"}},"origin":[7.5,46.9],"count":100}"#,
         ];
         for json in requests {
             let spec = spec(json);
@@ -289,7 +355,7 @@ mod tests {
             next in (any::<u64>(), any_number(), any_number()),
             cursor in prop::option::of(any::<String>()),
         ) {
-            let spec = spec(r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]},"samples":4,"count":1}"#);
+            let spec = spec(r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]},"samples":4,"origin":[-70.6,-33.4],"count":1}"#);
             let out = PlanOutput {
                 waypoints: waypoints.into_iter().map(|(index, x, y)| Waypoint { index, x, y }).collect(),
                 containment: Containment {
@@ -299,6 +365,7 @@ mod tests {
                     mean_distance_to_curve: 0.0,
                 },
                 next: PlanState { next_index: next.0, henon: HenonState::new(next.1, next.2) },
+                following: None,
                 cursor,
             };
             let want = serde_json::to_vec(&geojson_value(&spec, &out)).unwrap();

@@ -21,6 +21,10 @@ use crate::domain::plan::{PlanOutput, PlanSpec};
 /// typically some 62.
 const WAYPOINT_BYTES: usize = 85;
 
+/// Bytes reserved per waypoint for each of `lon`, `lat` and `yaw`: the
+/// member's name and a 24-character number.
+const WAYPOINT_EXTRA_BYTES: usize = 32;
+
 /// Bytes reserved per contour sample: the longest `[…,…],`.
 const SAMPLE_BYTES: usize = 52;
 
@@ -32,13 +36,16 @@ const FIXED_BYTES: usize = 1024;
 pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
     let contour = spec.plan.contour();
     // A cursor's character escapes to at most six bytes, `\u001f`.
+    let extras = 2 * usize::from(spec.frame.is_some()) + usize::from(spec.headings);
     let mut bytes = Vec::with_capacity(
         FIXED_BYTES
-            + out.waypoints.len() * WAYPOINT_BYTES
+            + out.waypoints.len() * (WAYPOINT_BYTES + extras * WAYPOINT_EXTRA_BYTES)
             + contour.len() * SAMPLE_BYTES
             + out.cursor.as_ref().map_or(0, |c| 6 * c.len() + 2),
     );
     let mut w = Writer::new(&mut bytes);
+    let frame = spec.frame.as_ref();
+    let yaws = spec.headings.then(|| super::plan::yaws(out));
     w.raw(b"{\"waypoints\":[");
     for (i, waypoint) in out.waypoints.iter().enumerate() {
         if i > 0 {
@@ -50,6 +57,17 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
         w.number(waypoint.x);
         w.raw(b",\"y\":");
         w.number(waypoint.y);
+        if let Some(frame) = frame {
+            let [lon, lat] = frame.to_geographic([waypoint.x, waypoint.y]);
+            w.raw(b",\"lon\":");
+            w.number(lon);
+            w.raw(b",\"lat\":");
+            w.number(lat);
+        }
+        if let Some(yaws) = &yaws {
+            w.raw(b",\"yaw\":");
+            w.number(yaws[i]);
+        }
         w.raw(b"}");
     }
     w.raw(b"],\"contour\":{\"samples\":");
@@ -90,7 +108,17 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
         w.raw(b",\"cursor\":");
         w.string(cursor);
     }
-    w.raw(b"}}");
+    w.raw(b"}");
+    if let Some(p) = super::plan::projection(frame, &spec.curve, contour) {
+        w.raw(b",\"projection\":{\"origin\":");
+        w.point(p.origin);
+        w.raw(b",\"max_scale_error\":");
+        w.number(p.max_scale_error);
+        w.raw(b",\"max_length_error\":");
+        w.number(p.max_length_error);
+        w.raw(b"}");
+    }
+    w.raw(b"}");
     bytes
 }
 
@@ -123,6 +151,10 @@ mod tests {
             r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]},"samples":4,"vicinity":{"diameter":1},"count":3}"#,
             r#"{"contour":{"type":"spline","points":[[0,0],[10,0],[12,8],[1e3,1e3],[-4,7]]},"spacing":50,"vicinity":{"diameter":0.6,"adaptation":"paper"},"chaos":{"a":1.4,"b":0.3,"seed":{"x":-0.7,"y":0.2}},"count":257}"#,
             r#"{"contour":{"type":"circle","radius":2},"samples":12,"chaos":{"a":1.2,"b":0.3,"seed":{"x":0.1,"y":0.1}},"start_index":1000,"count":50}"#,
+            // Placed on the Earth, with headings.
+            r#"{"contour":{"type":"polygon","crs":"wgs84","vertices":[[2.2945,48.8584],[2.2960,48.8576],[2.2950,48.8566],[2.2932,48.8574]]},"samples":30,"vicinity":{"diameter":4},"headings":true,"count":90}"#,
+            r#"{"contour":{"type":"geojson","geojson":{"type":"Feature","properties":{},"geometry":{"type":"LineString","coordinates":[[-0.1,51.5],[-0.09,51.5],[-0.09,51.51],[-0.1,51.5]]}}},"spacing":25,"vicinity":{"diameter":6},"count":40}"#,
+            r#"{"contour":{"type":"circle","radius":40},"origin":[-122.4,37.8],"samples":64,"vicinity":{"diameter":3},"headings":false,"count":70}"#,
         ];
         for json in requests {
             let spec = spec(json);
@@ -167,6 +199,7 @@ mod tests {
                     mean_distance_to_curve: figures.3,
                 },
                 next: PlanState { next_index: next.0, henon: HenonState::new(next.1, next.2) },
+                following: None,
                 cursor,
             };
             prop_assert_eq!(write(&spec, &out), serde_bytes(&spec, &out));

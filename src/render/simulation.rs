@@ -203,7 +203,22 @@ pub fn simulation(
         Format::GeoJson => super::geojson::simulation(spec, out)?,
         Format::Csv => csv(&out.samples),
         Format::Svg => svg(spec, out).into_bytes(),
-        Format::Ndjson => return Err(not_offered("simulation responses", format)),
+        Format::Mcap => {
+            let plan = spec.simulation.plan();
+            let yaws = super::export::headings(&out.waypoints, None);
+            let run = super::export::Run {
+                route: super::export::Route {
+                    waypoints: &out.waypoints,
+                    yaws: &yaws,
+                    contour: plan.contour(),
+                    vicinity_diameter: plan.vicinity().diameter(),
+                    frame: spec.frame.as_ref(),
+                },
+                samples: &out.samples,
+            };
+            super::mcap::simulation(&run, &spec.export)?
+        }
+        _ => return Err(not_offered("simulation responses", format)),
     };
     Ok(Rendered { format, body })
 }
@@ -353,7 +368,7 @@ pub fn sweep(format: Format, out: &SweepOutput) -> Result<Rendered, ServiceError
         Format::Json => json(&sweep_response(out))?,
         Format::Csv => sweep_csv(out),
         Format::Svg => sweep_svg(out).into_bytes(),
-        Format::GeoJson | Format::Ndjson => return Err(not_offered("analyses", format)),
+        _ => return Err(not_offered("analyses", format)),
     };
     Ok(Rendered { format, body })
 }
@@ -539,7 +554,7 @@ pub fn surveillance(format: Format, out: &SurveillanceOutput) -> Result<Rendered
             }
         }),
         Format::Svg => surveillance_svg(out).into_bytes(),
-        Format::GeoJson | Format::Ndjson => return Err(not_offered("analyses", format)),
+        _ => return Err(not_offered("analyses", format)),
     };
     Ok(Rendered { format, body })
 }
@@ -843,48 +858,33 @@ mod tests {
     /// The GeoJSON built as a `Value` tree, the plainest statement of its
     /// shape: the reference for the bytes written directly.
     fn geojson_value(spec: &SimulationSpec, out: &SimulationOutput) -> serde_json::Value {
+        let frame = spec.frame.as_ref().unwrap();
         let plan = spec.simulation.plan();
-        let contour = plan.contour();
-        let mut ring: Vec<[f64; 2]> = contour
-            .samples()
-            .iter()
-            .map(|s| [s.point.x, s.point.y])
-            .collect();
-        if let Some(&first) = ring.first() {
-            ring.push(first);
-        }
-        let mut features = vec![
+        let mut features = crate::render::geojson::contour_features_value(
+            frame,
+            plan.contour(),
+            plan.vicinity().diameter(),
+        );
+        features.push(json!({
+            "type": "Feature",
+            "id": "robot_path",
+            "geometry": {
+                "type": "LineString",
+                "coordinates": out.samples.iter().map(|s| frame.to_geographic([s.x, s.y])).collect::<Vec<_>>(),
+            },
+            "properties": {
+                "role": "robot_path",
+                "times": out.samples.iter().map(|s| s.t).collect::<Vec<_>>(),
+                "report": run_report(&out.report, out.output_interval),
+                "summary": out.summary.as_ref().map(LapSummaryWire::from),
+            }
+        }));
+        let yaws = crate::render::export::headings(&out.waypoints, None);
+        features.extend(out.waypoints.iter().zip(&yaws).map(|(w, yaw)| {
             json!({
                 "type": "Feature",
-                "id": "contour",
-                "geometry": {"type": "LineString", "coordinates": ring},
-                "properties": {
-                    "role": "contour",
-                    "samples": contour.len(),
-                    "perimeter": contour.perimeter(),
-                    "vicinity_diameter": plan.vicinity().diameter(),
-                }
-            }),
-            json!({
-                "type": "Feature",
-                "id": "robot_path",
-                "geometry": {
-                    "type": "LineString",
-                    "coordinates": out.samples.iter().map(|s| [s.x, s.y]).collect::<Vec<_>>(),
-                },
-                "properties": {
-                    "role": "robot_path",
-                    "times": out.samples.iter().map(|s| s.t).collect::<Vec<_>>(),
-                    "report": run_report(&out.report, out.output_interval),
-                    "summary": out.summary.as_ref().map(LapSummaryWire::from),
-                }
-            }),
-        ];
-        features.extend(out.waypoints.iter().map(|w| {
-            json!({
-                "type": "Feature",
-                "geometry": {"type": "Point", "coordinates": [w.x, w.y]},
-                "properties": {"role": "waypoint", "index": w.index}
+                "geometry": {"type": "Point", "coordinates": frame.to_geographic([w.x, w.y])},
+                "properties": {"role": "waypoint", "index": w.index, "yaw": yaw}
             })
         }));
         json!({"type": "FeatureCollection", "features": features})
@@ -920,10 +920,10 @@ mod tests {
         use crate::wire::simulation::SimulationRequest;
 
         let requests = [
-            r#"{"contour":{"type":"circle","radius":2},"samples":12,"vicinity":{"diameter":0.5}}"#,
-            r#"{"contour":{"type":"circle","center":[1,-2],"radius":3},"samples":20,"vicinity":{"diameter":0.8,"orientation":"tangent"},"robot":{"wheel_radius":0.05,"track_width":0.3,"output_interval":0.05},"end":{"waypoints":30}}"#,
-            r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]},"samples":9,"surveillance":{"sensor_range":0.3},"end":{"duration":8}}"#,
-            r#"{"contour":{"type":"spline","points":[[0,0],[10,0],[12,8],[-4,7]]},"spacing":2,"vicinity":{"diameter":0.6},"chaos":{"seed":{"secret":"000102030405060708090a0b0c0d0e0f"}},"end":{"laps":1}}"#,
+            r#"{"contour":{"type":"circle","radius":2},"samples":12,"origin":[151.2,-33.9],"vicinity":{"diameter":0.5}}"#,
+            r#"{"contour":{"type":"circle","center":[1,-2],"radius":3},"samples":20,"origin":[151.2,-33.9],"vicinity":{"diameter":0.8,"orientation":"tangent"},"robot":{"wheel_radius":0.05,"track_width":0.3,"output_interval":0.05},"end":{"waypoints":30}}"#,
+            r#"{"contour":{"type":"polygon","vertices":[[0,0],[4,0],[4,3]]},"samples":9,"origin":[151.2,-33.9],"surveillance":{"sensor_range":0.3},"end":{"duration":8}}"#,
+            r#"{"contour":{"type":"spline","points":[[0,0],[10,0],[12,8],[-4,7]]},"spacing":2,"origin":[151.2,-33.9],"vicinity":{"diameter":0.6},"chaos":{"seed":{"secret":"000102030405060708090a0b0c0d0e0f"}},"end":{"laps":1}}"#,
         ];
         for json in requests {
             let request: SimulationRequest = serde_json::from_str(json).unwrap();

@@ -26,7 +26,7 @@ use crate::wire::plan::PlanRequest;
 use crate::wire::simulation::{
     RobotWire, SimulationRequest, SurveillanceRequest, VicinitySweepRequest,
 };
-use crate::wire::{ContourWire, PointWire};
+use crate::wire::{ContourWire, CrsWire, PointWire};
 
 /// The paper's gain k1 (1/s), the default.
 const DEFAULT_K1: f64 = 1.5;
@@ -52,10 +52,30 @@ fn perimeter(contour: &ContourWire) -> f64 {
             })
             .sum()
     }
+    /// A closed ring of `[lon, lat]` positions, metres, near enough for a
+    /// cost (a degree of latitude is about 111 km, of longitude that times
+    /// the cosine of the latitude).
+    fn geographic_length(points: &[PointWire]) -> f64 {
+        const METRES_PER_DEGREE: f64 = 111_320.0;
+        let metric: Vec<PointWire> = points
+            .iter()
+            .map(|&[lon, lat]| {
+                let x = lon * lat.to_radians().cos() * METRES_PER_DEGREE;
+                [x, lat * METRES_PER_DEGREE]
+            })
+            .collect();
+        closed_length(&metric)
+    }
+    let length = |points: &[PointWire], crs: CrsWire| match crs {
+        CrsWire::Local => closed_length(points),
+        CrsWire::Wgs84 => geographic_length(points),
+    };
     match contour {
         ContourWire::Circle(c) => std::f64::consts::TAU * c.radius.abs(),
-        ContourWire::Polygon(p) => closed_length(&p.vertices),
-        ContourWire::Spline(s) => closed_length(&s.points),
+        ContourWire::Polygon(p) => length(&p.vertices, p.crs),
+        ContourWire::Spline(s) => length(&s.points, s.crs),
+        ContourWire::Geojson(g) => crate::geo::geojson::ring(&g.geojson)
+            .map_or(0.0, |ring| geographic_length(&ring.positions)),
     }
 }
 
