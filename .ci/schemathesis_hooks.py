@@ -62,6 +62,16 @@ SEMANTIC = [
     (r"/resume/state", r"state \(.*\) is not on a bounded orbit"),
     # A cursor's content is the service's own sealed text.
     (r"/cursor", r""),
+    # Geographic contours: what a position's ranges cannot tell, the reach
+    # of the whole ring about its origin, its shape, and names counted in
+    # bytes or dates checked against the calendar.
+    (r"/origin|/contour(/[\w]+)*", r"(the origin is|this point is) \S+ km from"),
+    (r"/origin|/contour", r"the contour(, in metres about the origin,)? and its vicinity (reach|come within)"),
+    (r"/origin|/contour(/[\w]+)*", r"the contour or its vicinity crosses the antimeridian"),
+    (r"/contour(/[\w]+)*", r"the ring crosses itself"),
+    (r"/contour/geojson(/[\w]+)*", r"the ring does not close"),
+    (r"/export/\w+", r"\w+ must be 1 to \d+ bytes of text"),
+    (r"/export/timestamp", r"expected an ISO 8601 time in UTC"),
     # What only running the plan or the robot tells.
     (r"/robot", r"(at d = \S+ m: )?the robot did not reach waypoint"),
     (r"/end(/\w+)?", r".*max_steps"),
