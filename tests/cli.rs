@@ -36,7 +36,8 @@ fn plan_request() -> Value {
         "samples": 220,
         "vicinity": {"diameter": 0.6},
         "chaos": {"seed": {"key": "fig-12"}},
-        "laps": 2
+        "laps": 2,
+        "origin": [21.2265, 45.747]
     })
 }
 
@@ -51,6 +52,24 @@ async fn offline_plans_are_byte_for_byte_the_service_responses() {
         ("geojson", "application/geo+json"),
         ("csv", "text/csv"),
         ("svg", "image/svg+xml"),
+        ("nav2-path", "application/vnd.nav2.path+json"),
+        ("nav2-path-yaml", "application/vnd.nav2.path+yaml"),
+        (
+            "nav2-waypoints",
+            "application/vnd.nav2.follow-waypoints+json",
+        ),
+        (
+            "nav2-waypoints-yaml",
+            "application/vnd.nav2.follow-waypoints+yaml",
+        ),
+        ("nav2-gps", "application/vnd.nav2.follow-gps-waypoints+json"),
+        (
+            "nav2-gps-yaml",
+            "application/vnd.nav2.follow-gps-waypoints+yaml",
+        ),
+        ("vda5050", "application/vnd.vda5050.order+json"),
+        ("qgc", "application/vnd.qgroundcontrol.plan+json"),
+        ("mcap", "application/x-mcap"),
     ] {
         let (code, stdout, stderr) = patrol_with_env(
             &["plan", "-", "--format", format],
@@ -124,7 +143,8 @@ async fn offline_simulations_are_byte_for_byte_the_service_responses() {
         "chaos": {"seed": {"key": "fig-9"}},
         "robot": {"output_interval": 0.5, "wheel_radius": 0.05, "track_width": 0.3},
         "end": {"laps": 1},
-        "surveillance": {"sensor_range": 1.0}
+        "surveillance": {"sensor_range": 1.0},
+        "origin": [7.4474, 46.9480]
     });
     let body = simulation.to_string();
     for (format, accept) in [
@@ -132,6 +152,7 @@ async fn offline_simulations_are_byte_for_byte_the_service_responses() {
         ("geojson", "application/geo+json"),
         ("csv", "text/csv"),
         ("svg", "image/svg+xml"),
+        ("mcap", "application/x-mcap"),
     ] {
         let (code, stdout, stderr) =
             patrol(&["simulate", "-", "--format", format], body.as_bytes());

@@ -36,7 +36,10 @@ fn a_round_trip_at_10_km_lands_within_a_millimetre_by_the_geodesic_library() {
             // short by no more than the scale error says.
             let bearing = local[0].atan2(local[1]).to_degrees().rem_euclid(360.0);
             let turn = (bearing - azimuth + 540.0).rem_euclid(360.0) - 180.0;
-            assert!(turn.abs() < 1e-4, "{lon0},{lat0} az {azimuth}: bearing {bearing}");
+            assert!(
+                turn.abs() < 1e-4,
+                "{lon0},{lat0} az {azimuth}: bearing {bearing}"
+            );
             let planar = local[0].hypot(local[1]);
             assert!(planar <= 10_000.0 + 1e-6, "{planar}");
             assert!(
@@ -57,7 +60,10 @@ fn short_lengths_in_the_plane_match_geodesics_to_the_stated_scale_error() {
         for k in 0..16 {
             let a = f64::from(k) * std::f64::consts::TAU / 16.0;
             let p = [0.9 * MAX_EXTENT * a.cos(), 0.9 * MAX_EXTENT * a.sin()];
-            let q = [p[0] + 100.0 * (a + 1.0).cos(), p[1] + 100.0 * (a + 1.0).sin()];
+            let q = [
+                p[0] + 100.0 * (a + 1.0).cos(),
+                p[1] + 100.0 * (a + 1.0).sin(),
+            ];
             let [lon_p, lat_p] = frame.to_geographic(p);
             let [lon_q, lat_q] = frame.to_geographic(q);
             let ground: f64 = g.inverse(lat_p, lon_p, lat_q, lon_q);
@@ -75,7 +81,12 @@ fn short_lengths_in_the_plane_match_geodesics_to_the_stated_scale_error() {
 /// 30 µm at this size).
 fn quadrilateral(origin: [f64; 2]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
     let g = Geodesic::wgs84();
-    let corners = [(30.0, 700.0), (120.0, 500.0), (200.0, 650.0), (290.0, 600.0)];
+    let corners = [
+        (30.0, 700.0),
+        (120.0, 500.0),
+        (200.0, 650.0),
+        (290.0, 600.0),
+    ];
     let mut lon_lat = Vec::new();
     let mut metres = Vec::new();
     for (azimuth, distance) in corners {
@@ -98,13 +109,17 @@ async fn a_plan_in_lon_lat_is_the_plan_in_metres_about_the_same_origin_to_a_mill
     let app = TestApp::spawn().await;
     for origin in ORIGINS {
         let (lon_lat, metres) = quadrilateral(origin);
-        let common = json!({"samples": 48, "vicinity": {"diameter": 6}, "count": 480, "origin": origin});
+        let common =
+            json!({"samples": 48, "vicinity": {"diameter": 6}, "count": 480, "origin": origin});
         let mut geographic = common.clone();
         geographic["contour"] = json!({"type": "polygon", "crs": "wgs84", "vertices": lon_lat});
         let mut local = common;
         local["contour"] = json!({"type": "polygon", "vertices": metres});
         let (a, b) = (plan(&app, &geographic).await, plan(&app, &local).await);
-        let (wa, wb) = (a["waypoints"].as_array().unwrap(), b["waypoints"].as_array().unwrap());
+        let (wa, wb) = (
+            a["waypoints"].as_array().unwrap(),
+            b["waypoints"].as_array().unwrap(),
+        );
         assert_eq!(wa.len(), 480);
         let g = Geodesic::wgs84();
         for (p, q) in wa.iter().zip(wb) {
@@ -123,7 +138,10 @@ async fn a_plan_in_lon_lat_is_the_plan_in_metres_about_the_same_origin_to_a_mill
         let projection = &a["projection"];
         assert_eq!(projection["origin"], json!(origin));
         let error = projection["max_length_error"].as_f64().unwrap();
-        assert!(error > 0.0 && error < 1e-4, "{error} m over a 4 km lap, 700 m out");
+        assert!(
+            error > 0.0 && error < 1e-4,
+            "{error} m over a 4 km lap, 700 m out"
+        );
     }
 }
 
@@ -167,7 +185,9 @@ async fn geojson_output_is_rfc_7946_lon_lat_with_counter_clockwise_rings() {
     clockwise.reverse();
     for vertices in [lon_lat, clockwise] {
         let body = json!({"contour": {"type": "polygon", "crs": "wgs84", "vertices": vertices}, "samples": 40, "vicinity": {"diameter": 5}, "count": 100});
-        let response = app.post_accept("/v1/plans", &body, "application/geo+json").await;
+        let response = app
+            .post_accept("/v1/plans", &body, "application/geo+json")
+            .await;
         assert_eq!(response.status(), 200);
         assert_eq!(response.headers()["content-type"], "application/geo+json");
         let collection: Value = response.json().await.unwrap();
@@ -184,7 +204,10 @@ async fn geojson_output_is_rfc_7946_lon_lat_with_counter_clockwise_rings() {
             };
             for p in flat {
                 let (lon, lat) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
-                assert!((10.0..11.5).contains(&lon) && (59.5..60.5).contains(&lat), "{p}");
+                assert!(
+                    (10.0..11.5).contains(&lon) && (59.5..60.5).contains(&lat),
+                    "{p}"
+                );
                 positions += 1;
             }
         }
@@ -197,9 +220,15 @@ async fn geojson_output_is_rfc_7946_lon_lat_with_counter_clockwise_rings() {
             .map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
             .collect();
         assert_eq!(ring.first(), ring.last());
-        let twice_area: f64 = ring.windows(2).map(|w| w[0][0] * w[1][1] - w[1][0] * w[0][1]).sum();
+        let twice_area: f64 = ring
+            .windows(2)
+            .map(|w| w[0][0] * w[1][1] - w[1][0] * w[0][1])
+            .sum();
         assert!(twice_area > 0.0, "the exterior ring runs counter-clockwise");
-        let waypoint = features.iter().find(|f| f["properties"]["role"] == "waypoint").unwrap();
+        let waypoint = features
+            .iter()
+            .find(|f| f["properties"]["role"] == "waypoint")
+            .unwrap();
         assert!(waypoint["properties"]["yaw"].as_f64().unwrap().abs() <= std::f64::consts::PI);
     }
 }
@@ -215,11 +244,16 @@ async fn geographic_formats_of_a_plan_in_metres_need_an_origin() {
     ] {
         let (status, problem) = problem(app.post_accept("/v1/plans", &body, accept).await).await;
         assert_eq!(status, 406, "{accept}");
-        assert!(problem["detail"].as_str().unwrap().contains("`origin`"), "{problem}");
+        assert!(
+            problem["detail"].as_str().unwrap().contains("`origin`"),
+            "{problem}"
+        );
     }
     let mut placed = body.clone();
     placed["origin"] = json!([13.4, 52.5]);
-    let response = app.post_accept("/v1/plans", &placed, "application/geo+json").await;
+    let response = app
+        .post_accept("/v1/plans", &placed, "application/geo+json")
+        .await;
     assert_eq!(response.status(), 200);
 }
 
@@ -262,25 +296,42 @@ async fn bad_geographic_input_is_refused_at_its_field() {
 
     let mut high = square;
     high[2][1] = 95.0;
-    let (p, _) = refused(&app, base(json!({"type": "polygon", "crs": "wgs84", "vertices": high}))).await;
+    let (p, _) = refused(
+        &app,
+        base(json!({"type": "polygon", "crs": "wgs84", "vertices": high})),
+    )
+    .await;
     assert_eq!(p, ["/contour/vertices/2/1"]);
 
     let mut east = square;
     east[1][0] = 200.0;
-    let (p, _) = refused(&app, base(json!({"type": "polygon", "crs": "wgs84", "vertices": east}))).await;
+    let (p, _) = refused(
+        &app,
+        base(json!({"type": "polygon", "crs": "wgs84", "vertices": east})),
+    )
+    .await;
     assert_eq!(p, ["/contour/vertices/1/0"]);
 
-    let open = json!({"type": "LineString", "coordinates": [square[0], square[1], square[2], square[3]]});
+    let open =
+        json!({"type": "LineString", "coordinates": [square[0], square[1], square[2], square[3]]});
     let (p, problem) = refused(&app, base(json!({"type": "geojson", "geojson": open}))).await;
     assert_eq!(p, ["/contour/geojson/coordinates/3"]);
     assert!(problem.to_string().contains("does not close"));
 
     let bow_tie = [[2.0, 48.0], [2.01, 48.01], [2.01, 48.0], [2.0, 48.01]];
-    let (p, problem) = refused(&app, base(json!({"type": "polygon", "crs": "wgs84", "vertices": bow_tie}))).await;
+    let (p, problem) = refused(
+        &app,
+        base(json!({"type": "polygon", "crs": "wgs84", "vertices": bow_tie})),
+    )
+    .await;
     assert_eq!(p, ["/contour/vertices"]);
     assert!(problem.to_string().contains("crosses itself"));
 
-    let (p, _) = refused(&app, base(json!({"type": "polygon", "crs": "epsg:3857", "vertices": square}))).await;
+    let (p, _) = refused(
+        &app,
+        base(json!({"type": "polygon", "crs": "epsg:3857", "vertices": square})),
+    )
+    .await;
     assert_eq!(p, ["/contour/crs"]);
 
     let mut far = base(json!({"type": "polygon", "crs": "wgs84", "vertices": square}));
@@ -295,12 +346,25 @@ async fn bad_geographic_input_is_refused_at_its_field() {
     assert_eq!(p, ["/origin/1"]);
 
     let too_big = [[2.0, 48.0], [3.0, 48.0], [3.0, 49.0], [2.0, 49.0]];
-    let (p, _) = refused(&app, base(json!({"type": "polygon", "crs": "wgs84", "vertices": too_big}))).await;
+    let (p, _) = refused(
+        &app,
+        base(json!({"type": "polygon", "crs": "wgs84", "vertices": too_big})),
+    )
+    .await;
     assert_eq!(p.len(), 1);
     assert!(p[0].starts_with("/contour/vertices/"), "{p:?}");
 
-    let across = [[179.99, -16.5], [-179.99, -16.5], [-179.99, -16.49], [179.99, -16.49]];
-    let (p, problem) = refused(&app, base(json!({"type": "polygon", "crs": "wgs84", "vertices": across}))).await;
+    let across = [
+        [179.99, -16.5],
+        [-179.99, -16.5],
+        [-179.99, -16.49],
+        [179.99, -16.49],
+    ];
+    let (p, problem) = refused(
+        &app,
+        base(json!({"type": "polygon", "crs": "wgs84", "vertices": across})),
+    )
+    .await;
     assert_eq!(p, ["/contour/vertices/1"]);
     assert!(problem.to_string().contains("antimeridian"));
 

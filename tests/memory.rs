@@ -165,6 +165,8 @@ fn largest_plan(samples: u64) -> Value {
         "samples": samples,
         "vicinity": {"diameter": 1.6},
         "count": Limits::default().max_count,
+        // On the Earth, for the GeoJSON and the geographic exports.
+        "origin": [21.2265, 45.747],
     })
 }
 
@@ -234,6 +236,7 @@ fn largest_simulation() -> Value {
         "vicinity": {"diameter": 0.001},
         "robot": {"output_interval": 0.01, "wheel_radius": 0.05, "track_width": 0.3},
         "end": {"waypoints": limits.max_count.min(limits.max_samples_out)},
+        "origin": [21.2265, 45.747],
     })
 }
 
@@ -343,7 +346,7 @@ fn surveillance_case(format: Format) {
 #[ignore = "a probe: the memory tests run it in a process of its own"]
 fn probe() {
     let case = std::env::var(PROBE).expect("a probe case");
-    let (what, format) = case.rsplit_once('-').expect("a case is WHAT-FORMAT");
+    let (what, format) = case.split_once('-').expect("a case is WHAT-FORMAT");
     let format = Format::from_name(format).unwrap_or_else(|| panic!("no format {format}"));
     match what {
         "plan" => plan_case(&largest_plan(40), format),

@@ -202,38 +202,60 @@ async fn splines_plan_like_the_core() {
 }
 
 #[tokio::test]
-async fn geojson_is_a_feature_collection() {
+async fn geojson_is_a_feature_collection_on_the_earth() {
     let app = TestApp::spawn().await;
+    let origin = [21.2265, 45.747];
+    let mut request = circle_request(50);
+    request["origin"] = json!(origin);
     let response = app
-        .post_accept("/v1/plans", &circle_request(50), "application/geo+json")
+        .post_accept("/v1/plans", &request, "application/geo+json")
         .await;
     assert_eq!(response.status(), 200);
     assert_eq!(response.headers()["content-type"], "application/geo+json");
     let body: Value = response.json().await.unwrap();
     assert_eq!(body["type"], "FeatureCollection");
     let features = body["features"].as_array().unwrap();
-    assert_eq!(features.len(), 2 + 50);
+    assert_eq!(features.len(), 3 + 50, "contour, area, path, waypoints");
+    let role = |f: &Value| f["properties"]["role"].as_str().unwrap().to_owned();
     let contour = &features[0];
+    assert_eq!(role(contour), "contour");
     assert_eq!(contour["geometry"]["type"], "LineString");
     let ring = contour["geometry"]["coordinates"].as_array().unwrap();
     assert_eq!(ring.len(), 41, "closed ring: the first sample repeated");
     assert_eq!(ring[0], ring[40]);
     assert_eq!(contour["properties"]["vicinity_diameter"], 1.6);
-    let path = &features[1];
+    assert_eq!(role(&features[1]), "area");
+    assert_eq!(features[1]["geometry"]["type"], "Polygon");
+    let path = &features[2];
+    assert_eq!(role(path), "path");
     assert_eq!(path["geometry"]["type"], "LineString");
     assert_eq!(
         path["geometry"]["coordinates"].as_array().unwrap().len(),
         50
     );
     assert_eq!(path["properties"]["next"]["index"], 50);
+    let frame = patrol::geo::LocalFrame::new(origin);
     let want = core_waypoints(&circle_plan(), 50);
-    for (feature, w) in features[2..].iter().zip(&want) {
+    for (feature, w) in features[3..].iter().zip(&want) {
         assert_eq!(feature["geometry"]["type"], "Point");
         assert_eq!(feature["properties"]["index"], w.index);
+        let [lon, lat] = frame.to_geographic([w.x, w.y]);
         let c = &feature["geometry"]["coordinates"];
-        assert_eq!(c[0].as_f64().unwrap().to_bits(), w.x.to_bits());
-        assert_eq!(c[1].as_f64().unwrap().to_bits(), w.y.to_bits());
+        assert_eq!(c[0].as_f64().unwrap().to_bits(), lon.to_bits());
+        assert_eq!(c[1].as_f64().unwrap().to_bits(), lat.to_bits());
     }
+}
+
+#[tokio::test]
+async fn geojson_of_a_plan_in_local_metres_needs_an_origin() {
+    let app = TestApp::spawn().await;
+    let response = app
+        .post_accept("/v1/plans", &circle_request(50), "application/geo+json")
+        .await;
+    assert_eq!(response.status(), 406);
+    let body: Value = response.json().await.unwrap();
+    let detail = body["detail"].as_str().unwrap();
+    assert!(detail.contains("origin"), "{detail}");
 }
 
 #[tokio::test]

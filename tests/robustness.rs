@@ -3,7 +3,7 @@
 //! validate, compute, render) without a socket, so it can try many inputs.
 
 use patrol::domain::Limits;
-use patrol::render::Format;
+use patrol::render::{Format, Nav2Message, Syntax};
 use patrol::{ServiceError, cli};
 use patrol_core::Progress;
 use proptest::prelude::*;
@@ -85,7 +85,8 @@ fn valid_plan() -> Value {
         "vicinity": {"diameter": 1.6, "adaptation": "fit", "orientation": "tangent"},
         "chaos": {"a": 1.4, "b": 0.3, "seed": {"x": 0.1, "y": 0.1}},
         "count": 300,
-        "resume": {"index": 5, "state": {"x": 0.2, "y": 0.05}}
+        "resume": {"index": 5, "state": {"x": 0.2, "y": 0.05}},
+        "origin": [21.2265, 45.747]
     })
 }
 
@@ -104,7 +105,8 @@ fn valid_simulation() -> Value {
            "chaos": {"seed": {"key": "k"}},
            "robot": {"k1": 1.5, "k2": 4, "dt": 0.02, "output_interval": 0.5, "v_max": 2, "wheel_radius": 0.05, "track_width": 0.3,
                      "initial_pose": {"x": 2, "y": 0, "theta": 1.5}},
-           "end": {"waypoints": 15}, "surveillance": {"sensor_range": 0.5}})
+           "end": {"waypoints": 15}, "surveillance": {"sensor_range": 0.5},
+           "origin": [21.2265, 45.747]})
 }
 
 fn valid_sweep() -> Value {
@@ -192,8 +194,11 @@ fn never_fails_badly(
         }
         Err(e) => {
             let s = status(&e);
+            // Only a representation on the Earth may be refused as such:
+            // a plan in local metres without an origin has no GeoJSON.
+            let unplaced = matches!(e, ServiceError::NeedsOrigin { .. }) && format != Format::Json;
             prop_assert!(
-                s == 400 || s == 422,
+                s == 400 || s == 422 || unplaced,
                 "status {} for {}: {e}",
                 s,
                 String::from_utf8_lossy(body)
@@ -223,17 +228,33 @@ proptest! {
     }
 
     #[test]
-    fn mutated_requests_get_a_4xx_or_a_result(pick in any::<usize>(), replacement in leaf(), format in 0..4usize) {
-        let format = [Format::Json, Format::GeoJson, Format::Csv, Format::Svg][format];
+    fn mutated_requests_get_a_4xx_or_a_result(pick in any::<usize>(), replacement in leaf(), format in 0..8usize) {
+        let format = [
+            Format::Json,
+            Format::GeoJson,
+            Format::Csv,
+            Format::Svg,
+            Format::Nav2(Nav2Message::Path, Syntax::Yaml),
+            Format::Vda5050Order,
+            Format::QgcPlan,
+            Format::Mcap,
+        ][format];
         let body = mutate(valid_plan(), pick, replacement.clone()).to_string();
         never_fails_badly(cli::plan, body.as_bytes(), format)?;
-        let analysis_format = if format == Format::GeoJson { Format::Json } else { format };
+        let simulation_format = match format {
+            Format::Json | Format::GeoJson | Format::Csv | Format::Svg | Format::Mcap => format,
+            _ => Format::Json,
+        };
+        let analysis_format = match format {
+            Format::Csv | Format::Svg => format,
+            _ => Format::Json,
+        };
         let body = mutate(valid_bifurcation(), pick, replacement.clone()).to_string();
         never_fails_badly(reporting(cli::bifurcation), body.as_bytes(), analysis_format)?;
         let body = mutate(valid_lyapunov(), pick, replacement.clone()).to_string();
         never_fails_badly(reporting(cli::lyapunov), body.as_bytes(), analysis_format)?;
         let body = mutate(valid_simulation(), pick, replacement.clone()).to_string();
-        never_fails_badly(reporting(cli::simulate), body.as_bytes(), format)?;
+        never_fails_badly(reporting(cli::simulate), body.as_bytes(), simulation_format)?;
         let body = mutate(valid_sweep(), pick, replacement).to_string();
         never_fails_badly(reporting(cli::vicinity), body.as_bytes(), analysis_format)?;
     }

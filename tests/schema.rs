@@ -263,17 +263,36 @@ async fn the_document_states_ranges_points_and_exclusive_members() {
         assert!(constraints.contains(&format!("\"{member}\"")), "{member}");
     }
 
-    let center = &schemas["CircleWire"]["properties"]["center"];
+    // Each contour is one of its local form (metres) and its WGS 84 form.
+    let circle = &schemas["CircleWire"]["oneOf"];
+    let (local, wgs84) = (&circle[0], &circle[1]);
+    let center = &local["properties"]["center"];
     assert_eq!(
         (center["minItems"].clone(), center["maxItems"].clone()),
         (json!(2), json!(2))
     );
     assert_eq!(center["type"], json!(["array", "null"]));
-    let vertices = &schemas["PolygonWire"]["properties"]["vertices"];
+    assert_eq!(wgs84["properties"]["crs"]["enum"], json!(["wgs84"]));
+    let lat = &wgs84["properties"]["center"]["prefixItems"][1];
+    let limit = patrol::geo::frame::MAX_LATITUDE;
+    assert_eq!(
+        (lat["minimum"].as_f64(), lat["maximum"].as_f64()),
+        (Some(-limit), Some(limit))
+    );
+    assert!(
+        wgs84["required"]
+            .as_array()
+            .unwrap()
+            .contains(&json!("crs"))
+    );
+    let vertices = &schemas["PolygonWire"]["oneOf"][0]["properties"]["vertices"];
     assert_eq!(vertices["items"]["maxItems"], 2);
     assert_eq!(vertices["maxItems"], c.max_points);
-    assert_eq!(schemas["CircleWire"]["additionalProperties"], false);
-    assert_eq!(schemas["ContourWire"]["oneOf"].as_array().unwrap().len(), 3);
+    for variant in [local, wgs84] {
+        assert_eq!(variant["additionalProperties"], false);
+    }
+    // Circle, polygon, spline and a GeoJSON geometry.
+    assert_eq!(schemas["ContourWire"]["oneOf"].as_array().unwrap().len(), 4);
     // A finite plan needs a length; a stream does not.
     let body = schemas["PlanBody"].to_string();
     assert!(body.contains("\"required\":[\"count\"]"), "{body}");

@@ -155,8 +155,11 @@ async fn geojson_csv_and_svg_representations() {
     let mut sim = core_simulation(EndCondition::Laps(2), 0.5);
     let want: Vec<RobotSample> = sim.by_ref().map(Result::unwrap).collect();
 
+    let origin = [7.4474, 46.948];
+    let mut placed = request();
+    placed["origin"] = json!(origin);
     let r = app
-        .post_accept("/v1/simulations", &request(), "application/geo+json")
+        .post_accept("/v1/simulations", &placed, "application/geo+json")
         .await;
     assert_eq!(r.headers()["content-type"], "application/geo+json");
     let geo: Value = r.json().await.unwrap();
@@ -167,11 +170,14 @@ async fn geojson_csv_and_svg_representations() {
     let ring = features[0]["geometry"]["coordinates"].as_array().unwrap();
     assert_eq!(ring.len(), 41);
     assert_eq!(ring[0], ring[40]);
-    assert_eq!(role(&features[1]), "robot_path");
-    assert_eq!(features[1]["geometry"]["type"], "LineString");
-    let path = features[1]["geometry"]["coordinates"].as_array().unwrap();
+    assert_eq!(role(&features[1]), "area");
+    assert_eq!(role(&features[2]), "robot_path");
+    assert_eq!(features[2]["geometry"]["type"], "LineString");
+    let path = features[2]["geometry"]["coordinates"].as_array().unwrap();
     assert_eq!(path.len(), want.len());
-    assert_eq!(bits(&path[7][0]), want[7].x.to_bits());
+    let [lon, lat] = patrol::geo::LocalFrame::new(origin).to_geographic([want[7].x, want[7].y]);
+    assert_eq!(bits(&path[7][0]), lon.to_bits());
+    assert_eq!(bits(&path[7][1]), lat.to_bits());
     let points: Vec<&Value> = features.iter().filter(|f| role(f) == "waypoint").collect();
     assert_eq!(points.len(), 80);
     assert_eq!(points[79]["properties"]["index"], 79);

@@ -111,7 +111,8 @@ impl Format {
         }
     }
 
-    /// The format named on the command line (`json`, `geojson`, `csv`, `svg`).
+    /// The format named on the command line (`json`, `geojson`, `csv`, `svg`,
+    /// `nav2-path`, `vda5050`, `qgc`, `mcap`, …): the `--format` values.
     pub fn from_name(name: &str) -> Option<Self> {
         match name {
             "json" => Some(Self::Json),

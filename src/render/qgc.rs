@@ -184,7 +184,10 @@ mod fence {
             .iter()
             .map(|s| [s.point.x, s.point.y])
             .collect();
-        divided(outer_edge(&samples, half.max(reach) + FENCE_MARGIN), MAX_FENCE_EDGE)
+        divided(
+            outer_edge(&samples, half.max(reach) + FENCE_MARGIN),
+            MAX_FENCE_EDGE,
+        )
     }
 
     /// The outer edge of everything within `clearance` (metres, > 0) of
@@ -211,10 +214,7 @@ mod fence {
             .copied()
             .filter(|p| p[0].is_finite() && p[1].is_finite())
             .collect();
-        let extent = finite
-            .iter()
-            .flatten()
-            .fold(0.0_f64, |m, c| m.max(c.abs()));
+        let extent = finite.iter().flatten().fold(0.0_f64, |m, c| m.max(c.abs()));
         let mut ring = without_repeats(finite, extent * 1e-12);
         if signed_area(&ring) < 0.0 {
             ring.reverse();
@@ -274,7 +274,11 @@ mod fence {
                 // bisector m, on each moved edge.
                 let sum = add(n0, n1);
                 let norm = sum[0].hypot(sum[1]);
-                let m = if norm > 1e-9 { scale(sum, 1.0 / norm) } else { t0 };
+                let m = if norm > 1e-9 {
+                    scale(sum, 1.0 / norm)
+                } else {
+                    t0
+                };
                 let s0 = r * (MITER_LIMIT - dot(n0, m)) / dot(t0, m);
                 let s1 = r * (MITER_LIMIT - dot(n1, m)) / -dot(t1, m);
                 out.push(add(add(p, scale(n0, r)), scale(t0, s0)));
@@ -369,8 +373,14 @@ mod fence {
         let mut budget = 64 * m + 1_000_000;
         for k in 0..m {
             let (a, b) = segment(k);
-            let (x0, x1) = (cell_of(a[0].min(b[0]), 0, gx), cell_of(a[0].max(b[0]), 0, gx));
-            let (y0, y1) = (cell_of(a[1].min(b[1]), 1, gy), cell_of(a[1].max(b[1]), 1, gy));
+            let (x0, x1) = (
+                cell_of(a[0].min(b[0]), 0, gx),
+                cell_of(a[0].max(b[0]), 0, gx),
+            );
+            let (y0, y1) = (
+                cell_of(a[1].min(b[1]), 1, gy),
+                cell_of(a[1].max(b[1]), 1, gy),
+            );
             let count = (x1 - x0 + 1) * (y1 - y0 + 1);
             budget = budget.checked_sub(count)?;
             for y in y0..=y1 {
@@ -404,7 +414,11 @@ mod fence {
         for (k, l, t, u) in found {
             let (k, l) = (k as usize, l as usize);
             along[k].push(Crossing { t, other: l, u });
-            along[l].push(Crossing { t: u, other: k, u: t });
+            along[l].push(Crossing {
+                t: u,
+                other: k,
+                u: t,
+            });
         }
         for list in &mut along {
             list.sort_unstable_by(|a, b| a.t.total_cmp(&b.t));
@@ -443,11 +457,17 @@ mod fence {
             return sorted;
         }
         let mut hull: Vec<Point> = Vec::with_capacity(sorted.len() + 1);
-        for pass in [&sorted[..], &sorted.iter().rev().copied().collect::<Vec<_>>()[..]] {
+        for pass in [
+            &sorted[..],
+            &sorted.iter().rev().copied().collect::<Vec<_>>()[..],
+        ] {
             let floor = hull.len();
             for &p in pass {
                 while hull.len() >= floor + 2
-                    && cross(sub(hull[hull.len() - 1], hull[hull.len() - 2]), sub(p, hull[hull.len() - 2])) <= 0.0
+                    && cross(
+                        sub(hull[hull.len() - 1], hull[hull.len() - 2]),
+                        sub(p, hull[hull.len() - 2]),
+                    ) <= 0.0
                 {
                     hull.pop();
                 }
@@ -539,7 +559,8 @@ mod tests {
 
     /// A comb: a narrow slot (1 m, closed by a fence 1.3 m out) and a wide
     /// notch (4 m, left open), counter-clockwise.
-    const COMB: &str = "[[0,0],[12,0],[12,10],[9,10],[9,2],[8,2],[8,10],[5,10],[5,4],[1,4],[1,10],[0,10]]";
+    const COMB: &str =
+        "[[0,0],[12,0],[12,10],[9,10],[9,2],[8,2],[8,10],[5,10],[5,4],[1,4],[1,10],[0,10]]";
 
     /// Plans of every kind of contour and vicinity: a circle; the comb
     /// both ways round; the paper's adaptation, whose waypoints leave
@@ -671,7 +692,17 @@ mod tests {
         route.frame = Some(&frame);
         let plan = body(&route);
         let keys: Vec<&String> = plan.as_object().unwrap().keys().collect();
-        assert_eq!(keys, ["fileType", "geoFence", "groundStation", "mission", "rallyPoints", "version"]);
+        assert_eq!(
+            keys,
+            [
+                "fileType",
+                "geoFence",
+                "groundStation",
+                "mission",
+                "rallyPoints",
+                "version"
+            ]
+        );
         assert_eq!(plan["fileType"], "Plan");
         assert_eq!(plan["version"], 1);
         assert_eq!(plan["rallyPoints"], json!({"points": [], "version": 2}));
@@ -697,7 +728,13 @@ mod tests {
             assert_eq!(item["params"][4].as_f64().unwrap().to_bits(), lat.to_bits());
             assert_eq!(item["params"][5].as_f64().unwrap().to_bits(), lon.to_bits());
         }
-        assert_eq!(mission["plannedHomePosition"], items[0]["params"].as_array().unwrap()[4..].to_vec().into_iter().collect::<Value>());
+        assert_eq!(
+            mission["plannedHomePosition"],
+            items[0]["params"].as_array().unwrap()[4..]
+                .iter()
+                .cloned()
+                .collect::<Value>()
+        );
         let fence = &plan["geoFence"];
         assert_eq!(fence["version"], 2);
         assert_eq!(fence["circles"], json!([]));
@@ -721,8 +758,14 @@ mod tests {
                 assert!(qgc_clockwise(&polygon), "{json} at {origin:?}");
                 assert_simple(&polygon);
                 for item in plan["mission"]["items"].as_array().unwrap() {
-                    let (lat, lon) = (item["params"][4].as_f64().unwrap(), item["params"][5].as_f64().unwrap());
-                    assert!(inside(&polygon, [lat, lon]), "{json} at {origin:?}: [{lat}, {lon}] outside");
+                    let (lat, lon) = (
+                        item["params"][4].as_f64().unwrap(),
+                        item["params"][5].as_f64().unwrap(),
+                    );
+                    assert!(
+                        inside(&polygon, [lat, lon]),
+                        "{json} at {origin:?}: [{lat}, {lon}] outside"
+                    );
                 }
             }
         }
@@ -733,7 +776,13 @@ mod tests {
         for json in requests() {
             let (spec, out, yaws) = computed(&json);
             let route = route(&spec, &out, &yaws);
-            let ring: Vec<[f64; 2]> = spec.plan.contour().samples().iter().map(|s| [s.point.x, s.point.y]).collect();
+            let ring: Vec<[f64; 2]> = spec
+                .plan
+                .contour()
+                .samples()
+                .iter()
+                .map(|s| [s.point.x, s.point.y])
+                .collect();
             let fence = in_local(&route);
             assert!(signed_area(&fence) > 0.0, "{json}");
             let reach = out
@@ -744,13 +793,20 @@ mod tests {
                     (w.x - c.x).hypot(w.y - c.y)
                 })
                 .fold(0.0, f64::max);
-            let clearance = route.vicinity_diameter.map_or(0.0, |d| d / 2.0).max(reach) + FENCE_MARGIN;
+            let clearance =
+                route.vicinity_diameter.map_or(0.0, |d| d / 2.0).max(reach) + FENCE_MARGIN;
             let farthest = clearance * (1.0 + MITER_LIMIT * MITER_LIMIT).sqrt();
             for (i, &p) in fence.iter().enumerate() {
                 let d = distance_to_ring(&ring, p);
-                assert!(d >= clearance * (1.0 - 1e-9) && d <= farthest * (1.0 + 1e-9), "{json}: vertex {i} {p:?} at {d} for {clearance}");
+                assert!(
+                    d >= clearance * (1.0 - 1e-9) && d <= farthest * (1.0 + 1e-9),
+                    "{json}: vertex {i} {p:?} at {d} for {clearance}"
+                );
                 let q = fence[(i + 1) % fence.len()];
-                assert!((p[0] - q[0]).hypot(p[1] - q[1]) <= MAX_FENCE_EDGE * (1.0 + 1e-12), "{json}");
+                assert!(
+                    (p[0] - q[0]).hypot(p[1] - q[1]) <= MAX_FENCE_EDGE * (1.0 + 1e-12),
+                    "{json}"
+                );
             }
         }
     }
@@ -785,7 +841,10 @@ mod tests {
                 }
                 for &p in &fence {
                     let d = distance_to_ring(&points, p);
-                    assert!(d >= r * (1.0 - 1e-9) && d <= r * 2.24, "r {r}: {p:?} at {d}");
+                    assert!(
+                        d >= r * (1.0 - 1e-9) && d <= r * 2.24,
+                        "r {r}: {p:?} at {d}"
+                    );
                 }
             }
         }
@@ -796,7 +855,12 @@ mod tests {
         let fence = outer_edge(&[[0.0, 0.0], [4.0, 0.0]], 0.5);
         assert_eq!(fence.len(), 4);
         for p in [[5.0, 0.5], [-1.0, 0.5], [-1.0, -0.5], [5.0, -0.5]] {
-            assert!(fence.iter().any(|q| (q[0] - p[0]).abs() < 1e-12 && (q[1] - p[1]).abs() < 1e-12), "{p:?} in {fence:?}");
+            assert!(
+                fence
+                    .iter()
+                    .any(|q| (q[0] - p[0]).abs() < 1e-12 && (q[1] - p[1]).abs() < 1e-12),
+                "{p:?} in {fence:?}"
+            );
         }
         let octagon = outer_edge(&[[1.0, 2.0], [1.0, 2.0]], 1.0);
         assert_eq!(octagon.len(), 8);

@@ -106,7 +106,7 @@ pub struct ExportWire {
 #[serde(untagged)]
 pub enum PlanBody {
     /// A new plan.
-    Plan(PlanRequest),
+    Plan(Box<PlanRequest>),
     /// A plan continued from a sealed cursor.
     Continue(ContinueRequest),
 }
