@@ -12,6 +12,7 @@
 
 pub mod bench;
 pub mod bifurcation;
+mod export_examples;
 pub mod extract;
 pub mod health;
 pub mod lyapunov;
@@ -93,7 +94,7 @@ fn split() -> (
     let mut doc = openapi::base();
     doc.merge(v1_doc);
     doc.merge(ops_doc);
-    ((v1, ops), doc)
+    ((v1, ops), export_examples::with_exports(doc))
 }
 
 /// The service as a router, and its shared state.
@@ -356,10 +357,7 @@ pub(crate) fn ndjson_stream(
     );
     Ok((
         [
-            (
-                axum::http::header::CONTENT_TYPE,
-                format.content_type(),
-            ),
+            (axum::http::header::CONTENT_TYPE, format.content_type()),
             (axum::http::header::CACHE_CONTROL, "no-store"),
         ],
         body,

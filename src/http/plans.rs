@@ -20,9 +20,15 @@ use crate::wire::plan::{PlanBody, PlanResponse};
 /// figures and where to continue.
 ///
 /// The representation follows `Accept`: `application/json` (default),
-/// `application/geo+json`, `text/csv` (`index,x,y`) or `image/svg+xml` (a
-/// plot). Numbers are the core's binary64 values, written in the shortest
-/// form that reads back to the same bits.
+/// `application/geo+json` (WGS 84: a contour in lon/lat, or an `origin`),
+/// `text/csv` (`index,x,y`), `image/svg+xml` (a plot), or a robot stack's
+/// format: Nav2 (`application/vnd.nav2.path+json`, `…+yaml`,
+/// `application/vnd.nav2.follow-waypoints+json`, `…+yaml`,
+/// `application/vnd.nav2.follow-gps-waypoints+json`, `…+yaml`), a VDA 5050
+/// order (`application/vnd.vda5050.order+json`), a QGroundControl plan
+/// (`application/vnd.qgroundcontrol.plan+json`) or a Foxglove recording
+/// (`application/x-mcap`). Numbers are the core's binary64 values, written
+/// in the shortest form that reads back to the same bits.
 #[utoipa::path(
     post,
     path = "/v1/plans",

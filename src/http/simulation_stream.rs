@@ -65,9 +65,14 @@ pub async fn create(
     ApiJson(request): ApiJson<SimulationRequest>,
 ) -> Result<Response, ServiceError> {
     let spec = simulations::open_stream(&state, &call, request).await?;
-    super::ndjson_stream(&state, &call, crate::render::Format::Ndjson, move |out, closing, metrics| {
-        produce(&spec, out, closing, metrics);
-    })
+    super::ndjson_stream(
+        &state,
+        &call,
+        crate::render::Format::Ndjson,
+        move |out, closing, metrics| {
+            produce(&spec, out, closing, metrics);
+        },
+    )
 }
 
 /// Turns batches of robot states into NDJSON chunks on the response's

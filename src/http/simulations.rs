@@ -28,8 +28,10 @@ use crate::wire::simulation::{SimulationRequest, SimulationResponse};
 /// The representation follows `Accept`: `application/json` (default),
 /// `application/geo+json` (contour, waypoints and the robot's path),
 /// `text/csv` (`t,x,y,theta,v,omega,target_index`, then
-/// `omega_left,omega_right` with a wheel geometry) or `image/svg+xml` (a
-/// map). Numbers are the core's binary64 values, written in the shortest
+/// `omega_left,omega_right` with a wheel geometry), `image/svg+xml` (a
+/// map) or `application/x-mcap` (a Foxglove recording: the robot as
+/// `foxglove.LocationFix` in simulation time). GeoJSON and MCAP place the
+/// run on the Earth: a contour in lon/lat, or an `origin`. Numbers are the core's binary64 values, written in the shortest
 /// form that reads back to the same bits.
 #[utoipa::path(
     post,

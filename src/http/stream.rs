@@ -41,7 +41,11 @@ struct StreamEnd {
     next: Option<NextWire>,
 }
 
-/// Streams a plan's waypoints, one JSON object `{"index","x","y"}` per line.
+/// Streams a plan's waypoints, one JSON object `{"index","x","y"}` per line,
+/// or with `Accept: application/vnd.vda5050.order+x-ndjson` one VDA 5050
+/// order update per line: the same `orderId`, `orderUpdateId` + 1, the
+/// stitching node first, `export.window` released nodes and an unreleased
+/// `export.horizon`.
 ///
 /// Without `count` or `laps` the stream never ends; the client stops it by
 /// closing the connection. If the stream stops early (the service shuts
@@ -98,7 +102,11 @@ impl NdjsonWaypoints<'_> {
     /// One waypoint's line, with its longitude and latitude when the plan
     /// is placed on the Earth.
     fn waypoint_line(&mut self, w: &Waypoint) {
-        let lon_lat = self.spec.frame.as_ref().map(|f| f.to_geographic([w.x, w.y]));
+        let lon_lat = self
+            .spec
+            .frame
+            .as_ref()
+            .map(|f| f.to_geographic([w.x, w.y]));
         let wire = WaypointWire {
             lon: lon_lat.map(|p| p[0]),
             lat: lon_lat.map(|p| p[1]),
@@ -222,7 +230,13 @@ mod tests {
         let (tx, mut rx) = mpsc::channel(64);
         let metrics = Metrics::default();
         let out = outbox(tx);
-        let stopped = produce(&spec, Format::Ndjson, &out, &AtomicBool::new(false), &metrics);
+        let stopped = produce(
+            &spec,
+            Format::Ndjson,
+            &out,
+            &AtomicBool::new(false),
+            &metrics,
+        );
         assert_eq!(stopped, EndReason::Finished);
         drop(out);
         let mut lines = Vec::new();
@@ -247,7 +261,13 @@ mod tests {
         drop(rx);
         let metrics = Metrics::default();
         assert_eq!(
-            produce(&spec, Format::Ndjson, &outbox(tx), &AtomicBool::new(false), &metrics),
+            produce(
+                &spec,
+                Format::Ndjson,
+                &outbox(tx),
+                &AtomicBool::new(false),
+                &metrics
+            ),
             EndReason::ClientGone
         );
         assert_eq!(metrics.waypoints(), CHUNK as u64);
@@ -261,7 +281,13 @@ mod tests {
         let out = Outbox::new(tx, Duration::from_millis(20), Arc::clone(&shared));
         let metrics = Metrics::default();
         assert_eq!(
-            produce(&spec, Format::Ndjson, &out, &AtomicBool::new(false), &metrics),
+            produce(
+                &spec,
+                Format::Ndjson,
+                &out,
+                &AtomicBool::new(false),
+                &metrics
+            ),
             EndReason::Stalled
         );
         assert_eq!(shared.write_timeouts(crate::metrics::Stalled::Stream), 1);
@@ -280,7 +306,13 @@ mod tests {
         let (tx, mut rx) = mpsc::channel(4);
         let metrics = Metrics::default();
         assert_eq!(
-            produce(&spec, Format::Ndjson, &outbox(tx), &AtomicBool::new(true), &metrics),
+            produce(
+                &spec,
+                Format::Ndjson,
+                &outbox(tx),
+                &AtomicBool::new(true),
+                &metrics
+            ),
             EndReason::Closing
         );
         let line = rx.try_recv().unwrap();
