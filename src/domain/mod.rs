@@ -381,7 +381,9 @@ pub(crate) fn export_options(
     problems: &mut Problems,
 ) -> ExportOptions {
     let mut options = ExportOptions {
-        serial_number: robot_id.unwrap_or(crate::session::DEFAULT_ROBOT_ID).to_owned(),
+        serial_number: robot_id
+            .unwrap_or(crate::session::DEFAULT_ROBOT_ID)
+            .to_owned(),
         ..ExportOptions::default()
     };
     let Some(wire) = wire else {
@@ -389,7 +391,8 @@ pub(crate) fn export_options(
     };
     let mut name = |member: &str, value: &Option<String>, into: &mut String| {
         let Some(value) = value else { return };
-        if value.is_empty() || value.len() > MAX_EXPORT_NAME || value.chars().any(char::is_control) {
+        if value.is_empty() || value.len() > MAX_EXPORT_NAME || value.chars().any(char::is_control)
+        {
             problems.push(
                 format!("/export/{member}"),
                 format!(
@@ -403,8 +406,16 @@ pub(crate) fn export_options(
     name("frame_id", &wire.frame_id, &mut options.frame_id);
     name("map_id", &wire.map_id, &mut options.map_id);
     name("order_id", &wire.order_id, &mut options.order_id);
-    name("manufacturer", &wire.manufacturer, &mut options.manufacturer);
-    name("serial_number", &wire.serial_number, &mut options.serial_number);
+    name(
+        "manufacturer",
+        &wire.manufacturer,
+        &mut options.manufacturer,
+    );
+    name(
+        "serial_number",
+        &wire.serial_number,
+        &mut options.serial_number,
+    );
     if let Some(t) = &wire.timestamp {
         if is_utc_timestamp(t) {
             options.timestamp = t.clone();
@@ -426,7 +437,9 @@ pub(crate) fn export_options(
         } else {
             problems.push(
                 format!("/export/{member}"),
-                format!("{member} = {v} is out of range: expected {least} to {MAX_ORDER_WINDOW} nodes"),
+                format!(
+                    "{member} = {v} is out of range: expected {least} to {MAX_ORDER_WINDOW} nodes"
+                ),
             );
         }
     }
@@ -460,7 +473,9 @@ fn is_utc_timestamp(t: &str) -> bool {
     let tail = &b[19.min(b.len())..];
     let tail_ok = match tail {
         [b'Z'] => true,
-        [b'.', fraction @ .., b'Z'] => !fraction.is_empty() && fraction.iter().all(u8::is_ascii_digit),
+        [b'.', fraction @ .., b'Z'] => {
+            !fraction.is_empty() && fraction.iter().all(u8::is_ascii_digit)
+        }
         _ => false,
     };
     separators

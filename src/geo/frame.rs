@@ -89,7 +89,11 @@ impl LocalFrame {
             self.centre[1] + local[0] * self.east[1] + local[1] * self.north[1],
             self.centre[2] + local[0] * self.east[2] + local[1] * self.north[2],
         ];
-        let w = [1.0 / (WGS84_A * WGS84_A), 1.0 / (WGS84_A * WGS84_A), 1.0 / (WGS84_B * WGS84_B)];
+        let w = [
+            1.0 / (WGS84_A * WGS84_A),
+            1.0 / (WGS84_A * WGS84_A),
+            1.0 / (WGS84_B * WGS84_B),
+        ];
         let qa: f64 = (0..3).map(|i| w[i] * self.up[i] * self.up[i]).sum();
         let qb: f64 = (0..3).map(|i| 2.0 * w[i] * base[i] * self.up[i]).sum();
         let qc: f64 = (0..3).map(|i| w[i] * base[i] * base[i]).sum::<f64>() - 1.0;
@@ -113,7 +117,10 @@ impl LocalFrame {
     /// `[lon, lat]` on the ellipsoid: within [`MAX_EXTENT`] only for points
     /// on the origin's side of the Earth, near it.
     pub fn chord(&self, lon_lat: [f64; 2]) -> f64 {
-        let d = sub(ecef(lon_lat[0].to_radians(), lon_lat[1].to_radians()), self.centre);
+        let d = sub(
+            ecef(lon_lat[0].to_radians(), lon_lat[1].to_radians()),
+            self.centre,
+        );
         dot(d, d).sqrt()
     }
 
@@ -171,7 +178,13 @@ mod tests {
 
     #[test]
     fn round_trips_are_exact_to_a_micrometre_at_the_extent() {
-        for origin in [[0.0, 0.0], [-122.4, 37.8], [151.2, -33.9], [179.9, 65.0], [10.0, 88.9]] {
+        for origin in [
+            [0.0, 0.0],
+            [-122.4, 37.8],
+            [151.2, -33.9],
+            [179.9, 65.0],
+            [10.0, 88.9],
+        ] {
             let frame = LocalFrame::new(origin);
             for k in 0..16 {
                 let angle = f64::from(k) * std::f64::consts::TAU / 16.0;
@@ -188,8 +201,14 @@ mod tests {
         let frame = LocalFrame::new([10.0, 45.0]);
         let east = frame.to_local([10.001, 45.0]);
         let north = frame.to_local([10.0, 45.001]);
-        assert!(east[0] > 78.0 && east[0] < 80.0 && east[1].abs() < 0.01, "{east:?}");
-        assert!(north[1] > 111.0 && north[1] < 111.3 && north[0].abs() < 1e-9, "{north:?}");
+        assert!(
+            east[0] > 78.0 && east[0] < 80.0 && east[1].abs() < 0.01,
+            "{east:?}"
+        );
+        assert!(
+            north[1] > 111.0 && north[1] < 111.3 && north[0].abs() < 1e-9,
+            "{north:?}"
+        );
     }
 
     #[test]

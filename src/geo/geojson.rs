@@ -27,7 +27,10 @@ pub fn ring(geojson: &Value) -> Result<GeoRing, FieldError> {
     match kind {
         "Feature" => {
             let geometry = geojson.get("geometry").ok_or_else(|| {
-                FieldError::new("", "missing field `geometry`: a Feature needs a Polygon or LineString geometry")
+                FieldError::new(
+                    "",
+                    "missing field `geometry`: a Feature needs a Polygon or LineString geometry",
+                )
             })?;
             if geometry.is_null() {
                 return Err(FieldError::new(
@@ -61,9 +64,9 @@ fn geometry_ring(geometry: &Value, at: &str) -> Result<GeoRing, FieldError> {
     let at_coordinates = format!("{at}/coordinates");
     match kind {
         "Polygon" => {
-            let rings = coordinates
-                .as_array()
-                .ok_or_else(|| FieldError::new(at_coordinates.clone(), "expected an array of linear rings"))?;
+            let rings = coordinates.as_array().ok_or_else(|| {
+                FieldError::new(at_coordinates.clone(), "expected an array of linear rings")
+            })?;
             match rings.len() {
                 0 => Err(FieldError::new(
                     at_coordinates,
@@ -121,7 +124,10 @@ fn closed_ring(ring: &Value, pointer: String) -> Result<GeoRing, FieldError> {
 /// `[lon, lat]` or `[lon, lat, altitude]`; the altitude is ignored.
 fn position(item: &Value, pointer: &str) -> Result<[f64; 2], FieldError> {
     let numbers = item.as_array().ok_or_else(|| {
-        FieldError::new(pointer.to_owned(), "expected a position [lon, lat] or [lon, lat, altitude]")
+        FieldError::new(
+            pointer.to_owned(),
+            "expected a position [lon, lat] or [lon, lat, altitude]",
+        )
     })?;
     if !(2..=3).contains(&numbers.len()) {
         return Err(FieldError::new(
@@ -133,9 +139,9 @@ fn position(item: &Value, pointer: &str) -> Result<[f64; 2], FieldError> {
         ));
     }
     let number = |i: usize| {
-        numbers[i].as_f64().ok_or_else(|| {
-            FieldError::new(format!("{pointer}/{i}"), "expected a number")
-        })
+        numbers[i]
+            .as_f64()
+            .ok_or_else(|| FieldError::new(format!("{pointer}/{i}"), "expected a number"))
     };
     Ok([number(0)?, number(1)?])
 }
@@ -145,7 +151,13 @@ mod tests {
     use super::*;
     use serde_json::json;
 
-    const SQUARE: [[f64; 2]; 5] = [[0.0, 0.0], [0.01, 0.0], [0.01, 0.01], [0.0, 0.01], [0.0, 0.0]];
+    const SQUARE: [[f64; 2]; 5] = [
+        [0.0, 0.0],
+        [0.01, 0.0],
+        [0.01, 0.01],
+        [0.0, 0.01],
+        [0.0, 0.0],
+    ];
 
     #[test]
     fn polygons_linestrings_and_features_give_their_ring() {
@@ -155,7 +167,8 @@ mod tests {
         assert_eq!(r.pointer, "/coordinates/0");
         let line = json!({"type": "LineString", "coordinates": SQUARE});
         assert_eq!(ring(&line).unwrap().pointer, "/coordinates");
-        let feature = json!({"type": "Feature", "properties": {"name": "fence"}, "geometry": polygon});
+        let feature =
+            json!({"type": "Feature", "properties": {"name": "fence"}, "geometry": polygon});
         assert_eq!(ring(&feature).unwrap().pointer, "/geometry/coordinates/0");
         let with_altitude = json!({"type": "LineString", "coordinates": [[0, 0, 5], [1, 0, 5], [1, 1, 5], [0, 0, 5]]});
         assert_eq!(ring(&with_altitude).unwrap().positions.len(), 3);
@@ -171,7 +184,8 @@ mod tests {
         assert_eq!(ring(&holes).unwrap_err().pointer, "/coordinates/1");
         let point = json!({"type": "Point", "coordinates": [0, 0]});
         assert_eq!(ring(&point).unwrap_err().pointer, "/type");
-        let four = json!({"type": "LineString", "coordinates": [[0, 0], [1, 0], [1, 1], [0, 0, 1, 2]]});
+        let four =
+            json!({"type": "LineString", "coordinates": [[0, 0], [1, 0], [1, 1], [0, 0, 1, 2]]});
         assert_eq!(ring(&four).unwrap_err().pointer, "/coordinates/3");
         let text = json!({"type": "LineString", "coordinates": [[0, 0], [1, "x"], [1, 1], [0, 0]]});
         assert_eq!(ring(&text).unwrap_err().pointer, "/coordinates/1/1");

@@ -60,7 +60,12 @@ pub fn place(
         };
         let frame = LocalFrame::new(origin);
         let reach = local_reach(contour) + margin;
-        check_reach(&frame, reach, "/origin", "the contour, in metres about the origin,")?;
+        check_reach(
+            &frame,
+            reach,
+            "/origin",
+            "the contour, in metres about the origin,",
+        )?;
         return Ok(Placed {
             contour: Cow::Borrowed(contour),
             frame: Some(frame),
@@ -80,9 +85,15 @@ pub fn place(
         if d > MAX_EXTENT {
             let at = points.pointer_of(k);
             let (pointer, what) = if given_origin {
-                ("/origin".to_owned(), format!("the origin is {:.1} km from {at}", d / 1e3))
+                (
+                    "/origin".to_owned(),
+                    format!("the origin is {:.1} km from {at}", d / 1e3),
+                )
             } else {
-                (at.clone(), format!("this point is {:.1} km from the contour's centre", d / 1e3))
+                (
+                    at.clone(),
+                    format!("this point is {:.1} km from the contour's centre", d / 1e3),
+                )
             };
             return Err(vec![FieldError::new(
                 pointer,
@@ -103,12 +114,20 @@ pub fn place(
     if let ContourWire::Circle(c) = contour {
         reach += c.radius.abs();
     }
-    let local: Vec<PointWire> = points.positions.iter().map(|p| frame.to_local(*p)).collect();
+    let local: Vec<PointWire> = points
+        .positions
+        .iter()
+        .map(|p| frame.to_local(*p))
+        .collect();
     let crossing_pointer = points.antimeridian_crossing();
     if let Some(pointer) = crossing_pointer {
         return Err(vec![antimeridian(pointer)]);
     }
-    let reach_pointer = if given_origin { "/origin".to_owned() } else { "/contour".to_owned() };
+    let reach_pointer = if given_origin {
+        "/origin".to_owned()
+    } else {
+        "/contour".to_owned()
+    };
     check_reach(&frame, reach + margin, &reach_pointer, "the contour")?;
     let placed = match contour {
         ContourWire::Circle(c) => ContourWire::Circle(CircleWire {
@@ -188,9 +207,16 @@ fn geographic_points(contour: &ContourWire, errors: &mut Vec<FieldError>) -> Opt
             (s.points.clone(), "/contour/points".to_owned(), false)
         }
         ContourWire::Geojson(GeoJsonContourWire { geojson }) => match geojson::ring(geojson) {
-            Ok(ring) => (ring.positions, format!("/contour/geojson{}", ring.pointer), false),
+            Ok(ring) => (
+                ring.positions,
+                format!("/contour/geojson{}", ring.pointer),
+                false,
+            ),
             Err(e) => {
-                errors.push(FieldError::new(format!("/contour/geojson{}", e.pointer), e.detail));
+                errors.push(FieldError::new(
+                    format!("/contour/geojson{}", e.pointer),
+                    e.detail,
+                ));
                 return None;
             }
         },
@@ -201,7 +227,11 @@ fn geographic_points(contour: &ContourWire, errors: &mut Vec<FieldError>) -> Opt
         .iter()
         .enumerate()
         .filter_map(|(k, p)| {
-            let at = if single { pointer.clone() } else { format!("{pointer}/{k}") };
+            let at = if single {
+                pointer.clone()
+            } else {
+                format!("{pointer}/{k}")
+            };
             check_position(*p, &at, errors)
         })
         .collect();
@@ -219,13 +249,17 @@ fn check_position(p: [f64; 2], at: &str, errors: &mut Vec<FieldError>) -> Option
     if !(-180.0..=180.0).contains(&lon) {
         errors.push(FieldError::new(
             format!("{at}/0"),
-            format!("longitude {lon} is out of range: expected degrees within ±180 ([lon, lat] order)"),
+            format!(
+                "longitude {lon} is out of range: expected degrees within ±180 ([lon, lat] order)"
+            ),
         ));
     }
     if !(-90.0..=90.0).contains(&lat) {
         errors.push(FieldError::new(
             format!("{at}/1"),
-            format!("latitude {lat} is out of range: expected degrees within ±90 ([lon, lat] order)"),
+            format!(
+                "latitude {lat} is out of range: expected degrees within ±90 ([lon, lat] order)"
+            ),
         ));
     } else if lat.abs() > MAX_LATITUDE {
         errors.push(FieldError::new(
@@ -253,7 +287,12 @@ fn local_reach(contour: &ContourWire) -> f64 {
 
 /// The disc of radius `reach` about the frame's origin must fit one plane,
 /// stay a degree from the poles and keep to one side of the antimeridian.
-fn check_reach(frame: &LocalFrame, reach: f64, pointer: &str, what: &str) -> Result<(), Vec<FieldError>> {
+fn check_reach(
+    frame: &LocalFrame,
+    reach: f64,
+    pointer: &str,
+    what: &str,
+) -> Result<(), Vec<FieldError>> {
     if !reach.is_finite() || reach > MAX_EXTENT {
         return Err(vec![FieldError::new(
             pointer,

@@ -17,9 +17,9 @@ use crate::wire::analysis::{
 };
 use crate::wire::plan::{PlanRequest, ResumeWire};
 use crate::wire::{
-    AdaptationWire, BoundaryWire, ChaosWire, CircleWire, ContourWire, CrsWire, DirectionWire, KeyWire,
-    OrientationWire, ParametrizationWire, PointWire, PolygonWire, SecretHex, SecretRefWire,
-    SecretWire, SeedWire, SplineSpacingWire, SplineWire, StateWire, VicinityWire,
+    AdaptationWire, BoundaryWire, ChaosWire, CircleWire, ContourWire, CrsWire, DirectionWire,
+    KeyWire, OrientationWire, ParametrizationWire, PointWire, PolygonWire, SecretHex,
+    SecretRefWire, SecretWire, SeedWire, SplineSpacingWire, SplineWire, StateWire, VicinityWire,
 };
 
 /// Where a plan request starts, beyond what the JSON `PlanRequest` holds: a

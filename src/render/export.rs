@@ -40,7 +40,11 @@ impl Route<'_> {
     /// # Errors
     /// [`ServiceError::NeedsOrigin`] for a plan in local metres without an
     /// `origin`.
-    pub fn geographic(&self, local: [f64; 2], format: &'static str) -> Result<[f64; 2], ServiceError> {
+    pub fn geographic(
+        &self,
+        local: [f64; 2],
+        format: &'static str,
+    ) -> Result<[f64; 2], ServiceError> {
         self.frame
             .map(|f| f.to_geographic(local))
             .ok_or(ServiceError::NeedsOrigin { format })
@@ -131,7 +135,10 @@ mod tests {
     fn headings_face_the_next_waypoint() {
         let ws = [w(0, 0.0, 0.0), w(1, 1.0, 0.0), w(2, 1.0, 1.0)];
         let yaws = headings(&ws, Some(&w(3, 0.0, 1.0)));
-        assert_eq!(yaws, vec![0.0, std::f64::consts::FRAC_PI_2, std::f64::consts::PI]);
+        assert_eq!(
+            yaws,
+            vec![0.0, std::f64::consts::FRAC_PI_2, std::f64::consts::PI]
+        );
         assert_eq!(headings(&ws, None)[2], std::f64::consts::FRAC_PI_2);
         assert_eq!(headings(&ws[..1], None), vec![0.0]);
     }

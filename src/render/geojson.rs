@@ -54,7 +54,10 @@ pub fn plan(spec: &PlanSpec, out: &PlanOutput) -> Result<Vec<u8>, ServiceError> 
         w.raw(b"{\"features\":[");
         contour_features(w, frame, contour, diameter);
         w.raw(b",");
-        let path = out.waypoints.iter().map(|p| frame.to_geographic([p.x, p.y]));
+        let path = out
+            .waypoints
+            .iter()
+            .map(|p| frame.to_geographic([p.x, p.y]));
         line_feature(w, b"path", path, |w| {
             w.raw(b"{\"first_index\":");
             match out.waypoints.first() {
@@ -220,7 +223,11 @@ pub(crate) fn contour_features_value(
     diameter: Option<f64>,
 ) -> Vec<serde_json::Value> {
     use serde_json::json;
-    let local: Vec<[f64; 2]> = contour.samples().iter().map(|s| [s.point.x, s.point.y]).collect();
+    let local: Vec<[f64; 2]> = contour
+        .samples()
+        .iter()
+        .map(|s| [s.point.x, s.point.y])
+        .collect();
     let mut ring: Vec<[f64; 2]> = local.iter().map(|&p| frame.to_geographic(p)).collect();
     if let Some(&first) = ring.first() {
         ring.push(first);

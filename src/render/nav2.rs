@@ -73,17 +73,27 @@ pub fn render(
             out.begin();
             out.top_member(true, "header");
             header(&mut out, frame_id);
-            out.top_list(false, "poses", route.waypoints.iter().zip(route.yaws), |out, (p, &yaw)| {
-                pose_stamped(out, frame_id, [p.x, p.y], yaw);
-            });
+            out.top_list(
+                false,
+                "poses",
+                route.waypoints.iter().zip(route.yaws),
+                |out, (p, &yaw)| {
+                    pose_stamped(out, frame_id, [p.x, p.y], yaw);
+                },
+            );
             out.end();
         }),
         Nav2Message::FollowWaypoints => exact(|w| {
             let mut out = Out::new(w, syntax);
             goal_start(&mut out);
-            out.top_list(false, "poses", route.waypoints.iter().zip(route.yaws), |out, (p, &yaw)| {
-                pose_stamped(out, frame_id, [p.x, p.y], yaw);
-            });
+            out.top_list(
+                false,
+                "poses",
+                route.waypoints.iter().zip(route.yaws),
+                |out, (p, &yaw)| {
+                    pose_stamped(out, frame_id, [p.x, p.y], yaw);
+                },
+            );
             out.end();
         }),
         Nav2Message::FollowGpsWaypoints => {
@@ -99,9 +109,14 @@ pub fn render(
             exact(|w| {
                 let mut out = Out::new(w, syntax);
                 goal_start(&mut out);
-                out.top_list(false, "gps_poses", lon_lat.iter().zip(route.yaws), |out, (&geo, &yaw)| {
-                    geo_pose(out, geo, yaw);
-                });
+                out.top_list(
+                    false,
+                    "gps_poses",
+                    lon_lat.iter().zip(route.yaws),
+                    |out, (&geo, &yaw)| {
+                        geo_pose(out, geo, yaw);
+                    },
+                );
                 out.end();
             })
         }
@@ -179,7 +194,10 @@ fn geo_pose(out: &mut Out<'_, '_>, [lon, lat]: [f64; 2], yaw: f64) {
 fn orientation(out: &mut Out<'_, '_>, yaw: f64) {
     let [x, y, z, w] = quaternion(yaw);
     out.open();
-    for (i, (name, value)) in [("x", x), ("y", y), ("z", z), ("w", w)].into_iter().enumerate() {
+    for (i, (name, value)) in [("x", x), ("y", y), ("z", z), ("w", w)]
+        .into_iter()
+        .enumerate()
+    {
         out.member(i == 0, name);
         out.number(value);
     }
@@ -400,7 +418,12 @@ mod tests {
         (spec, out, yaws, LocalFrame::new([8.545_594, 47.397_742]))
     }
 
-    fn body(route: &Route<'_>, options: &ExportOptions, message: Nav2Message, syntax: Syntax) -> Vec<u8> {
+    fn body(
+        route: &Route<'_>,
+        options: &ExportOptions,
+        message: Nav2Message,
+        syntax: Syntax,
+    ) -> Vec<u8> {
         let body = render(route, options, message, syntax).unwrap();
         assert_eq!(body.capacity(), body.len());
         body
@@ -424,11 +447,17 @@ mod tests {
         let w = orientation["w"].as_f64().unwrap();
         let back = 2.0 * z.atan2(w);
         let turn = (back - yaw).rem_euclid(2.0 * std::f64::consts::PI);
-        assert!(turn.min(2.0 * std::f64::consts::PI - turn) < 1e-12, "{back} for {yaw}");
+        assert!(
+            turn.min(2.0 * std::f64::consts::PI - turn) < 1e-12,
+            "{back} for {yaw}"
+        );
     }
 
     fn assert_stamped(header: &Value, frame_id: &str) {
-        assert_eq!(header, &json!({"stamp": {"sec": 0, "nanosec": 0}, "frame_id": frame_id}));
+        assert_eq!(
+            header,
+            &json!({"stamp": {"sec": 0, "nanosec": 0}, "frame_id": frame_id})
+        );
     }
 
     fn assert_poses(poses: &Value, waypoints: &[Waypoint], yaws: &[f64], frame_id: &str) {
@@ -460,7 +489,12 @@ mod tests {
     fn a_follow_waypoints_goal_runs_its_poses_once_from_the_first() {
         let (spec, out, yaws, _) = circle();
         let route = route(&spec, &out, &yaws);
-        let bytes = body(&route, &spec.export, Nav2Message::FollowWaypoints, Syntax::Json);
+        let bytes = body(
+            &route,
+            &spec.export,
+            Nav2Message::FollowWaypoints,
+            Syntax::Json,
+        );
         // Members in the order of the goal's definition.
         assert!(bytes.starts_with(br#"{"number_of_loops":0,"goal_index":0,"poses":[{"header":"#));
         let goal = parsed(&bytes);
@@ -473,8 +507,15 @@ mod tests {
         let (spec, out, yaws, frame) = circle();
         let mut route = route(&spec, &out, &yaws);
         route.frame = Some(&frame);
-        let bytes = body(&route, &spec.export, Nav2Message::FollowGpsWaypoints, Syntax::Json);
-        assert!(bytes.starts_with(br#"{"number_of_loops":0,"goal_index":0,"gps_poses":[{"position":{"latitude":47.39"#));
+        let bytes = body(
+            &route,
+            &spec.export,
+            Nav2Message::FollowGpsWaypoints,
+            Syntax::Json,
+        );
+        assert!(bytes.starts_with(
+            br#"{"number_of_loops":0,"goal_index":0,"gps_poses":[{"position":{"latitude":47.39"#
+        ));
         let goal = parsed(&bytes);
         assert_eq!(goal.as_object().unwrap().len(), 3);
         let poses = goal["gps_poses"].as_array().unwrap();
@@ -497,17 +538,34 @@ mod tests {
         let route = route(&spec, &out, &yaws);
         for syntax in [Syntax::Json, Syntax::Yaml] {
             assert!(matches!(
-                render(&route, &spec.export, Nav2Message::FollowGpsWaypoints, syntax),
+                render(
+                    &route,
+                    &spec.export,
+                    Nav2Message::FollowGpsWaypoints,
+                    syntax
+                ),
                 Err(ServiceError::NeedsOrigin { format: GPS_FORMAT })
             ));
-            let empty = Route { waypoints: &[], yaws: &[], ..route };
+            let empty = Route {
+                waypoints: &[],
+                yaws: &[],
+                ..route
+            };
             assert!(matches!(
-                render(&empty, &spec.export, Nav2Message::FollowGpsWaypoints, syntax),
+                render(
+                    &empty,
+                    &spec.export,
+                    Nav2Message::FollowGpsWaypoints,
+                    syntax
+                ),
                 Err(ServiceError::NeedsOrigin { .. })
             ));
             assert!(render(&route, &spec.export, Nav2Message::Path, syntax).is_ok());
         }
-        let short = Route { yaws: &yaws[1..], ..route };
+        let short = Route {
+            yaws: &yaws[1..],
+            ..route
+        };
         assert!(matches!(
             render(&short, &spec.export, Nav2Message::Path, Syntax::Json),
             Err(ServiceError::Internal(_))
@@ -580,12 +638,20 @@ mod tests {
         spec.export.frame_id = "base \"link\" \\ é".into();
         let mut full = route(&spec, &out, &yaws);
         full.frame = Some(&frame);
-        let empty = Route { waypoints: &[], yaws: &[], ..full };
+        let empty = Route {
+            waypoints: &[],
+            yaws: &[],
+            ..full
+        };
         for route in [full, empty] {
             for message in MESSAGES {
                 let json = parsed(&body(&route, &spec.export, message, Syntax::Json));
-                let yaml = String::from_utf8(body(&route, &spec.export, message, Syntax::Yaml)).unwrap();
-                assert!(yaml.is_ascii() && (yaml.ends_with("]\n") || yaml.ends_with("}\n")), "{yaml}");
+                let yaml =
+                    String::from_utf8(body(&route, &spec.export, message, Syntax::Yaml)).unwrap();
+                assert!(
+                    yaml.is_ascii() && (yaml.ends_with("]\n") || yaml.ends_with("}\n")),
+                    "{yaml}"
+                );
                 // The top-level members, then one line a pose.
                 let members = if message == Nav2Message::Path { 2 } else { 3 };
                 assert_eq!(yaml.lines().count(), members + route.waypoints.len());
@@ -598,8 +664,16 @@ mod tests {
     fn two_waypoints_give_these_bytes() {
         let (spec, _, _, _) = circle();
         let waypoints = [
-            Waypoint { index: 7, x: 1.5, y: -0.25 },
-            Waypoint { index: 8, x: 1e21, y: 5e-324 },
+            Waypoint {
+                index: 7,
+                x: 1.5,
+                y: -0.25,
+            },
+            Waypoint {
+                index: 8,
+                x: 1e21,
+                y: 5e-324,
+            },
         ];
         let yaws = [0.0, std::f64::consts::PI];
         let route = Route {
@@ -620,7 +694,13 @@ mod tests {
             )
         );
         assert_eq!(
-            String::from_utf8(body(&route, &spec.export, Nav2Message::FollowWaypoints, Syntax::Yaml)).unwrap(),
+            String::from_utf8(body(
+                &route,
+                &spec.export,
+                Nav2Message::FollowWaypoints,
+                Syntax::Yaml
+            ))
+            .unwrap(),
             concat!(
                 "number_of_loops: 0\n",
                 "goal_index: 0\n",
@@ -649,7 +729,11 @@ mod tests {
             let text = exact(|w| yaml_number(w, &mut zmij::Buffer::new(), value));
             assert_eq!(String::from_utf8(text).unwrap(), want);
             if value.is_finite() {
-                assert_eq!(want.parse::<f64>().unwrap().to_bits(), value.to_bits(), "{want}");
+                assert_eq!(
+                    want.parse::<f64>().unwrap().to_bits(),
+                    value.to_bits(),
+                    "{want}"
+                );
             }
         }
     }

@@ -11,8 +11,8 @@ use super::writer::exact;
 use super::{Format, Rendered};
 use crate::domain::plan::{PlanOutput, PlanSpec};
 use crate::error::ServiceError;
-use crate::wire::StateWire;
 use crate::geo::LocalFrame;
+use crate::wire::StateWire;
 use crate::wire::plan::{
     ContainmentWire, NextWire, PlanResponse, ProjectionWire, SampledContourWire, WaypointWire,
 };

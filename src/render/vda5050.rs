@@ -96,17 +96,18 @@ pub fn order(route: &Route<'_>, options: &ExportOptions) -> Result<Vec<u8>, Serv
         order_update_id: 0,
         allowed_deviation: route.vicinity_diameter.map(|d| d / 2.0),
     };
-    let nodes = route
-        .waypoints
-        .iter()
-        .zip(route.yaws)
-        .zip(0..)
-        .map(|((&waypoint, &yaw), position)| Node {
-            waypoint,
-            position,
-            theta: theta(yaw),
-            released: true,
-        });
+    let nodes =
+        route
+            .waypoints
+            .iter()
+            .zip(route.yaws)
+            .zip(0..)
+            .map(|((&waypoint, &yaw), position)| Node {
+                waypoint,
+                position,
+                theta: theta(yaw),
+                released: true,
+            });
     Ok(exact(|w| message(w, &header, nodes.clone())))
 }
 
@@ -211,7 +212,12 @@ impl OrderUpdates {
     /// # Panics
     /// If `window` is 0 or `diameter` is not a finite length, the cases
     /// [`OrderUpdates::try_new`] refuses.
-    pub fn new(options: ExportOptions, window: usize, horizon: usize, diameter: Option<f64>) -> Self {
+    pub fn new(
+        options: ExportOptions,
+        window: usize,
+        horizon: usize,
+        diameter: Option<f64>,
+    ) -> Self {
         match Self::try_new(options, window, horizon, diameter) {
             Ok(updates) => updates,
             Err(e) => panic!("{e}"),
@@ -237,7 +243,11 @@ impl OrderUpdates {
                 "window = 0 is not allowed: each order update must release at least one node",
             ));
         }
-        if window.checked_add(horizon).and_then(|n| n.checked_add(2)).is_none() {
+        if window
+            .checked_add(horizon)
+            .and_then(|n| n.checked_add(2))
+            .is_none()
+        {
             return Err(ServiceError::invalid(
                 "/horizon",
                 format!("horizon = {horizon} is out of range for a window of {window}"),
@@ -294,16 +304,17 @@ impl OrderUpdates {
         // waypoints as when it was first sent, so it is the same bits.
         let yaws = headings(&waypoints[..shown], waypoints.get(shown));
         let position = self.position;
-        let nodes = waypoints[..shown]
-            .iter()
-            .zip(yaws)
-            .zip(0..)
-            .map(move |((&waypoint, yaw), k)| Node {
-                waypoint,
-                position: position + k,
-                theta: theta(yaw),
-                released: (k as usize) < released,
-            });
+        let nodes =
+            waypoints[..shown]
+                .iter()
+                .zip(yaws)
+                .zip(0..)
+                .map(move |((&waypoint, yaw), k)| Node {
+                    waypoint,
+                    position: position + k,
+                    theta: theta(yaw),
+                    released: (k as usize) < released,
+                });
         let header = Header {
             options: &self.options,
             header_id: self.sent,
@@ -433,7 +444,11 @@ fn write_edge(w: &mut Writer<'_>, start: &Node, end: &Node) {
     w.raw(b"\",\"sequenceId\":");
     w.integer(2 * start.position + 1);
     w.raw(b",\"released\":");
-    w.raw(if start.released && end.released { b"true" } else { b"false" });
+    w.raw(if start.released && end.released {
+        b"true"
+    } else {
+        b"false"
+    });
     w.raw(b",\"startNodeId\":");
     node_id(w, &start.waypoint);
     w.raw(b",\"endNodeId\":");
@@ -467,8 +482,13 @@ mod tests {
     }
 
     pub(super) fn contour() -> SampledContour {
-        let circle = Circle::new(Point2::new(0.0, 0.0), 10.0, 0.0, Direction::CounterClockwise)
-            .expect("a valid circle");
+        let circle = Circle::new(
+            Point2::new(0.0, 0.0),
+            10.0,
+            0.0,
+            Direction::CounterClockwise,
+        )
+        .expect("a valid circle");
         Contour::Circle(circle)
             .sample(Sampling::Count(16))
             .expect("16 samples are in range")
@@ -566,14 +586,25 @@ mod tests {
     #[test]
     fn an_order_is_these_bytes() {
         let waypoints = [
-            Waypoint { index: 3, x: 1.5, y: -0.0 },
-            Waypoint { index: 4, x: 0.25, y: 2.0 },
+            Waypoint {
+                index: 3,
+                x: 1.5,
+                y: -0.0,
+            },
+            Waypoint {
+                index: 4,
+                x: 0.25,
+                y: 2.0,
+            },
         ];
         // −π is the same heading as π, the end of the range theta takes.
         let yaws = [-PI, 0.1];
         let contour = contour();
-        let body = order(&route(&waypoints, &yaws, &contour, None), &ExportOptions::default())
-            .unwrap();
+        let body = order(
+            &route(&waypoints, &yaws, &contour, None),
+            &ExportOptions::default(),
+        )
+        .unwrap();
         assert_eq!(
             String::from_utf8(body).unwrap(),
             concat!(
@@ -592,14 +623,24 @@ mod tests {
 
     #[test]
     fn a_single_waypoint_is_an_order_without_edges() {
-        let waypoints = [Waypoint { index: 0, x: 0.0, y: 0.0 }];
+        let waypoints = [Waypoint {
+            index: 0,
+            x: 0.0,
+            y: 0.0,
+        }];
         let contour = contour();
         let order = parse(
-            &order(&route(&waypoints, &[0.0], &contour, Some(0.0)), &ExportOptions::default())
-                .unwrap(),
+            &order(
+                &route(&waypoints, &[0.0], &contour, Some(0.0)),
+                &ExportOptions::default(),
+            )
+            .unwrap(),
         );
         assert_eq!(nodes_of(&order).len(), 1);
-        assert_eq!(nodes_of(&order)[0]["nodePosition"]["allowedDeviationXY"].as_f64(), Some(0.0));
+        assert_eq!(
+            nodes_of(&order)[0]["nodePosition"]["allowedDeviationXY"].as_f64(),
+            Some(0.0)
+        );
         assert!(edges_of(&order).is_empty());
     }
 
@@ -618,14 +659,27 @@ mod tests {
         let contour = contour();
         let waypoints = scattered(0, 3);
         let options = ExportOptions::default();
-        let internal = |r: Result<Vec<u8>, ServiceError>| matches!(r, Err(ServiceError::Internal(_)));
+        let internal =
+            |r: Result<Vec<u8>, ServiceError>| matches!(r, Err(ServiceError::Internal(_)));
         assert!(internal(order(&route(&[], &[], &contour, None), &options)));
-        assert!(internal(order(&route(&waypoints, &[0.0; 2], &contour, None), &options)));
-        assert!(internal(order(&route(&waypoints, &[0.0, f64::NAN, 0.0], &contour, None), &options)));
-        assert!(internal(order(&route(&waypoints, &[0.0; 3], &contour, Some(-1.0)), &options)));
+        assert!(internal(order(
+            &route(&waypoints, &[0.0; 2], &contour, None),
+            &options
+        )));
+        assert!(internal(order(
+            &route(&waypoints, &[0.0, f64::NAN, 0.0], &contour, None),
+            &options
+        )));
+        assert!(internal(order(
+            &route(&waypoints, &[0.0; 3], &contour, Some(-1.0)),
+            &options
+        )));
         let mut far = waypoints.clone();
         far[1].x = f64::INFINITY;
-        assert!(internal(order(&route(&far, &[0.0; 3], &contour, None), &options)));
+        assert!(internal(order(
+            &route(&far, &[0.0; 3], &contour, None),
+            &options
+        )));
     }
 
     #[test]
@@ -687,7 +741,10 @@ mod tests {
             assert_eq!(edges.len() + 1, nodes.len());
 
             let base = nodes.iter().take_while(|n| released(n)).count();
-            assert!(nodes[base..].iter().all(|n| !released(n)), "horizon after base");
+            assert!(
+                nodes[base..].iter().all(|n| !released(n)),
+                "horizon after base"
+            );
             let stitch = usize::from(u > 0);
             if !last {
                 assert_eq!(base, stitch + window);
@@ -745,7 +802,9 @@ mod tests {
         let waypoints = scattered(40, 10_000);
         // (window, horizon, updates): the first update after window +
         // horizon + 1 waypoints, one every window after it, and the rest.
-        for (window, horizon, count) in [(1, 0, 10_000), (3, 2, 3_333), (7, 20, 1_426), (25, 1, 400)] {
+        for (window, horizon, count) in
+            [(1, 0, 10_000), (3, 2, 3_333), (7, 20, 1_426), (25, 1, 400)]
+        {
             let updates = stream(&waypoints, window, horizon);
             assert_eq!(updates.len(), count, "window {window}, horizon {horizon}");
             check_stream(&updates, &waypoints, window, horizon);
@@ -758,11 +817,18 @@ mod tests {
         let updates = stream(&waypoints, 3, 5);
         assert_eq!(updates.len(), 1);
         check_stream(&updates, &waypoints, 3, 5);
-        assert!(OrderUpdates::new(ExportOptions::default(), 3, 5, None).finish().is_none());
+        assert!(
+            OrderUpdates::new(ExportOptions::default(), 3, 5, None)
+                .finish()
+                .is_none()
+        );
 
         let one = stream(&waypoints[..1], 1, 0);
         assert_eq!(one.len(), 1);
-        assert_eq!(nodes_of(&one[0])[0]["nodePosition"]["theta"].as_f64(), Some(0.0));
+        assert_eq!(
+            nodes_of(&one[0])[0]["nodePosition"]["theta"].as_f64(),
+            Some(0.0)
+        );
         assert!(edges_of(&one[0]).is_empty());
     }
 }

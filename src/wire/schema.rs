@@ -38,21 +38,21 @@ use patrol_core::vicinity::{MAX_DIAMETER, MIN_DIAMETER};
 use patrol_core::{HenonParams, chaos::MAX_SEED_KEY_BYTES};
 
 use super::analysis::{BifurcationRequest, LyapunovRequest, ObserverWire, PredictabilityRequest};
+use super::plan::ExportWire;
 use super::plan::{ContinueRequest, PlanBody, PlanRequest, ResumeWire};
 use super::simulation::{
     EndWire, RobotWire, SimulationRequest, SurveillanceRequest, SurveillanceWire,
     VicinitySweepRequest,
 };
-use super::plan::ExportWire;
 use super::{
     ChaosWire, CircleWire, ContourWire, GeoJsonContourWire, KeyWire, PolygonWire, SecretRefWire,
     SecretWire, SeedWire, SplineWire, StateWire, VicinityWire,
 };
-use crate::geo::frame::{MAX_EXTENT, MAX_LATITUDE};
 use crate::config::Config;
 use crate::domain::MAX_INDEX;
 use crate::domain::analysis::{MAX_ROBOT_SPEED, MIN_ROBOT_SPEED};
 use crate::domain::simulation::{MAX_SWEEP_LAPS, MAX_SWEEP_STEPS};
+use crate::geo::frame::{MAX_EXTENT, MAX_LATITUDE};
 
 /// Largest |θ0| of a circle, radians (the core's bound).
 const MAX_THETA0: f64 = 1e6;

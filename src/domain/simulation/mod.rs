@@ -28,8 +28,8 @@ use patrol_core::robot::{
 };
 
 use super::{Limits, Problems, chaos_spec, placed_geometry};
-use crate::geo::LocalFrame;
 use crate::error::{FieldError, ServiceError};
+use crate::geo::LocalFrame;
 use crate::wire::simulation::{EndWire, RobotWire, SurveillanceWire};
 use crate::wire::{ChaosWire, ContourWire, VicinityWire};
 
