@@ -142,6 +142,10 @@ def check_file(path):
         )
         check_geometry(f"{where}.geometry", feature.get("geometry"))
 
+    # The package rounds every coordinate to DEFAULT_PRECISION (6) decimal
+    # places as it builds a geometry, about 0.1 m; at 17 places a binary64
+    # coordinate is kept as it is, so the round trip must be exact.
+    geojson.geometry.DEFAULT_PRECISION = 17
     read = geojson.loads(text)
     check(read.is_valid, f"{path}: the geojson package calls it invalid: {read.errors()}")
     again = json.loads(geojson.dumps(read))
