@@ -1,7 +1,8 @@
 //! Memory per request at the limits: rendering the largest response of
-//! every format costs at most about twice its size (plots, whose size the
-//! pixels bound, a stated cap), and `concurrency_limit` of the largest
-//! GeoJSON plans at once cost that many single requests, no more.
+//! every format, the robot stacks' exports included, costs at most about
+//! twice its size (plots, whose size the pixels bound, a stated cap), and
+//! `concurrency_limit` of the largest GeoJSON plans at once cost that many
+//! single requests, no more.
 //!
 //! Each measurement runs in a process of its own (this test binary again,
 //! running only [`probe`]), which reads its peak resident set size from
@@ -365,8 +366,8 @@ fn the_geojson_of_the_largest_plan_costs_at_most_twice_its_size() {
     // `max_count` waypoints with 40 contour samples, then with
     // `max_samples`.
     for (case, at_least) in [
-        ("plan-geojson", 18_000_000),
-        ("plan_max_samples-geojson", 22_000_000),
+        ("plan-geojson", 20_000_000),
+        ("plan_max_samples-geojson", 27_000_000),
     ] {
         let m = measure(case);
         assert!(m.body >= at_least, "{case}: {m:?}");
@@ -379,12 +380,20 @@ fn the_geojson_of_the_largest_plan_costs_at_most_twice_its_size() {
 #[test]
 fn every_body_at_the_limits_costs_at_most_twice_its_size() {
     for (case, at_least) in [
-        ("plan-json", 6_000_000),
+        ("plan-json", 10_000_000),
         ("plan-csv", 4_000_000),
-        ("plan_max_samples-json", 10_000_000),
+        ("plan_max_samples-json", 14_000_000),
+        ("plan-nav2-path", 20_000_000),
+        ("plan-nav2-path-yaml", 20_000_000),
+        ("plan-nav2-waypoints", 20_000_000),
+        ("plan-nav2-gps-yaml", 16_000_000),
+        ("plan-vda5050", 30_000_000),
+        ("plan-qgc", 13_000_000),
+        ("plan-mcap", 27_000_000),
         ("simulation-json", 32_000_000),
-        ("simulation-geojson", 23_000_000),
+        ("simulation-geojson", 28_000_000),
         ("simulation-csv", 15_000_000),
+        ("simulation-mcap", 85_000_000),
         ("bifurcation-json", 1_900_000),
         ("bifurcation-csv", 3_800_000),
         ("lyapunov-json", 50_000),

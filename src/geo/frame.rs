@@ -151,7 +151,11 @@ fn ecef(lon: f64, lat: f64) -> [f64; 3] {
 /// tan φ = z / ((1 − e²) ρ) with ρ the distance from the axis.
 fn geodetic(p: [f64; 3]) -> [f64; 2] {
     let lon = p[1].atan2(p[0]);
-    let lat = p[2].atan2((1.0 - E2) * p[0].hypot(p[1]));
+    // ρ never comes near overflow or underflow here (it is at most the
+    // semi-major axis), so the plain square root serves for `hypot`, at a
+    // fraction of its cost.
+    let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+    let lat = p[2].atan2((1.0 - E2) * rho);
     [lon.to_degrees(), lat.to_degrees()]
 }
 
