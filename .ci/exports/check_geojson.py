@@ -23,13 +23,7 @@ import sys
 
 import geojson
 
-problems = []
-
-
-def check(ok, message):
-    if not ok:
-        problems.append(message)
-    return ok
+from findings import check, problems, report
 
 
 def refuse_constant(name):
@@ -160,11 +154,7 @@ def main(argv):
     features = 0
     for path in argv:
         features += check_file(path) or 0
-    if problems:
-        for p in problems[:50]:
-            print(p, file=sys.stderr)
-        if len(problems) > 50:
-            print(f"... and {len(problems) - 50} more", file=sys.stderr)
+    if report("check_geojson"):
         return 1
     print(f"geojson: {len(argv)} files, {features} features: RFC 7946, read back by geojson {geojson.__version__}")
     return 0

@@ -36,6 +36,9 @@ import sys
 
 from mcap.reader import make_reader
 
+import findings
+from findings import check, problems, report
+
 METADATA = "patrol"
 STATIC = {
     "/boundary": "foxglove.GeoJSON",
@@ -47,22 +50,10 @@ ROBOT = {
     "/robot/pose": "foxglove.PoseInFrame",
     "/robot/fix": "foxglove.LocationFix",
 }
-# Problems printed before the rest are only counted.
-SHOWN = 50
-
-problems = []
-
-
-def check(ok, message):
-    if not ok:
-        problems.append(message)
-    return ok
 
 
 def usage(message):
-    synopsis = __doc__.split("\n\n")[1]
-    print(f"check_mcap: {message}\n{synopsis}", file=sys.stderr)
-    sys.exit(2)
+    findings.usage("check_mcap", __doc__, message)
 
 
 def parse_args(argv):
@@ -351,12 +342,7 @@ def main(argv):
             plans += 1
         else:
             runs += 1
-    if problems:
-        for p in problems[:SHOWN]:
-            print(p, file=sys.stderr)
-        if len(problems) > SHOWN:
-            print(f"... and {len(problems) - SHOWN} more", file=sys.stderr)
-        print(f"check_mcap: {len(problems)} problem(s)", file=sys.stderr)
+    if report("check_mcap"):
         return 1
     print(
         f"check_mcap: valid: {plans} plan(s) and {runs} simulation(s), {placed_count} of them geographic, "

@@ -40,22 +40,12 @@ import sys
 
 import yaml
 
-# Problems printed before the rest are only counted.
-SHOWN = 50
-
-problems = []
-
-
-def check(ok, message):
-    if not ok:
-        problems.append(message)
-    return ok
+import findings
+from findings import check, problems, report
 
 
 def usage(message):
-    synopsis = __doc__.split("\n\n")[1]
-    print(f"check_nav2_qgc: {message}\n{synopsis}", file=sys.stderr)
-    sys.exit(2)
+    findings.usage("check_nav2_qgc", __doc__, message)
 
 
 def parse_args(argv):
@@ -411,11 +401,7 @@ def main():
         result = qgc(path)
         if result is not None:
             fences.append(f"{result[0]} items in a {result[1]}-vertex fence")
-    if problems:
-        for p in problems[:SHOWN]:
-            print(f"check_nav2_qgc: {p}", file=sys.stderr)
-        if len(problems) > SHOWN:
-            print(f"check_nav2_qgc: and {len(problems) - SHOWN} more", file=sys.stderr)
+    if report("check_nav2_qgc"):
         sys.exit(1)
     print(
         f"check_nav2_qgc: {len(pairs)} Nav2 messages, YAML as JSON: {', '.join(kinds) or 'none'}; "

@@ -39,24 +39,15 @@ from pathlib import Path
 
 import jsonschema
 
+import findings
+from findings import check, problems, report
+
 SCHEMA = Path(__file__).resolve().parents[2] / "vendor" / "vda5050-2.1.0" / "order.schema"
 VERSION = "2.1.0"
-# Problems printed before the rest are only counted.
-SHOWN = 50
-
-problems = []
-
-
-def check(ok, message):
-    if not ok:
-        problems.append(message)
-    return ok
 
 
 def usage(message):
-    synopsis = __doc__.split("\n\n")[1]
-    print(f"check_vda5050: {message}\n{synopsis}", file=sys.stderr)
-    sys.exit(2)
+    findings.usage("check_vda5050", __doc__, message)
 
 
 def parse_args(argv):
@@ -266,12 +257,7 @@ def main(argv):
         u, r = check_updates(path, schema)
         updates += u
         released += r
-    if problems:
-        for p in problems[:SHOWN]:
-            print(p, file=sys.stderr)
-        if len(problems) > SHOWN:
-            print(f"... and {len(problems) - SHOWN} more", file=sys.stderr)
-        print(f"check_vda5050: {len(problems)} problem(s)", file=sys.stderr)
+    if report("check_vda5050"):
         return 1
     print(
         f"check_vda5050: VDA 5050 {VERSION} valid: {len(orders)} order(s) with {nodes} node(s), "
