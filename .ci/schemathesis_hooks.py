@@ -41,7 +41,7 @@ SEMANTIC = [
     (r"/chaos/seed/secret", r"this chaos secret looks typed, not random"),
     (r"/chaos/seed/secret_ref", r"(this service holds no named chaos secrets|no chaos secret of this name)"),
     # A contour's length against its samples.
-    (r"/contour/vertices", r"vertices all coincide"),
+    (r"/contour/(vertices|geojson(/\w+)*)", r"vertices all coincide"),
     (r"/contour/points/\d+", r"points\[\d+\] and points\[\d+\] coincide"),
     (r"/spacing", r"spacing = \S+ m gives \S+ samples per lap"),
     (r"/laps", r"laps(( × samples)? = \d+ is out of range: expected 1 to \d+ (waypoints|laps of))"),

@@ -318,6 +318,15 @@ async fn bad_geographic_input_is_refused_at_its_field() {
     assert_eq!(p, ["/contour/geojson/coordinates/3"]);
     assert!(problem.to_string().contains("does not close"));
 
+    // A circle on the Earth has no default centre (0° N 0° E is nobody's).
+    let (p, problem) = refused(
+        &app,
+        base(json!({"type": "circle", "crs": "wgs84", "radius": 50})),
+    )
+    .await;
+    assert_eq!(p, ["/contour/center"]);
+    assert!(problem.to_string().contains("[lon, lat]"));
+
     let bow_tie = [[2.0, 48.0], [2.01, 48.01], [2.01, 48.0], [2.0, 48.01]];
     let (p, problem) = refused(
         &app,

@@ -74,7 +74,8 @@ pub struct GeoJsonContourWire {
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 #[schema(example = json!({"type": "circle", "center": [0, 0], "radius": 5, "theta0": 0, "direction": "ccw"}))]
 pub struct CircleWire {
-    /// Centre `[x, y]`, metres. Default `[0, 0]`.
+    /// Centre `[x, y]`, metres, default `[0, 0]`; in WGS 84 `[lon, lat]`,
+    /// degrees, and required.
     #[schema(value_type = [f64; 2], min_items = 2, max_items = 2, required = false, example = json!([0.0, 0.0]))]
     pub center: PointWire,
     /// Radius, metres, in `(0, 1e7]`.
@@ -271,6 +272,14 @@ impl TryFrom<RawContour> for ContourWire {
         let missing = |name: &str| format!("missing field `{name}`");
         let crs = raw.crs.flatten().unwrap_or_default();
         Ok(match raw.kind {
+            // The default centre is the local origin; on the Earth it would
+            // be 0° N 0° E, which no caller means.
+            ContourKind::Circle if crs == CrsWire::Wgs84 && raw.center.flatten().is_none() => {
+                return Err(
+                    "missing field `center`: a circle in WGS 84 needs its centre, [lon, lat] in degrees"
+                        .into(),
+                );
+            }
             ContourKind::Circle => Self::Circle(CircleWire {
                 center: raw.center.flatten().unwrap_or([0.0, 0.0]),
                 radius: raw.radius.flatten().ok_or_else(|| missing("radius"))?,
