@@ -50,15 +50,15 @@ pub fn plan(spec: &PlanSpec, out: &PlanOutput) -> Result<Vec<u8>, ServiceError> 
     let contour = spec.plan.contour();
     let diameter = spec.plan.vicinity().diameter();
     let yaws = super::plan::yaws(out);
+    // Projected once: `exact` writes the body twice, and the path and the
+    // points both need each waypoint.
+    let ring = ring(frame, contour);
+    let lon_lat = geographic(frame, out.waypoints.iter().map(|p| [p.x, p.y]));
     Ok(exact(|w| {
         w.raw(b"{\"features\":[");
-        contour_features(w, frame, contour, diameter);
+        contour_features(w, &ring, contour, diameter);
         w.raw(b",");
-        let path = out
-            .waypoints
-            .iter()
-            .map(|p| frame.to_geographic([p.x, p.y]));
-        line_feature(w, b"path", path, |w| {
+        line_feature(w, b"path", lon_lat.iter().copied(), |w| {
             w.raw(b"{\"first_index\":");
             match out.waypoints.first() {
                 Some(first) => w.integer(first.index),
@@ -68,7 +68,7 @@ pub fn plan(spec: &PlanSpec, out: &PlanOutput) -> Result<Vec<u8>, ServiceError> 
             w.serialize(&next);
             w.raw(b",\"role\":\"path\"}");
         });
-        waypoint_features(w, frame, &out.waypoints, &yaws);
+        waypoint_features(w, &out.waypoints, &lon_lat, &yaws);
         w.raw(b"],\"type\":\"FeatureCollection\"}");
     }))
 }
@@ -93,12 +93,15 @@ pub fn simulation(spec: &SimulationSpec, out: &SimulationOutput) -> Result<Vec<u
     let contour = plan.contour();
     let diameter = plan.vicinity().diameter();
     let yaws = headings(&out.waypoints, None);
+    // Projected once: `exact` writes the body twice.
+    let ring = ring(frame, contour);
+    let path = geographic(frame, out.samples.iter().map(|s| [s.x, s.y]));
+    let lon_lat = geographic(frame, out.waypoints.iter().map(|p| [p.x, p.y]));
     Ok(exact(|w| {
         w.raw(b"{\"features\":[");
-        contour_features(w, frame, contour, diameter);
+        contour_features(w, &ring, contour, diameter);
         w.raw(b",");
-        let path = out.samples.iter().map(|s| frame.to_geographic([s.x, s.y]));
-        line_feature(w, b"robot_path", path, |w| {
+        line_feature(w, b"robot_path", path.iter().copied(), |w| {
             w.raw(b"{\"report\":");
             w.serialize(&report);
             w.raw(b",\"role\":\"robot_path\",\"summary\":");
@@ -112,7 +115,7 @@ pub fn simulation(spec: &SimulationSpec, out: &SimulationOutput) -> Result<Vec<u
             }
             w.raw(b"]}");
         });
-        waypoint_features(w, frame, &out.waypoints, &yaws);
+        waypoint_features(w, &out.waypoints, &lon_lat, &yaws);
         w.raw(b"],\"type\":\"FeatureCollection\"}");
     }))
 }
@@ -120,6 +123,11 @@ pub fn simulation(spec: &SimulationSpec, out: &SimulationOutput) -> Result<Vec<u
 /// A small wire value as a JSON object with sorted members.
 fn value<T: serde::Serialize>(wire: &T) -> Result<serde_json::Value, ServiceError> {
     serde_json::to_value(wire).map_err(|e| ServiceError::Internal(format!("serialising JSON: {e}")))
+}
+
+/// Local points in lon/lat.
+fn geographic(frame: &LocalFrame, local: impl Iterator<Item = [f64; 2]>) -> Vec<[f64; 2]> {
+    local.map(|p| frame.to_geographic(p)).collect()
 }
 
 /// The sampled contour in lon/lat, closed back to its first sample, in the
@@ -143,11 +151,10 @@ fn ring(frame: &LocalFrame, contour: &SampledContour) -> (Vec<[f64; 2]>, bool) {
 /// counter-clockwise (RFC 7946 §3.1.6).
 fn contour_features(
     w: &mut Writer<'_>,
-    frame: &LocalFrame,
+    (ring, ccw): &(Vec<[f64; 2]>, bool),
     contour: &SampledContour,
     diameter: Option<f64>,
 ) {
-    let (ring, ccw) = ring(frame, contour);
     line_feature(w, b"contour", ring.iter().copied(), |w| {
         w.raw(b"{\"perimeter\":");
         w.number(contour.perimeter());
@@ -170,7 +177,7 @@ fn contour_features(
             }
             w.point(*p);
         };
-        if ccw {
+        if *ccw {
             ring.iter().enumerate().for_each(|(i, p)| write(i, p));
         } else {
             ring.iter().rev().enumerate().for_each(|(i, p)| write(i, p));
@@ -200,12 +207,17 @@ fn line_feature(
     w.raw(b",\"type\":\"Feature\"}");
 }
 
-/// A Point feature per waypoint, each after a comma, with its index and
-/// heading (REP 103, radians).
-fn waypoint_features(w: &mut Writer<'_>, frame: &LocalFrame, waypoints: &[Waypoint], yaws: &[f64]) {
-    for (p, yaw) in waypoints.iter().zip(yaws) {
+/// A Point feature per waypoint at its `lon_lat`, each after a comma, with
+/// its index and heading (REP 103, radians).
+fn waypoint_features(
+    w: &mut Writer<'_>,
+    waypoints: &[Waypoint],
+    lon_lat: &[[f64; 2]],
+    yaws: &[f64],
+) {
+    for ((p, &point), yaw) in waypoints.iter().zip(lon_lat).zip(yaws) {
         w.raw(b",{\"geometry\":{\"coordinates\":");
-        w.point(frame.to_geographic([p.x, p.y]));
+        w.point(point);
         w.raw(b",\"type\":\"Point\"},\"properties\":{\"index\":");
         w.integer(p.index);
         w.raw(b",\"role\":\"waypoint\",\"yaw\":");

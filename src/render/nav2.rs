@@ -73,27 +73,13 @@ pub fn render(
             out.begin();
             out.top_member(true, "header");
             header(&mut out, frame_id);
-            out.top_list(
-                false,
-                "poses",
-                route.waypoints.iter().zip(route.yaws),
-                |out, (p, &yaw)| {
-                    pose_stamped(out, frame_id, [p.x, p.y], yaw);
-                },
-            );
+            poses(&mut out, route, frame_id);
             out.end();
         }),
         Nav2Message::FollowWaypoints => exact(|w| {
             let mut out = Out::new(w, syntax);
             goal_start(&mut out);
-            out.top_list(
-                false,
-                "poses",
-                route.waypoints.iter().zip(route.yaws),
-                |out, (p, &yaw)| {
-                    pose_stamped(out, frame_id, [p.x, p.y], yaw);
-                },
-            );
+            poses(&mut out, route, frame_id);
             out.end();
         }),
         Nav2Message::FollowGpsWaypoints => {
@@ -122,6 +108,19 @@ pub fn render(
         }
     };
     Ok(body)
+}
+
+/// `poses`, the route's waypoints as PoseStamped in `frame_id`: the Path's
+/// and the FollowWaypoints goal's.
+fn poses(out: &mut Out<'_, '_>, route: &Route<'_>, frame_id: &str) {
+    out.top_list(
+        false,
+        "poses",
+        route.waypoints.iter().zip(route.yaws),
+        |out, (p, &yaw)| {
+            pose_stamped(out, frame_id, [p.x, p.y], yaw);
+        },
+    );
 }
 
 /// `number_of_loops` and `goal_index` of both goals: the waypoints once,
