@@ -49,6 +49,22 @@ pub fn open_plan_cursor(
     pointer: &'static str,
     now: SystemTime,
 ) -> Result<(PlanRequest, Option<u64>), ServiceError> {
+    open_session_cursor(keys, robot_id, cursor, pointer, now)
+        .map(|(request, remaining, _)| (request, remaining))
+}
+
+/// [`open_plan_cursor`], with the progress of the order a session sent
+/// when it sent VDA 5050 order updates.
+///
+/// # Errors
+/// [`ServiceError::Cursor`] at `pointer` for a cursor that does not open.
+pub fn open_session_cursor(
+    keys: &KeyRing,
+    robot_id: &str,
+    cursor: &str,
+    pointer: &'static str,
+    now: SystemTime,
+) -> Result<(PlanRequest, Option<u64>, Option<OrderProgress>), ServiceError> {
     let opened = SessionCursor::open(keys, robot_id, cursor, now)
         .map_err(|reason| ServiceError::Cursor { pointer, reason })?;
     let mut request: PlanRequest = serde_json::from_slice(&opened.plan).map_err(|e| {
@@ -62,7 +78,7 @@ pub fn open_plan_cursor(
         },
         cursor: None,
     });
-    Ok((request, opened.remaining))
+    Ok((request, opened.remaining, opened.orders))
 }
 
 /// Seals where a plan continues: the cursor [`SessionCursor::seal`] gives
@@ -90,14 +106,27 @@ pub const MAX_WINDOW: u32 = 65_536;
 
 /// Layout version of a session cursor's payload.
 const PAYLOAD_VERSION: u8 = 1;
+/// Layout version of a payload that also holds an order's progress: the
+/// header, then the progress, then the plan.
+const PAYLOAD_VERSION_ORDERS: u8 = 2;
 /// version, next index, h.x, h.y, remaining (`u64::MAX` for endless).
 const PAYLOAD_HEADER_LEN: usize = 1 + 8 + 8 + 8 + 8;
+/// Messages sent, position of the first node held.
+const ORDER_PROGRESS_LEN: usize = 8 + 8;
 
 /// The fixed header of a payload: big-endian integers, IEEE bit patterns
 /// for the state.
 fn payload_header(state: PlanState, remaining: Option<u64>) -> [u8; PAYLOAD_HEADER_LEN] {
+    payload_header_versioned(PAYLOAD_VERSION, state, remaining)
+}
+
+fn payload_header_versioned(
+    version: u8,
+    state: PlanState,
+    remaining: Option<u64>,
+) -> [u8; PAYLOAD_HEADER_LEN] {
     let mut header = [0u8; PAYLOAD_HEADER_LEN];
-    header[0] = PAYLOAD_VERSION;
+    header[0] = version;
     header[1..9].copy_from_slice(&state.next_index.to_be_bytes());
     header[9..17].copy_from_slice(&state.henon.x.to_bits().to_be_bytes());
     header[17..25].copy_from_slice(&state.henon.y.to_bits().to_be_bytes());
@@ -115,16 +144,39 @@ pub struct SessionCursor {
     pub remaining: Option<u64>,
     /// The plan request, canonically encoded by the transport layer.
     pub plan: Vec<u8>,
+    /// For a session that sends VDA 5050 order updates: how far the order
+    /// has gone at `state`. `None` otherwise (and the payload is the one
+    /// cursors without orders always had).
+    pub orders: Option<OrderProgress>,
 }
 
 impl SessionCursor {
     /// The payload bytes: a fixed header (big-endian integers, IEEE bit
-    /// patterns for the state), then the plan bytes.
+    /// patterns for the state), the order's progress when there is one,
+    /// then the plan bytes.
     pub fn encode(&self) -> Vec<u8> {
-        let mut bytes = Vec::with_capacity(PAYLOAD_HEADER_LEN + self.plan.len());
-        bytes.extend_from_slice(&payload_header(self.state, self.remaining));
-        bytes.extend_from_slice(&self.plan);
-        bytes
+        self.parts().concat()
+    }
+
+    /// The payload in the pieces [`SessionCursor::encode`] joins.
+    fn parts(&self) -> [Vec<u8>; 2] {
+        match self.orders {
+            None => [
+                payload_header(self.state, self.remaining).to_vec(),
+                self.plan.clone(),
+            ],
+            Some(progress) => {
+                let mut head = Vec::with_capacity(PAYLOAD_HEADER_LEN + ORDER_PROGRESS_LEN);
+                head.extend_from_slice(&payload_header_versioned(
+                    PAYLOAD_VERSION_ORDERS,
+                    self.state,
+                    self.remaining,
+                ));
+                head.extend_from_slice(&progress.sent.to_be_bytes());
+                head.extend_from_slice(&progress.position.to_be_bytes());
+                [head, self.plan.clone()]
+            }
+        }
     }
 
     /// Reads payload bytes written by [`SessionCursor::encode`].
@@ -132,14 +184,31 @@ impl SessionCursor {
         if bytes.len() < PAYLOAD_HEADER_LEN {
             return Err(CursorError::Malformed("payload too short"));
         }
-        if bytes[0] != PAYLOAD_VERSION {
-            return Err(CursorError::Malformed("unknown payload version"));
-        }
+        let with_orders = match bytes[0] {
+            PAYLOAD_VERSION => false,
+            PAYLOAD_VERSION_ORDERS if bytes.len() >= PAYLOAD_HEADER_LEN + ORDER_PROGRESS_LEN => {
+                true
+            }
+            PAYLOAD_VERSION_ORDERS => return Err(CursorError::Malformed("payload too short")),
+            _ => return Err(CursorError::Malformed("unknown payload version")),
+        };
         let word =
             |i: usize| u64::from_be_bytes(bytes[1 + 8 * i..9 + 8 * i].try_into().expect("8 bytes"));
         let remaining = match word(3) {
             u64::MAX => None,
             n => Some(n),
+        };
+        let (orders, plan) = if with_orders {
+            let progress = OrderProgress {
+                sent: word(4),
+                position: word(5),
+            };
+            (
+                Some(progress),
+                &bytes[PAYLOAD_HEADER_LEN + ORDER_PROGRESS_LEN..],
+            )
+        } else {
+            (None, &bytes[PAYLOAD_HEADER_LEN..])
         };
         Ok(Self {
             state: PlanState {
@@ -147,7 +216,8 @@ impl SessionCursor {
                 henon: HenonState::new(f64::from_bits(word(1)), f64::from_bits(word(2))),
             },
             remaining,
-            plan: bytes[PAYLOAD_HEADER_LEN..].to_vec(),
+            plan: plan.to_vec(),
+            orders,
         })
     }
 
@@ -158,11 +228,18 @@ impl SessionCursor {
         robot_id: &str,
         now: SystemTime,
     ) -> Result<String, CursorError> {
-        keys.seal_parts(
-            robot_id,
-            &[&payload_header(self.state, self.remaining), &self.plan],
-            now,
-        )
+        match self.orders {
+            // Without orders, the plan bytes are not copied.
+            None => keys.seal_parts(
+                robot_id,
+                &[&payload_header(self.state, self.remaining), &self.plan],
+                now,
+            ),
+            Some(_) => {
+                let [head, plan] = self.parts();
+                keys.seal_parts(robot_id, &[&head, &plan], now)
+            }
+        }
     }
 
     /// Opens a cursor sealed for `robot_id`.
@@ -174,6 +251,17 @@ impl SessionCursor {
     ) -> Result<Self, CursorError> {
         Self::decode(&keys.open(robot_id, cursor, now)?)
     }
+}
+
+/// How far a session's VDA 5050 order has gone: what its order updates
+/// continue from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct OrderProgress {
+    /// Messages sent so far: the next `headerId` and `orderUpdateId`.
+    pub sent: u64,
+    /// k of the first node still held (the stitching node once an update
+    /// has been sent): its `sequenceId` is 2k.
+    pub position: u64,
 }
 
 /// Why a robot's progress report was refused.
@@ -190,6 +278,15 @@ pub enum ProgressError {
         /// The last index sent, if any.
         last_sent: Option<u64>,
     },
+}
+
+/// Where a session can resume: a plan state and the waypoints left from it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Resumption {
+    /// The state before the next waypoint.
+    pub state: PlanState,
+    /// Waypoints left from there; `None` for endless.
+    pub remaining: Option<u64>,
 }
 
 /// One robot's session.
@@ -258,15 +355,55 @@ impl Session {
     /// Hands out up to `max` waypoints within the allowance, and the cursor
     /// (unsealed) continuing after them.
     pub fn next_batch(&mut self, max: u64) -> Result<(Vec<Waypoint>, SessionCursor), PlanError> {
+        self.next_batch_with(max, |_, _| {})
+    }
+
+    /// [`Session::next_batch`], calling `each` with every waypoint handed
+    /// out and the cursor that resumes at it (the state before it, the
+    /// waypoints left from it), without the plan bytes.
+    ///
+    /// # Errors
+    /// The plan's error where it can go no further.
+    pub fn next_batch_with(
+        &mut self,
+        max: u64,
+        mut each: impl FnMut(Waypoint, Resumption),
+    ) -> Result<(Vec<Waypoint>, SessionCursor), PlanError> {
         let n = self.allowance().min(max);
         let mut batch = Vec::with_capacity(n as usize);
-        for waypoint in self.planner.by_ref().take(n as usize) {
-            batch.push(waypoint?);
-        }
-        if let Some(left) = self.remaining.as_mut() {
-            *left -= batch.len() as u64;
+        for _ in 0..n {
+            let at = Resumption {
+                state: self.planner.state(),
+                remaining: self.remaining,
+            };
+            let Some(waypoint) = self.planner.next() else {
+                break;
+            };
+            let waypoint = waypoint?;
+            if let Some(left) = self.remaining.as_mut() {
+                *left -= 1;
+            }
+            batch.push(waypoint);
+            each(waypoint, at);
         }
         Ok((batch, self.cursor()))
+    }
+
+    /// The waypoint after the last one handed out, without handing it out:
+    /// the one the last waypoint's heading faces. `None` where the plan can
+    /// go no further.
+    pub fn following(&self) -> Option<Waypoint> {
+        self.planner.clone().next().and_then(Result::ok)
+    }
+
+    /// The cursor resuming at `at`, with the order's progress there.
+    pub fn cursor_at(&self, at: Resumption, orders: Option<OrderProgress>) -> SessionCursor {
+        SessionCursor {
+            state: at.state,
+            remaining: at.remaining,
+            plan: self.plan_bytes.clone(),
+            orders,
+        }
     }
 
     /// The cursor continuing after the last waypoint handed out.
@@ -275,6 +412,7 @@ impl Session {
             state: self.planner.state(),
             remaining: self.remaining,
             plan: self.plan_bytes.clone(),
+            orders: None,
         }
     }
 }
@@ -302,6 +440,7 @@ mod tests {
             state: plan.initial_state(),
             remaining,
             plan: b"plan".to_vec(),
+            orders: None,
         }
     }
 
@@ -314,16 +453,29 @@ mod tests {
             },
             remaining: Some(7),
             plan: vec![1, 2, 3],
+            orders: None,
         };
         let back = SessionCursor::decode(&c.encode()).unwrap();
         assert_eq!(back.state.henon.x.to_bits(), (-0.0f64).to_bits());
         assert_eq!(back, c);
         let endless = SessionCursor {
             remaining: None,
-            ..c
+            ..c.clone()
         };
         assert_eq!(SessionCursor::decode(&endless.encode()).unwrap(), endless);
         assert!(SessionCursor::decode(&[1, 2]).is_err());
+        let ordered = SessionCursor {
+            orders: Some(OrderProgress {
+                sent: 3,
+                position: 47,
+            }),
+            ..c
+        };
+        let bytes = ordered.encode();
+        assert_eq!(bytes[0], PAYLOAD_VERSION_ORDERS);
+        assert_eq!(SessionCursor::decode(&bytes).unwrap(), ordered);
+        // A version-2 payload cut inside its progress is refused.
+        assert!(SessionCursor::decode(&bytes[..PAYLOAD_HEADER_LEN + 4]).is_err());
     }
 
     /// The exact text of a sealed session cursor.
@@ -345,6 +497,7 @@ mod tests {
             state,
             remaining: Some(66),
             plan,
+            orders: None,
         };
         assert_eq!(cursor.seal(&keys, "robot-1", now).unwrap(), sealed);
         assert_eq!(keys.seal("robot-1", &cursor.encode(), now).unwrap(), sealed);

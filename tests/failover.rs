@@ -119,9 +119,11 @@ impl Route {
                 radius: *radius,
                 theta0: *theta0,
                 direction: pb::Direction::CounterClockwise as i32,
+                ..Default::default()
             }),
             Shape::Polygon(vertices) => S::Polygon(pb::Polygon {
                 vertices: pb_points(vertices),
+                ..Default::default()
             }),
             Shape::Spline(points, parametrization) => S::Spline(pb::Spline {
                 points: pb_points(points),
@@ -132,6 +134,7 @@ impl Route {
                     Parametrization::Centripetal => pb::SplineParametrization::Centripetal,
                 } as i32,
                 spacing: pb::SplineSpacing::ArcLength as i32,
+                ..Default::default()
             }),
         };
         pb::PlanRequest {
@@ -162,6 +165,7 @@ impl Route {
             extent: Some(pb::plan_request::Extent::Count(count)),
             resume: None,
             robot_id: self.robot_id.clone(),
+            ..Default::default()
         }
     }
 
@@ -812,6 +816,7 @@ async fn patrol(
                 robot_id: route.robot_id.clone(),
                 plan: Some(route.proto(TOTAL)),
                 window: WINDOW,
+                ..Default::default()
             }),
             Some(cursor) => Message::Resume(pb::PatrolResume {
                 robot_id: route.robot_id.clone(),

@@ -1,6 +1,8 @@
 //! Contours on the Earth: the local tangent plane against an independent
 //! geodesic library, geographic plans against the same plan in metres, the
-//! conformant GeoJSON, and the refusals of what one plane cannot carry.
+//! conformant GeoJSON, the refusals of what one plane cannot carry, and the
+//! same on gRPC: geographic plans, streams and VDA 5050 order updates on
+//! `Patrol` sessions, resumed on another instance.
 
 mod common;
 
@@ -8,7 +10,13 @@ use common::{TestApp, pointers, problem};
 use geographiclib_rs::{DirectGeodesic, Geodesic, InverseGeodesic};
 use patrol::geo::LocalFrame;
 use patrol::geo::frame::MAX_EXTENT;
+use patrol::grpc::pb;
+use pb::patrol_planner_client::PatrolPlannerClient;
 use serde_json::{Value, json};
+use tokio::sync::mpsc;
+use tokio_stream::wrappers::ReceiverStream;
+use tonic::transport::Channel;
+use tonic_types::StatusExt as _;
 
 /// Origins on every continent, a high latitude and near the antimeridian.
 const ORIGINS: [[f64; 2]; 6] = [
@@ -380,4 +388,392 @@ async fn bad_geographic_input_is_refused_at_its_field() {
     let polar = json!({"type": "circle", "crs": "wgs84", "center": [0.0, 89.5], "radius": 100});
     let (p, _) = refused(&app, base(polar)).await;
     assert_eq!(p, ["/contour/center/1"]);
+}
+
+/// A key ring both instances of a failover hold.
+const CURSOR_KEYS: &str = "3:AAECAwQFBgcICQoLDA0ODxAREhMUFRYXGBkaGxwdHh8=";
+
+async fn keyed_app() -> TestApp {
+    TestApp::spawn_with(|c| c.cursor_keys = CURSOR_KEYS.parse().unwrap()).await
+}
+
+async fn grpc(app: &TestApp) -> PatrolPlannerClient<Channel> {
+    PatrolPlannerClient::connect(format!("http://{}", app.grpc_addr))
+        .await
+        .expect("gRPC connection")
+}
+
+/// `(index, x, y, lon, lat, yaw)` bits of JSON waypoints.
+type GeoBits = (u64, u64, u64, u64, u64, u64);
+
+fn json_geo_bits(w: &Value) -> GeoBits {
+    let bits = |name: &str| {
+        w[name]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{name} in {w}"))
+            .to_bits()
+    };
+    (
+        w["index"].as_u64().unwrap(),
+        bits("x"),
+        bits("y"),
+        bits("lon"),
+        bits("lat"),
+        bits("yaw"),
+    )
+}
+
+fn batch_geo_bits(b: &pb::WaypointBatch) -> Vec<GeoBits> {
+    let n = b.x.len();
+    assert_eq!((b.lon.len(), b.lat.len(), b.yaw.len()), (n, n, n), "{b:?}");
+    (0..n)
+        .map(|k| {
+            (
+                b.first_index + k as u64,
+                b.x[k].to_bits(),
+                b.y[k].to_bits(),
+                b.lon[k].to_bits(),
+                b.lat[k].to_bits(),
+                b.yaw[k].to_bits(),
+            )
+        })
+        .collect()
+}
+
+fn lon_lat_points(points: &[[f64; 2]]) -> Vec<pb::Point> {
+    points
+        .iter()
+        .map(|p| pb::Point { x: p[0], y: p[1] })
+        .collect()
+}
+
+/// The same geographic plans as JSON and as protobuf: a WGS 84 polygon
+/// about its own centre, the same as GeoJSON text, and a polygon in metres
+/// placed by an origin; every one with headings and `count` waypoints.
+fn geographic_plans(count: u64) -> Vec<(Value, pb::PlanRequest)> {
+    let origin = [-122.4194, 37.7749];
+    let (lon_lat, metres) = quadrilateral(origin);
+    let mut ring = lon_lat.clone();
+    ring.push(lon_lat[0]);
+    let geojson = json!({"type": "Polygon", "coordinates": [ring]});
+    let shared =
+        json!({"samples": 48, "vicinity": {"diameter": 6}, "count": count, "headings": true});
+    let proto = |shape: pb::contour::Shape, origin: Option<[f64; 2]>| pb::PlanRequest {
+        contour: Some(pb::Contour { shape: Some(shape) }),
+        sampling: Some(pb::plan_request::Sampling::Samples(48)),
+        vicinity: Some(pb::Vicinity {
+            diameter: Some(6.0),
+            ..Default::default()
+        }),
+        extent: Some(pb::plan_request::Extent::Count(count)),
+        origin: origin.map(|[lon, lat]| pb::LonLat { lon, lat }),
+        headings: true,
+        ..Default::default()
+    };
+    let with = |contour: Value, origin: Option<[f64; 2]>| {
+        let mut body = shared.clone();
+        body["contour"] = contour;
+        if let Some(origin) = origin {
+            body["origin"] = json!(origin);
+        }
+        body
+    };
+    vec![
+        (
+            with(
+                json!({"type": "polygon", "crs": "wgs84", "vertices": lon_lat}),
+                None,
+            ),
+            proto(
+                pb::contour::Shape::Polygon(pb::Polygon {
+                    vertices: lon_lat_points(&lon_lat),
+                    crs: pb::Crs::Wgs84 as i32,
+                }),
+                None,
+            ),
+        ),
+        (
+            with(json!({"type": "geojson", "geojson": geojson}), None),
+            proto(pb::contour::Shape::Geojson(geojson.to_string()), None),
+        ),
+        (
+            with(json!({"type": "polygon", "vertices": metres}), Some(origin)),
+            proto(
+                pb::contour::Shape::Polygon(pb::Polygon {
+                    vertices: lon_lat_points(&metres),
+                    crs: pb::Crs::Local as i32,
+                }),
+                Some(origin),
+            ),
+        ),
+    ]
+}
+
+#[tokio::test]
+async fn grpc_and_the_ndjson_stream_carry_the_http_plans_lon_lat_and_headings_bit_for_bit() {
+    let app = TestApp::spawn().await;
+    let mut client = grpc(&app).await;
+    for (json_body, proto) in geographic_plans(150) {
+        let http = plan(&app, &json_body).await;
+        let want: Vec<GeoBits> = http["waypoints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(json_geo_bits)
+            .collect();
+        assert_eq!(want.len(), 150);
+
+        let planned = client.plan(proto.clone()).await.unwrap().into_inner();
+        let got: Vec<GeoBits> = planned
+            .waypoints
+            .iter()
+            .map(|w| {
+                let bits = |v: Option<f64>| v.expect("lon, lat and yaw").to_bits();
+                (
+                    w.index,
+                    w.x.to_bits(),
+                    w.y.to_bits(),
+                    bits(w.lon),
+                    bits(w.lat),
+                    bits(w.yaw),
+                )
+            })
+            .collect();
+        assert_eq!(got, want, "Plan of {json_body}");
+        let projection = planned.projection.expect("a projection");
+        let origin = projection.origin.unwrap();
+        assert_eq!(
+            json!([origin.lon, origin.lat]),
+            http["projection"]["origin"]
+        );
+        assert_eq!(
+            projection.max_scale_error,
+            http["projection"]["max_scale_error"].as_f64().unwrap()
+        );
+
+        // Batches of 7 end between waypoints: each last heading faces the
+        // next batch's first waypoint, as in the plan.
+        let mut stream = client
+            .stream_waypoints(pb::StreamWaypointsRequest {
+                plan: Some(proto),
+                batch_size: Some(7),
+            })
+            .await
+            .unwrap()
+            .into_inner();
+        let mut streamed = Vec::new();
+        while let Some(message) = stream.message().await.unwrap() {
+            streamed.extend(batch_geo_bits(&message.batch.unwrap()));
+        }
+        assert_eq!(streamed, want, "StreamWaypoints of {json_body}");
+
+        let lines = app
+            .post("/v1/plans/stream", &json_body)
+            .await
+            .text()
+            .await
+            .unwrap();
+        let ndjson: Vec<GeoBits> = lines
+            .lines()
+            .map(|l| json_geo_bits(&serde_json::from_str(l).unwrap()))
+            .collect();
+        assert_eq!(ndjson, want, "NDJSON stream of {json_body}");
+    }
+}
+
+#[tokio::test]
+async fn grpc_refuses_bad_geographic_input_at_its_field() {
+    let app = TestApp::spawn().await;
+    let mut client = grpc(&app).await;
+    let square = [[2.0, 48.0], [2.01, 48.0], [2.01, 48.0], [2.0, 48.01]];
+    let request = |shape: pb::contour::Shape| pb::PlanRequest {
+        contour: Some(pb::Contour { shape: Some(shape) }),
+        sampling: Some(pb::plan_request::Sampling::Samples(16)),
+        extent: Some(pb::plan_request::Extent::Count(16)),
+        ..Default::default()
+    };
+    let field = |status: tonic::Status| {
+        assert_eq!(status.code(), tonic::Code::InvalidArgument, "{status:?}");
+        status
+            .get_details_bad_request()
+            .expect("field violations")
+            .field_violations
+            .into_iter()
+            .map(|v| v.field)
+            .collect::<Vec<_>>()
+    };
+    let mut high = square;
+    high[2][1] = 95.0;
+    let err = client
+        .plan(request(pb::contour::Shape::Polygon(pb::Polygon {
+            vertices: lon_lat_points(&high),
+            crs: pb::Crs::Wgs84 as i32,
+        })))
+        .await
+        .unwrap_err();
+    assert_eq!(field(err), ["/contour/vertices/2/1"]);
+
+    let err = client
+        .plan(request(pb::contour::Shape::Geojson("{\"type\": ".into())))
+        .await
+        .unwrap_err();
+    assert_eq!(field(err), ["/contour/geojson"]);
+
+    let open = json!({"type": "LineString", "coordinates": square});
+    let err = client
+        .plan(request(pb::contour::Shape::Geojson(open.to_string())))
+        .await
+        .unwrap_err();
+    assert_eq!(field(err), ["/contour/geojson/coordinates/3"]);
+
+    let mut far = request(pb::contour::Shape::Polygon(pb::Polygon {
+        vertices: lon_lat_points(&[[2.0, 48.0], [2.01, 48.0], [2.01, 48.01], [2.0, 48.01]]),
+        crs: pb::Crs::Wgs84 as i32,
+    }));
+    far.origin = Some(pb::LonLat {
+        lon: 3.0,
+        lat: 48.0,
+    });
+    let err = client.plan(far).await.unwrap_err();
+    assert_eq!(field(err), ["/origin"]);
+}
+
+/// What a robot gateway saw of a session: the waypoints' indices, the
+/// order updates, and the last cursor.
+#[derive(Debug, Default)]
+struct Seen {
+    indices: Vec<u64>,
+    updates: Vec<String>,
+    cursor: String,
+}
+
+/// Drives a session from `first` (start or resume), acknowledging each
+/// batch's last waypoint at once, until `stop_after` waypoints have come
+/// or the session ends.
+async fn drive_session(
+    client: &mut PatrolPlannerClient<Channel>,
+    first: pb::PatrolRequest,
+    stop_after: usize,
+) -> Result<Seen, tonic::Status> {
+    let (tx, rx) = mpsc::channel(4);
+    tx.send(first).await.unwrap();
+    let mut inbound = client.patrol(ReceiverStream::new(rx)).await?.into_inner();
+    let mut seen = Seen::default();
+    while seen.indices.len() < stop_after {
+        let Some(message) = inbound.message().await? else {
+            break;
+        };
+        let batch = message.batch.unwrap();
+        let n = batch.x.len() as u64;
+        seen.indices
+            .extend(batch.first_index..batch.first_index + n);
+        seen.updates.extend(message.vda5050_order_updates);
+        seen.cursor = message.cursor;
+        let reached = batch.first_index + n - 1;
+        let progress = pb::PatrolRequest {
+            message: Some(pb::patrol_request::Message::Progress(pb::PatrolProgress {
+                reached_index: reached,
+                pose: None,
+            })),
+        };
+        if tx.send(progress).await.is_err() {
+            break;
+        }
+    }
+    Ok(seen)
+}
+
+fn vda_session(plan: pb::PlanRequest, window: u32) -> pb::PatrolRequest {
+    pb::PatrolRequest {
+        message: Some(pb::patrol_request::Message::Start(pb::PatrolStart {
+            robot_id: "agv-7".into(),
+            plan: Some(plan),
+            window,
+            orders: pb::PatrolOrders::Vda5050 as i32,
+        })),
+    }
+}
+
+#[tokio::test]
+async fn patrol_sessions_send_the_ndjson_streams_order_updates_and_resume_them_bit_for_bit() {
+    let (first_app, second_app) = (keyed_app().await, keyed_app().await);
+    let total = 2_000;
+    let (mut json_body, mut proto) = geographic_plans(total).swap_remove(0);
+    let export = json!({"order_id": "north-fence", "window": 8, "horizon": 5});
+    json_body["export"] = export;
+    json_body["robot_id"] = json!("agv-7");
+    proto.export = Some(pb::Export {
+        order_id: Some("north-fence".into()),
+        window: Some(8),
+        horizon: Some(5),
+        ..Default::default()
+    });
+    let want: Vec<String> = first_app
+        .post_accept(
+            "/v1/plans/stream",
+            &json_body,
+            "application/vnd.vda5050.order+x-ndjson",
+        )
+        .await
+        .text()
+        .await
+        .unwrap()
+        .lines()
+        .map(str::to_owned)
+        .collect();
+    assert!(want.len() > 200, "{} updates", want.len());
+
+    // One session from start to end sends the stream's updates.
+    let mut client = grpc(&first_app).await;
+    let whole = drive_session(&mut client, vda_session(proto.clone(), 15), usize::MAX)
+        .await
+        .unwrap();
+    assert_eq!(whole.indices, (0..total).collect::<Vec<_>>());
+    assert_eq!(whole.updates, want);
+
+    // Cut after any batch and resumed on another instance, the order goes
+    // on where it stopped: the waypoints since the last decision point come
+    // again, the updates do not.
+    for stop_after in [1, 15, 16, 700, 1_990, 2_000] {
+        let before = drive_session(&mut client, vda_session(proto.clone(), 15), stop_after)
+            .await
+            .unwrap();
+        let mut other = grpc(&second_app).await;
+        let resume = pb::PatrolRequest {
+            message: Some(pb::patrol_request::Message::Resume(pb::PatrolResume {
+                robot_id: "agv-7".into(),
+                cursor: before.cursor.clone(),
+                window: 15,
+            })),
+        };
+        let after = drive_session(&mut other, resume, usize::MAX).await.unwrap();
+        if before.indices.len() as u64 == total {
+            // A finished session resumes into an empty one.
+            assert!(after.indices.is_empty() && after.updates.is_empty());
+        } else {
+            let resumed_at = after.indices[0];
+            assert!(
+                resumed_at <= *before.indices.last().unwrap() + 1,
+                "cut after {stop_after}: resumed at {resumed_at}"
+            );
+            assert_eq!(after.indices, (resumed_at..total).collect::<Vec<_>>());
+        }
+        let mut updates = before.updates;
+        updates.extend(after.updates);
+        assert_eq!(updates, want, "cut after {stop_after}");
+    }
+
+    // Too small a window would stall the vehicle at a decision point.
+    let err = drive_session(&mut client, vda_session(proto, 14), usize::MAX)
+        .await
+        .unwrap_err();
+    assert_eq!(err.code(), tonic::Code::InvalidArgument);
+    let fields: Vec<String> = err
+        .get_details_bad_request()
+        .unwrap()
+        .field_violations
+        .into_iter()
+        .map(|v| v.field)
+        .collect();
+    assert_eq!(fields, ["/start/window"]);
 }

@@ -50,6 +50,7 @@ fn circle_proto(count: Option<u64>) -> pb::PlanRequest {
                 radius: 5.0,
                 theta0: 0.25,
                 direction: pb::Direction::Unspecified as i32,
+                ..Default::default()
             })),
         }),
         sampling: Some(pb::plan_request::Sampling::Samples(40)),
@@ -69,6 +70,7 @@ fn circle_proto(count: Option<u64>) -> pb::PlanRequest {
         extent: count.map(pb::plan_request::Extent::Count),
         resume: None,
         robot_id: String::new(),
+        ..Default::default()
     }
 }
 
@@ -165,6 +167,7 @@ async fn a_cursor_continues_a_plan_on_http_and_grpc() {
             from: Some(pb::resume::From::Cursor(cursor.clone())),
         }),
         robot_id: String::new(),
+        ..Default::default()
     };
     let second = grpc.plan(by_cursor.clone()).await.unwrap().into_inner();
     let mut joined: Vec<_> = first
@@ -245,6 +248,7 @@ fn start(robot_id: &str, count: Option<u64>, window: u32) -> pb::PatrolRequest {
             robot_id: robot_id.into(),
             plan: Some(circle_proto(count)),
             window,
+            ..Default::default()
         })),
     }
 }
@@ -480,6 +484,7 @@ async fn analyses_match_their_http_resources() {
                     radius: 5.0,
                     theta0: 0.0,
                     direction: 0,
+                    ..Default::default()
                 })),
             }),
             sampling: Some(pb::bifurcation_request::Sampling::Samples(40)),
@@ -673,6 +678,7 @@ fn small_circle() -> Option<pb::Contour> {
             radius: 2.0,
             theta0: 0.0,
             direction: 0,
+            ..Default::default()
         })),
     })
 }

@@ -65,6 +65,7 @@ fn keyed_proto(count: Option<u64>) -> pb::PlanRequest {
         extent: count.map(pb::plan_request::Extent::Count),
         resume: None,
         robot_id: "robot-7".into(),
+        ..Default::default()
     }
 }
 
@@ -210,6 +211,7 @@ async fn a_keyed_plan_is_the_same_bytes_on_every_transport_and_instance() {
             robot_id: "robot-7".into(),
             plan: Some(keyed_proto(Some(TOTAL))),
             window: 16,
+            ..Default::default()
         })),
     };
     let (mut got, cursor) = drive(&mut client, start, 130).await;

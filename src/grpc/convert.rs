@@ -10,16 +10,20 @@
 use patrol_core::Waypoint;
 
 use super::pb;
+use crate::domain::plan::PlanSpec;
 use crate::error::ServiceError;
+use crate::geo::LocalFrame;
+use crate::render::export::headings;
 use crate::wire::analysis::{
     BifurcationRequest, BifurcationResponse, HorizonWire, LyapunovRequest, LyapunovResponse,
     ObserverWire, PredictabilityRequest, PredictabilityResponse,
 };
-use crate::wire::plan::{PlanRequest, ResumeWire};
+use crate::wire::plan::{ExportWire, PlanRequest, ProjectionWire, ResumeWire, WaypointWire};
 use crate::wire::{
     AdaptationWire, BoundaryWire, ChaosWire, CircleWire, ContourWire, CrsWire, DirectionWire,
-    KeyWire, OrientationWire, ParametrizationWire, PointWire, PolygonWire, SecretHex,
-    SecretRefWire, SecretWire, SeedWire, SplineSpacingWire, SplineWire, StateWire, VicinityWire,
+    GeoJsonContourWire, KeyWire, OrientationWire, ParametrizationWire, PointWire, PolygonWire,
+    SecretHex, SecretRefWire, SecretWire, SeedWire, SplineSpacingWire, SplineWire, StateWire,
+    VicinityWire,
 };
 
 /// Where a plan request starts, beyond what the JSON `PlanRequest` holds: a
@@ -40,13 +44,24 @@ fn points(ps: &[pb::Point]) -> Vec<PointWire> {
     ps.iter().map(|p| [p.x, p.y]).collect()
 }
 
+fn crs(crs: pb::Crs) -> CrsWire {
+    match crs {
+        pb::Crs::Unspecified | pb::Crs::Local => CrsWire::Local,
+        pb::Crs::Wgs84 => CrsWire::Wgs84,
+    }
+}
+
 /// The contour, or the error a missing one gets on HTTP.
+///
+/// # Errors
+/// [`ServiceError::Invalid`] at `pointer` for a missing contour, and at its
+/// `/geojson` for GeoJSON text that is not JSON.
 pub fn contour(c: Option<&pb::Contour>, pointer: &str) -> Result<ContourWire, ServiceError> {
     use pb::contour::Shape;
     let missing = || {
         ServiceError::invalid(
             pointer,
-            "missing field `contour`: set one of `circle`, `polygon`, `spline`",
+            "missing field `contour`: set one of `circle`, `polygon`, `spline`, `geojson`",
         )
     };
     let shape = c.and_then(|c| c.shape.as_ref()).ok_or_else(missing)?;
@@ -59,11 +74,11 @@ pub fn contour(c: Option<&pb::Contour>, pointer: &str) -> Result<ContourWire, Se
                 pb::Direction::Unspecified | pb::Direction::CounterClockwise => DirectionWire::Ccw,
                 pb::Direction::Clockwise => DirectionWire::Cw,
             },
-            crs: CrsWire::Local,
+            crs: crs(c.crs()),
         }),
         Shape::Polygon(p) => ContourWire::Polygon(PolygonWire {
             vertices: points(&p.vertices),
-            crs: CrsWire::Local,
+            crs: crs(p.crs()),
         }),
         Shape::Spline(s) => ContourWire::Spline(SplineWire {
             points: points(&s.points),
@@ -86,8 +101,30 @@ pub fn contour(c: Option<&pb::Contour>, pointer: &str) -> Result<ContourWire, Se
                 }
                 pb::SplineSpacing::Parameter => SplineSpacingWire::Parameter,
             },
-            crs: CrsWire::Local,
+            crs: crs(s.crs()),
         }),
+        Shape::Geojson(text) => ContourWire::Geojson(GeoJsonContourWire {
+            geojson: serde_json::from_str(text).map_err(|e| {
+                ServiceError::invalid(
+                    format!("{pointer}/geojson"),
+                    format!("geojson is not JSON: {e}"),
+                )
+            })?,
+        }),
+    })
+}
+
+/// The export names and sizes, unset members left to their defaults.
+pub fn export(e: Option<&pb::Export>) -> Option<ExportWire> {
+    e.map(|e| ExportWire {
+        frame_id: e.frame_id.clone(),
+        map_id: e.map_id.clone(),
+        order_id: e.order_id.clone(),
+        manufacturer: e.manufacturer.clone(),
+        serial_number: e.serial_number.clone(),
+        timestamp: e.timestamp.clone(),
+        window: e.window,
+        horizon: e.horizon,
     })
 }
 
@@ -181,9 +218,9 @@ pub fn plan_request(req: &pb::PlanRequest) -> Result<(PlanRequest, ResumeFrom), 
         start_index,
         resume,
         robot_id: (!req.robot_id.is_empty()).then(|| req.robot_id.clone()),
-        origin: None,
-        headings: None,
-        export: None,
+        origin: req.origin.map(|o| [o.lon, o.lat]),
+        headings: req.headings.then_some(true),
+        export: export(req.export.as_ref()),
     };
     Ok((wire, resume_from))
 }
@@ -307,12 +344,92 @@ pub fn bifurcation_request(
     })
 }
 
-/// Consecutive waypoints as a column-wise batch.
+/// Consecutive waypoints as a column-wise batch, without longitudes,
+/// latitudes or headings.
 pub fn batch(waypoints: &[Waypoint]) -> pb::WaypointBatch {
     pb::WaypointBatch {
         first_index: waypoints.first().map_or(0, |w| w.index),
         x: waypoints.iter().map(|w| w.x).collect(),
         y: waypoints.iter().map(|w| w.y).collect(),
+        lon: Vec::new(),
+        lat: Vec::new(),
+        yaw: Vec::new(),
+    }
+}
+
+/// What a plan's waypoint batches carry besides x and y: longitudes and
+/// latitudes for a plan placed on the Earth, headings when asked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Placement {
+    /// Where the local frame lies on the Earth, if it does.
+    pub frame: Option<LocalFrame>,
+    /// Whether each waypoint gets its yaw.
+    pub headings: bool,
+}
+
+impl Placement {
+    /// What `spec`'s batches carry.
+    pub fn of(spec: &PlanSpec) -> Self {
+        Self {
+            frame: spec.frame,
+            headings: spec.headings,
+        }
+    }
+
+    /// Whether batches carry nothing but x and y.
+    fn is_bare(&self) -> bool {
+        self.frame.is_none() && !self.headings
+    }
+
+    /// `waypoints` as a column-wise batch; `following` gives the waypoint
+    /// after them, toward which the last one's heading points (asked only
+    /// with headings).
+    pub fn batch(
+        &self,
+        waypoints: &[Waypoint],
+        following: impl FnOnce() -> Option<Waypoint>,
+    ) -> pb::WaypointBatch {
+        let mut columns = batch(waypoints);
+        if self.is_bare() {
+            return columns;
+        }
+        if let Some(frame) = &self.frame {
+            (columns.lon, columns.lat) = waypoints
+                .iter()
+                .map(|w| {
+                    let [lon, lat] = frame.to_geographic([w.x, w.y]);
+                    (lon, lat)
+                })
+                .unzip();
+        }
+        if self.headings {
+            columns.yaw = headings(waypoints, following().as_ref());
+        }
+        columns
+    }
+}
+
+/// One waypoint of a finite plan's response.
+pub fn waypoint(w: &WaypointWire) -> pb::Waypoint {
+    pb::Waypoint {
+        index: w.index,
+        x: w.x,
+        y: w.y,
+        lon: w.lon,
+        lat: w.lat,
+        yaw: w.yaw,
+    }
+}
+
+/// Where a plan lies on the Earth.
+pub fn projection(p: &ProjectionWire) -> pb::Projection {
+    pb::Projection {
+        origin: Some(pb::LonLat {
+            lon: p.origin[0],
+            lat: p.origin[1],
+        }),
+        max_scale_error: p.max_scale_error,
+        max_length_error: p.max_length_error,
     }
 }
 

@@ -16,7 +16,7 @@ use super::convert;
 use super::pb;
 use super::service::plan_wire;
 use crate::error::ServiceError;
-use crate::service::sessions::{self, OpenSession, Opening, RobotMessage};
+use crate::service::sessions::{self, OpenSession, Opening, RobotMessage, SessionBatch};
 use crate::service::{AppState, Call};
 
 /// Messages buffered towards a robot.
@@ -32,10 +32,11 @@ async fn open_session(
     use pb::patrol_request::Message;
     match first.message {
         Some(Message::Start(start)) => {
+            let vda5050 = start.orders() == pb::PatrolOrders::Vda5050;
             let opening = Opening::start(start.robot_id, start.window)?;
             let plan = start.plan.unwrap_or_default();
             let (wire, _) = plan_wire(state, &plan, opening.robot_id())?;
-            sessions::start(call, state, permit, opening, wire).await
+            sessions::start(call, state, permit, opening, wire, vda5050).await
         }
         Some(Message::Resume(resume)) => {
             let opening = Opening::resume(resume.robot_id, resume.window)?;
@@ -80,16 +81,21 @@ pub async fn start(
     let open = open_session(state, call, permit, first)
         .await
         .map_err(Status::from)?;
+    let placement = convert::Placement {
+        frame: open.frame(),
+        headings: open.headings(),
+    };
     let (tx, rx) = mpsc::channel(OUTBOUND_BUFFER);
     let state = state.clone();
     let span = tracing::info_span!("patrol.session", robot_id = %open.robot_id());
     tokio::spawn(
         async move {
             let inbound = inbound.map(robot_message);
-            let response = |batch: &[patrol_core::Waypoint], cursor| {
+            let response = |batch: SessionBatch<'_>| {
                 Ok(pb::PatrolResponse {
-                    batch: Some(convert::batch(batch)),
-                    cursor,
+                    batch: Some(placement.batch(batch.waypoints, || batch.following)),
+                    cursor: batch.cursor,
+                    vda5050_order_updates: batch.order_updates,
                 })
             };
             if let Err(e) = sessions::run(&state, open, inbound, &tx, response).await {

@@ -161,15 +161,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
             let wire = render::plan::response(&spec, &out);
             let cursor = wire.next.cursor.unwrap_or_default();
             Ok(pb::PlanResponse {
-                waypoints: out
-                    .waypoints
-                    .iter()
-                    .map(|w| pb::Waypoint {
-                        index: w.index,
-                        x: w.x,
-                        y: w.y,
-                    })
-                    .collect(),
+                waypoints: wire.waypoints.iter().map(convert::waypoint).collect(),
                 contour: wire
                     .contour
                     .points
@@ -185,6 +177,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
                     state: Some(convert::plan_state(out.next, &spec.plan)),
                     cursor,
                 }),
+                projection: wire.projection.as_ref().map(convert::projection),
             })
         };
         let response = exec::plan_work(&self.state, &call, cost, light, work)
@@ -335,6 +328,7 @@ struct WaypointBatches<'a> {
     state: &'a AppState,
     plan_bytes: Vec<u8>,
     robot_id: String,
+    placement: convert::Placement,
     out: &'a Outbox<Result<pb::StreamWaypointsResponse, Status>>,
 }
 
@@ -362,7 +356,7 @@ impl Sink<PlanSource> for WaypointBatches<'_> {
             };
             self.state.metrics().add_waypoints(waypoints.len() as u64);
             let message = pb::StreamWaypointsResponse {
-                batch: Some(convert::batch(waypoints)),
+                batch: Some(self.placement.batch(waypoints, || source.following())),
                 cursor,
             };
             self.out.send(Ok(message))?;
@@ -398,6 +392,7 @@ fn produce_batches(
         state,
         plan_bytes,
         robot_id,
+        placement: convert::Placement::of(&spec),
         out,
     };
     drive(

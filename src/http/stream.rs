@@ -22,6 +22,7 @@ use crate::domain::plan::{Finiteness, PlanSpec};
 use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
 use crate::render::Format;
+use crate::render::export::headings;
 use crate::render::vda5050::OrderUpdates;
 use crate::service::exec::parse_plan;
 use crate::service::stream::{EndReason, Ending, Gone, Outbox, PlanSource, Sink, drive};
@@ -41,7 +42,9 @@ struct StreamEnd {
     next: Option<NextWire>,
 }
 
-/// Streams a plan's waypoints, one JSON object `{"index","x","y"}` per line,
+/// Streams a plan's waypoints, one JSON object `{"index","x","y"}` per line
+/// (with `lon`, `lat` for a plan placed on the Earth and `yaw` when the
+/// request asks for `headings`, as in a plan's waypoints),
 /// or with `Accept: application/vnd.vda5050.order+x-ndjson` one VDA 5050
 /// order update per line: the same `orderId`, `orderUpdateId` + 1, the
 /// stitching node first, `export.window` released nodes and an unreleased
@@ -100,8 +103,8 @@ struct NdjsonWaypoints<'a> {
 
 impl NdjsonWaypoints<'_> {
     /// One waypoint's line, with its longitude and latitude when the plan
-    /// is placed on the Earth.
-    fn waypoint_line(&mut self, w: &Waypoint) {
+    /// is placed on the Earth, and its heading when asked.
+    fn waypoint_line(&mut self, w: &Waypoint, yaw: Option<f64>) {
         let lon_lat = self
             .spec
             .frame
@@ -110,6 +113,7 @@ impl NdjsonWaypoints<'_> {
         let wire = WaypointWire {
             lon: lon_lat.map(|p| p[0]),
             lat: lon_lat.map(|p| p[1]),
+            yaw,
             ..WaypointWire::from(w)
         };
         // Writing to a Vec cannot fail; a waypoint always serialises.
@@ -121,12 +125,15 @@ impl NdjsonWaypoints<'_> {
 impl Sink<PlanSource> for NdjsonWaypoints<'_> {
     fn batch(
         &mut self,
-        _: &PlanSource,
+        source: &PlanSource,
         waypoints: &[Waypoint],
         ending: Option<&Ending>,
     ) -> Result<(), Gone> {
         self.chunk.clear();
-        for w in waypoints {
+        // The last waypoint's heading faces the next batch's first.
+        let yaws = (self.spec.headings && self.orders.is_none())
+            .then(|| headings(waypoints, source.following().as_ref()));
+        for (i, w) in waypoints.iter().enumerate() {
             match self.orders.as_mut() {
                 Some(orders) => {
                     if let Some(update) = orders.push(*w) {
@@ -134,7 +141,7 @@ impl Sink<PlanSource> for NdjsonWaypoints<'_> {
                         self.chunk.push(b'\n');
                     }
                 }
-                None => self.waypoint_line(w),
+                None => self.waypoint_line(w, yaws.as_ref().map(|y| y[i])),
             }
         }
         if matches!(ending, Some(Ending::Finished))

@@ -69,6 +69,7 @@ use patrol_core::Waypoint;
 use super::export::{ExportOptions, Route, headings};
 use super::writer::{Writer, exact};
 use crate::error::ServiceError;
+use crate::session::OrderProgress;
 
 /// The protocol version every message declares (`version`, §6.4).
 pub const VERSION: &str = "2.1.0";
@@ -270,6 +271,44 @@ impl OrderUpdates {
             position: 0,
             sent: 0,
         })
+    }
+
+    /// Updates continuing an order from `progress`, as [`OrderUpdates::new`]
+    /// sets them up otherwise: the first waypoint pushed is the node at
+    /// `progress.position`, the stitching node once an update has been sent.
+    /// Pushed the same waypoints from there, they write the same bytes as
+    /// the updates that reached `progress` would have.
+    ///
+    /// # Errors
+    /// Those of [`OrderUpdates::try_new`].
+    pub fn resumed(
+        options: ExportOptions,
+        window: usize,
+        horizon: usize,
+        diameter: Option<f64>,
+        progress: OrderProgress,
+    ) -> Result<Self, ServiceError> {
+        let mut updates = Self::try_new(options, window, horizon, diameter)?;
+        updates.sent = progress.sent;
+        updates.position = progress.position;
+        updates.stitched = progress.sent > 0;
+        Ok(updates)
+    }
+
+    /// How far the order has gone: what [`OrderUpdates::resumed`] continues
+    /// from, at the state before [`OrderUpdates::first_held`].
+    pub fn progress(&self) -> OrderProgress {
+        OrderProgress {
+            sent: self.sent,
+            position: self.position,
+        }
+    }
+
+    /// The plan index of the first waypoint held: the stitching node once
+    /// an update has been sent, else the first waypoint pushed. `None`
+    /// before any is pushed.
+    pub fn first_held(&self) -> Option<u64> {
+        self.buffer.front().map(|w| w.index)
     }
 
     /// Takes the next waypoint; returns an update (one JSON line, without

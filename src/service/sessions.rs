@@ -13,6 +13,7 @@
 //! The transport reads the robot's messages into [`RobotMessage`]s and
 //! turns each batch into its own message; everything between is here.
 
+use std::collections::VecDeque;
 use std::time::SystemTime;
 
 use patrol_core::Waypoint;
@@ -24,7 +25,9 @@ use super::{AppState, Call, Phase};
 use crate::cursor::MAX_ROBOT_ID_LEN;
 use crate::domain::plan::{Finiteness, Length, PlanSpec};
 use crate::error::ServiceError;
-use crate::session::{self, MAX_WINDOW, Session, SessionCursor};
+use crate::geo::LocalFrame;
+use crate::render::vda5050::OrderUpdates;
+use crate::session::{self, MAX_WINDOW, OrderProgress, Resumption, Session, SessionCursor};
 use crate::wire::plan::PlanRequest;
 
 /// Where a session's own members are in its first message (`start` or
@@ -108,14 +111,132 @@ impl Opening {
 pub struct OpenSession {
     session: Session,
     opening: Opening,
+    frame: Option<LocalFrame>,
+    headings: bool,
+    orders: Option<SessionOrders>,
     _permit: OwnedSemaphorePermit,
 }
 
 impl OpenSession {
+    fn new(
+        spec: &PlanSpec,
+        cursor: SessionCursor,
+        opening: Opening,
+        orders: Option<SessionOrders>,
+        permit: OwnedSemaphorePermit,
+    ) -> Self {
+        Self {
+            session: Session::new(&spec.plan, cursor, opening.window),
+            opening,
+            frame: spec.frame,
+            headings: spec.headings,
+            orders,
+            _permit: permit,
+        }
+    }
+
     /// The robot the session is for.
     pub fn robot_id(&self) -> &str {
         &self.opening.robot_id
     }
+
+    /// Where the plan's local frame lies on the Earth, if it does: the
+    /// batches then carry longitudes and latitudes.
+    pub fn frame(&self) -> Option<LocalFrame> {
+        self.frame
+    }
+
+    /// Whether the batches carry headings.
+    pub fn headings(&self) -> bool {
+        self.headings
+    }
+}
+
+/// A session's VDA 5050 order updates, and where its cursors resume them:
+/// before the first waypoint the updates still hold (the last decision
+/// point), so that a resumed session writes the same updates from there.
+#[derive(Debug)]
+struct SessionOrders {
+    updates: OrderUpdates,
+    /// Where the session resumes at each waypoint `updates` holds, oldest
+    /// first.
+    held: VecDeque<Resumption>,
+}
+
+impl SessionOrders {
+    /// Updates for `spec`'s order, continuing from `progress` when the
+    /// session resumes.
+    fn new(spec: &PlanSpec, progress: OrderProgress) -> Result<Self, ServiceError> {
+        let export = &spec.export;
+        Ok(Self {
+            updates: OrderUpdates::resumed(
+                export.clone(),
+                export.window,
+                export.horizon,
+                spec.plan.vicinity().diameter(),
+                progress,
+            )?,
+            held: VecDeque::new(),
+        })
+    }
+
+    /// Takes the next waypoint, handed out at `at`; an update it completes
+    /// goes to `out`.
+    fn push(&mut self, waypoint: Waypoint, at: Resumption, out: &mut Vec<String>) {
+        self.held.push_back(at);
+        if let Some(update) = self.updates.push(waypoint) {
+            // The writer emits JSON, which is UTF-8.
+            out.push(String::from_utf8_lossy(&update).into_owned());
+            let first = self.updates.first_held().unwrap_or(u64::MAX);
+            while self
+                .held
+                .front()
+                .is_some_and(|r| r.state.next_index < first)
+            {
+                self.held.pop_front();
+            }
+        }
+    }
+
+    /// The cursor resuming the order: at the first waypoint held, or, when
+    /// none is, where `session` stands.
+    fn cursor(&self, session: &Session) -> SessionCursor {
+        let progress = Some(self.updates.progress());
+        match self.held.front() {
+            Some(at) => session.cursor_at(*at, progress),
+            None => SessionCursor {
+                orders: progress,
+                ..session.cursor()
+            },
+        }
+    }
+
+    /// The last update of a finished session, into `out`, and the order's
+    /// progress after it.
+    fn finish(self, out: &mut Vec<String>) -> OrderProgress {
+        let mut progress = self.updates.progress();
+        if let Some(update) = self.updates.finish() {
+            out.push(String::from_utf8_lossy(&update).into_owned());
+            progress.sent += 1;
+        }
+        progress
+    }
+}
+
+/// One batch a session hands out, for the transport to send.
+#[derive(Debug)]
+pub struct SessionBatch<'a> {
+    /// The waypoints.
+    pub waypoints: &'a [Waypoint],
+    /// The waypoint after them, which the last one's heading faces: looked
+    /// up only when the plan asks for headings.
+    pub following: Option<Waypoint>,
+    /// The sealed cursor resuming the session after them (with VDA 5050
+    /// orders, at the last update's decision point).
+    pub cursor: String,
+    /// With VDA 5050 orders, the order updates the batch completed, each a
+    /// JSON `order` message.
+    pub order_updates: Vec<String>,
 }
 
 /// A session permit, refused at once beyond `max_sessions` or while the
@@ -140,20 +261,32 @@ pub async fn start(
     state: &AppState,
     permit: OwnedSemaphorePermit,
     opening: Opening,
-    plan: PlanRequest,
+    mut plan: PlanRequest,
+    vda5050: bool,
 ) -> Result<OpenSession, ServiceError> {
+    if vda5050 {
+        // The vehicle is the robot: its name goes into the cursor's plan, so
+        // that a resumed session's updates name it too.
+        let export = plan.export.get_or_insert_with(Default::default);
+        export
+            .serial_number
+            .get_or_insert_with(|| opening.robot_id.clone());
+    }
     let (spec, wire) =
         parse_plan(call, plan, state.limits().clone(), Finiteness::MayBeEndless).await?;
+    let orders = if vda5050 {
+        check_orders_window(&opening, &spec, "/start/window")?;
+        Some(SessionOrders::new(&spec, OrderProgress::default())?)
+    } else {
+        None
+    };
     let cursor = SessionCursor {
         state: spec.start,
         remaining: remaining(&spec),
         plan: session::plan_bytes(&wire),
+        orders: None,
     };
-    Ok(OpenSession {
-        session: Session::new(&spec.plan, cursor, opening.window),
-        opening,
-        _permit: permit,
-    })
+    Ok(OpenSession::new(&spec, cursor, opening, orders, permit))
 }
 
 /// Opens a session from the cursor of a `resume` message.
@@ -167,7 +300,7 @@ pub async fn resume(
     opening: Opening,
     cursor: &str,
 ) -> Result<OpenSession, ServiceError> {
-    let (mut wire, left) = session::open_plan_cursor(
+    let (mut wire, left, progress) = session::open_session_cursor(
         state.keys(),
         &opening.robot_id,
         cursor,
@@ -187,12 +320,39 @@ pub async fn resume(
         state: spec.start,
         remaining: if finished { Some(0) } else { left },
         plan: session::plan_bytes(&wire),
+        orders: None,
     };
-    Ok(OpenSession {
-        session: Session::new(&spec.plan, cursor, opening.window),
-        opening,
-        _permit: permit,
-    })
+    let orders = match progress {
+        Some(progress) => {
+            check_orders_window(&opening, &spec, "/resume/window")?;
+            Some(SessionOrders::new(&spec, progress)?)
+        }
+        None => None,
+    };
+    Ok(OpenSession::new(&spec, cursor, opening, orders, permit))
+}
+
+/// Refuses a window too small for order updates: each needs `window +
+/// horizon + 1` waypoints past the last decision point, and one more keeps
+/// it out before the vehicle gets there.
+fn check_orders_window(
+    opening: &Opening,
+    spec: &PlanSpec,
+    pointer: &'static str,
+) -> Result<(), ServiceError> {
+    let needed = spec.export.window as u64 + spec.export.horizon as u64 + 2;
+    if u64::from(opening.window) < needed {
+        return Err(ServiceError::invalid(
+            pointer,
+            format!(
+                "window = {} is too small for VDA 5050 order updates of {} released and {} \
+                 unreleased nodes: expected at least {needed}, so that each update is out \
+                 before the vehicle reaches the decision point of the one before",
+                opening.window, spec.export.window, spec.export.horizon
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn remaining(spec: &PlanSpec) -> Option<u64> {
@@ -214,8 +374,8 @@ pub enum RobotMessage {
 }
 
 /// Runs a session: hands out what the window allows as messages made by
-/// `message` from a batch and the cursor sealed after it, then waits for
-/// the robot's progress, its end of the stream, or shutdown.
+/// `message` from each [`SessionBatch`], then waits for the robot's
+/// progress, its end of the stream, or shutdown.
 ///
 /// Returns `Ok` when the session is finished, the robot has gone, or the
 /// transport stopped taking messages.
@@ -230,20 +390,40 @@ pub async fn run<T>(
     open: OpenSession,
     mut inbound: impl Stream<Item = RobotMessage> + Unpin,
     tx: &mpsc::Sender<T>,
-    message: impl Fn(&[Waypoint], String) -> T,
+    message: impl Fn(SessionBatch<'_>) -> T,
 ) -> Result<(), ServiceError> {
     let OpenSession {
         mut session,
         opening,
+        headings,
+        mut orders,
         _permit,
+        ..
     } = open;
     let _open = state.metrics().open_session();
     let mut phase = state.phase();
     loop {
         while session.allowance() > 0 {
-            let (batch, cursor) = session
-                .next_batch(u64::from(MAX_WINDOW))
-                .map_err(|e| ServiceError::invalid(opening.members.chaos, e.to_string()))?;
+            let mut order_updates = Vec::new();
+            let (batch, cursor) = match orders.as_mut() {
+                None => session.next_batch(u64::from(MAX_WINDOW)),
+                Some(o) => session.next_batch_with(u64::from(MAX_WINDOW), |w, at| {
+                    o.push(w, at, &mut order_updates);
+                }),
+            }
+            .map_err(|e| ServiceError::invalid(opening.members.chaos, e.to_string()))?;
+            let cursor = match orders.take() {
+                None => cursor,
+                Some(o) if session.is_finished() => SessionCursor {
+                    orders: Some(o.finish(&mut order_updates)),
+                    ..cursor
+                },
+                Some(o) => {
+                    let resumes = o.cursor(&session);
+                    orders = Some(o);
+                    resumes
+                }
+            };
             let sealed = cursor
                 .seal(state.keys(), &opening.robot_id, SystemTime::now())
                 .map_err(|reason| ServiceError::Cursor {
@@ -251,7 +431,13 @@ pub async fn run<T>(
                     reason,
                 })?;
             state.metrics().add_waypoints(batch.len() as u64);
-            if tx.send(message(&batch, sealed)).await.is_err() {
+            let batch = SessionBatch {
+                waypoints: &batch,
+                following: if headings { session.following() } else { None },
+                cursor: sealed,
+                order_updates,
+            };
+            if tx.send(message(batch)).await.is_err() {
                 return Ok(());
             }
         }

@@ -223,6 +223,14 @@ impl PlanSource {
         &self.planner
     }
 
+    /// The waypoint after those produced so far, without moving on: the
+    /// one the last waypoint's heading faces (the plan's `following`), also
+    /// past the end of a finite plan. `None` where the plan can go no
+    /// further.
+    pub fn following(&self) -> Option<Waypoint> {
+        self.planner.clone().next().and_then(Result::ok)
+    }
+
     /// The waypoints still to produce (`None`: endless).
     pub fn remaining(&self) -> Option<u64> {
         self.remaining

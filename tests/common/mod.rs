@@ -193,6 +193,7 @@ pub fn grpc_circle() -> pb::Contour {
             radius: 5.0,
             theta0: 0.0,
             direction: 0,
+            ..Default::default()
         })),
     }
 }

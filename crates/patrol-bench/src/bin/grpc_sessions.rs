@@ -115,6 +115,7 @@ fn plan() -> pb::PlanRequest {
                 radius: 5.0,
                 theta0: 0.25,
                 direction: pb::Direction::Unspecified as i32,
+                ..Default::default()
             })),
         }),
         sampling: Some(pb::plan_request::Sampling::Samples(40)),
@@ -134,6 +135,7 @@ fn plan() -> pb::PlanRequest {
         extent: None,
         resume: None,
         robot_id: String::new(),
+        ..Default::default()
     }
 }
 
@@ -155,6 +157,7 @@ async fn session(
             robot_id: format!("robot-{robot}"),
             plan: Some(plan()),
             window,
+            ..Default::default()
         })),
     })
     .await?;
@@ -410,8 +413,10 @@ async fn baseline(args: BaselineArgs) -> anyhow::Result<()> {
             first_index: 0,
             x: (0..args.window).map(|i| i as f64 * 0.5).collect(),
             y: (0..args.window).map(|i| i as f64 * -0.25).collect(),
+            ..Default::default()
         }),
         cursor: "A".repeat(args.cursor_len),
+        ..Default::default()
     };
     let service = PatrolPlannerServer::new(Floor { first })
         .max_decoding_message_size(config.grpc_max_message_bytes)

@@ -68,6 +68,7 @@ fn plan() -> pb::PlanRequest {
                 radius: 5.0,
                 theta0: 0.25,
                 direction: pb::Direction::Unspecified as i32,
+                ..Default::default()
             })),
         }),
         sampling: Some(pb::plan_request::Sampling::Samples(40)),
@@ -87,6 +88,7 @@ fn plan() -> pb::PlanRequest {
         extent: None,
         resume: None,
         robot_id: ROBOT.into(),
+        ..Default::default()
     }
 }
 
