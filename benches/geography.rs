@@ -5,6 +5,7 @@
 //!   response) beside the same polygon in metres (planned, written), 10,000
 //!   waypoints each, from the request's bytes to the response's. The ratio of
 //!   their waypoints/s is the cost of the projection both ways.
+//! - `geography/projection`: the local frame's two directions alone.
 //! - `geography/export`: each format's rendering of one computed plan of
 //!   100,000 waypoints, beside the JSON plan's.
 //!
@@ -111,5 +112,37 @@ fn exports(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, plans, exports);
+/// The local frame's two directions alone, over points spread across the
+/// yard's plane: what a waypoint's `lon`, `lat` cost before writing them.
+fn projection(c: &mut Criterion) {
+    let frame = LocalFrame::new(ORIGIN);
+    let local: Vec<[f64; 2]> = (0..10_000)
+        .map(|i| {
+            let t = f64::from(i) * 0.001;
+            [300.0 * t.cos(), 200.0 * (1.3 * t).sin()]
+        })
+        .collect();
+    let geographic: Vec<[f64; 2]> = local.iter().map(|&p| frame.to_geographic(p)).collect();
+    let mut group = c.benchmark_group("geography/projection");
+    group.throughput(Throughput::Elements(local.len() as u64));
+    group.bench_function("to_geographic", |b| {
+        b.iter(|| {
+            black_box(&local)
+                .iter()
+                .map(|&p| frame.to_geographic(p))
+                .fold(0.0, |acc, [lon, lat]| acc + lon + lat)
+        });
+    });
+    group.bench_function("to_local", |b| {
+        b.iter(|| {
+            black_box(&geographic)
+                .iter()
+                .map(|&p| frame.to_local(p))
+                .fold(0.0, |acc, [x, y]| acc + x + y)
+        });
+    });
+    group.finish();
+}
+
+criterion_group!(benches, plans, projection, exports);
 criterion_main!(benches);

@@ -12,6 +12,14 @@
 //! the same point to well under a micrometre anywhere within
 //! [`MAX_EXTENT`] of the origin.
 //!
+//! The way back measures both angles from the origin's: the longitude
+//! from its meridian, the latitude from its parallel, each the arctangent
+//! of a small number t (|t| < 0.008 for the latitude within 50 km; the
+//! longitude's grows as 1/cos φ). For |t| ≤ [`SERIES_LIMIT`] the
+//! arctangent's series to t⁹ is exact to the last bit (the next term is
+//! below 2 × 10⁻¹⁸ of t), and costs a fraction of a library arctangent; a
+//! larger t, near a pole, takes the library's.
+//!
 //! Lengths in the plane are those on the ground times the cosine of the
 //! angle between the two surfaces' normals, along the direction that tilts
 //! most: the plane shortens, never lengthens, by at most
@@ -37,6 +45,9 @@ pub const MAX_EXTENT: f64 = 50_000.0;
 /// say little.
 pub const MAX_LATITUDE: f64 = 89.0;
 
+/// Largest |t| whose arctangent [`atan_near_zero`] takes from its series.
+const SERIES_LIMIT: f64 = 0.02;
+
 /// A local east-north-up frame on the WGS 84 ellipsoid.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LocalFrame {
@@ -48,6 +59,14 @@ pub struct LocalFrame {
     east: [f64; 3],
     north: [f64; 3],
     up: [f64; 3],
+    /// sin and cos of the origin's longitude and latitude.
+    lon_sin_cos: (f64, f64),
+    lat_sin_cos: (f64, f64),
+    /// The ellipsoid's quadratic form applied to `up` (`W·U`, with W the
+    /// diagonal 1/a², 1/a², 1/b²), and U·W·U: the height's quadratic
+    /// coefficients that do not depend on the point.
+    weighted_up: [f64; 3],
+    up_weight: f64,
 }
 
 impl LocalFrame {
@@ -58,12 +77,18 @@ impl LocalFrame {
         let (lon, lat) = (origin[0].to_radians(), origin[1].to_radians());
         let (sl, cl) = lon.sin_cos();
         let (sp, cp) = lat.sin_cos();
+        let up = [cp * cl, cp * sl, sp];
+        let weighted_up = [0, 1, 2].map(|i| ELLIPSOID_WEIGHTS[i] * up[i]);
         Self {
             origin,
             centre: ecef(lon, lat),
             east: [-sl, cl, 0.0],
             north: [-sp * cl, -sp * sl, cp],
-            up: [cp * cl, cp * sl, sp],
+            up,
+            lon_sin_cos: (sl, cl),
+            lat_sin_cos: (sp, cp),
+            weighted_up,
+            up_weight: dot(weighted_up, up),
         }
     }
 
@@ -89,14 +114,12 @@ impl LocalFrame {
             self.centre[1] + local[0] * self.east[1] + local[1] * self.north[1],
             self.centre[2] + local[0] * self.east[2] + local[1] * self.north[2],
         ];
-        let w = [
-            1.0 / (WGS84_A * WGS84_A),
-            1.0 / (WGS84_A * WGS84_A),
-            1.0 / (WGS84_B * WGS84_B),
-        ];
-        let qa: f64 = (0..3).map(|i| w[i] * self.up[i] * self.up[i]).sum();
-        let qb: f64 = (0..3).map(|i| 2.0 * w[i] * base[i] * self.up[i]).sum();
-        let qc: f64 = (0..3).map(|i| w[i] * base[i] * base[i]).sum::<f64>() - 1.0;
+        let qa = self.up_weight;
+        let qb = 2.0 * dot(self.weighted_up, base);
+        let qc = (0..3)
+            .map(|i| ELLIPSOID_WEIGHTS[i] * base[i] * base[i])
+            .sum::<f64>()
+            - 1.0;
         // The root nearest the plane; written to keep precision when the
         // height is small against the Earth's radius.
         let disc = (qb * qb - 4.0 * qa * qc).max(0.0).sqrt();
@@ -110,7 +133,36 @@ impl LocalFrame {
             base[1] + h * self.up[1],
             base[2] + h * self.up[2],
         ];
-        geodetic(p)
+        self.geodetic(p)
+    }
+
+    /// `[lon, lat]` in degrees of an ECEF point on the ellipsoid, each angle
+    /// measured from the origin's. A point at latitude φ is
+    /// `(N cos φ cos λ, N cos φ sin λ, N (1 − e²) sin φ)`, so with ρ its
+    /// distance from the axis, tan φ = z / w where w = (1 − e²) ρ, and
+    /// tan(φ − φ₀) = (z cos φ₀ − w sin φ₀) / (w cos φ₀ + z sin φ₀); in the
+    /// origin's meridian frame, u toward it and v east of it,
+    /// tan(λ − λ₀) = v / u, with u > 0 within [`MAX_EXTENT`].
+    fn geodetic(&self, p: [f64; 3]) -> [f64; 2] {
+        let (sl, cl) = self.lon_sin_cos;
+        let (sp, cp) = self.lat_sin_cos;
+        let u = p[0] * cl + p[1] * sl;
+        let v = p[1] * cl - p[0] * sl;
+        // ρ never comes near overflow or underflow here (it is at most the
+        // semi-major axis), so the plain square root serves for `hypot`.
+        let w = (1.0 - E2) * (u * u + v * v).sqrt();
+        let d_lon = atan_near_zero(v / u).to_degrees();
+        let d_lat = atan_near_zero((p[2] * cp - w * sp) / (w * cp + p[2] * sp)).to_degrees();
+        let lon = self.origin[0] + d_lon;
+        // Back into [−180, 180] past the antimeridian.
+        let lon = if lon > 180.0 {
+            lon - 360.0
+        } else if lon < -180.0 {
+            lon + 360.0
+        } else {
+            lon
+        };
+        [lon, self.origin[1] + d_lat]
     }
 
     /// The straight-line distance, metres, from the origin to the point at
@@ -145,18 +197,23 @@ fn ecef(lon: f64, lat: f64) -> [f64; 3] {
     [n * cp * cl, n * cp * sl, n * (1.0 - E2) * sp]
 }
 
-/// `[lon, lat]` in degrees of an ECEF point on the ellipsoid. There the
-/// normal's slope gives the latitude in closed form: a point at latitude φ
-/// is `(N cos φ cos λ, N cos φ sin λ, N (1 − e²) sin φ)`, so
-/// tan φ = z / ((1 − e²) ρ) with ρ the distance from the axis.
-fn geodetic(p: [f64; 3]) -> [f64; 2] {
-    let lon = p[1].atan2(p[0]);
-    // ρ never comes near overflow or underflow here (it is at most the
-    // semi-major axis), so the plain square root serves for `hypot`, at a
-    // fraction of its cost.
-    let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
-    let lat = p[2].atan2((1.0 - E2) * rho);
-    [lon.to_degrees(), lat.to_degrees()]
+/// The diagonal of the ellipsoid's quadratic form: x²/a² + y²/a² + z²/b².
+const ELLIPSOID_WEIGHTS: [f64; 3] = [
+    1.0 / (WGS84_A * WGS84_A),
+    1.0 / (WGS84_A * WGS84_A),
+    1.0 / (WGS84_B * WGS84_B),
+];
+
+/// arctan t, radians: the series t − t³/3 + t⁵/5 − t⁷/7 + t⁹/9 for
+/// |t| ≤ [`SERIES_LIMIT`], where the first term left out, t¹¹/11, is below
+/// 2 × 10⁻¹⁸ |t| (a hundredth of an ulp); the library's arctangent beyond.
+fn atan_near_zero(t: f64) -> f64 {
+    if t.abs() > SERIES_LIMIT {
+        return t.atan();
+    }
+    let s = t * t;
+    let tail = s * (-1.0 / 3.0 + s * (1.0 / 5.0 + s * (-1.0 / 7.0 + s * (1.0 / 9.0))));
+    t + t * tail
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -196,6 +253,39 @@ mod tests {
                 let back = frame.to_local(frame.to_geographic(local));
                 let err = (back[0] - local[0]).hypot(back[1] - local[1]);
                 assert!(err < 1e-6, "{origin:?} {angle}: {err} m");
+            }
+        }
+    }
+
+    #[test]
+    fn the_arctangent_series_agrees_with_the_library_to_an_ulp() {
+        let mut t = -SERIES_LIMIT;
+        while t <= SERIES_LIMIT {
+            let (series, library) = (atan_near_zero(t), t.atan());
+            assert!(
+                (series - library).abs() <= 2.0 * f64::EPSILON * library.abs(),
+                "{t}: {series} against {library}"
+            );
+            t += 1.3e-5;
+        }
+        assert_eq!(atan_near_zero(0.0), 0.0);
+        assert_eq!(atan_near_zero(0.5), 0.5f64.atan());
+    }
+
+    #[test]
+    fn longitudes_stay_within_the_antimeridian() {
+        for origin in [
+            [179.99, 10.0],
+            [-179.99, -10.0],
+            [180.0, 0.0],
+            [-180.0, 0.0],
+        ] {
+            let frame = LocalFrame::new(origin);
+            for east in [-5_000.0, 5_000.0] {
+                let [lon, _] = frame.to_geographic([east, 0.0]);
+                assert!((-180.0..=180.0).contains(&lon), "{origin:?} {east}: {lon}");
+                let back = frame.to_local([lon, frame.to_geographic([east, 0.0])[1]]);
+                assert!((back[0] - east).abs() < 1e-6, "{origin:?}: {back:?}");
             }
         }
     }

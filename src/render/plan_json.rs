@@ -45,6 +45,15 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
     );
     let mut w = Writer::new(&mut bytes);
     let frame = spec.frame.as_ref();
+    // Projected in one pass before writing: the inverse projection is a
+    // chain of divisions and square roots, whose latency a tight loop
+    // overlaps across waypoints and the writer's branches would not.
+    let lon_lat: Option<Vec<[f64; 2]>> = frame.map(|f| {
+        out.waypoints
+            .iter()
+            .map(|w| f.to_geographic([w.x, w.y]))
+            .collect()
+    });
     let yaws = spec.headings.then(|| super::plan::yaws(out));
     w.raw(b"{\"waypoints\":[");
     for (i, waypoint) in out.waypoints.iter().enumerate() {
@@ -57,8 +66,8 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
         w.number(waypoint.x);
         w.raw(b",\"y\":");
         w.number(waypoint.y);
-        if let Some(frame) = frame {
-            let [lon, lat] = frame.to_geographic([waypoint.x, waypoint.y]);
+        if let Some(lon_lat) = &lon_lat {
+            let [lon, lat] = lon_lat[i];
             w.raw(b",\"lon\":");
             w.number(lon);
             w.raw(b",\"lat\":");
