@@ -3,7 +3,8 @@
 //!
 //! The robot's first message starts or resumes the session; later messages
 //! report the last waypoint reached, and every response carries a batch and
-//! the cursor sealed after it. On shutdown sessions end with UNAVAILABLE
+//! the cursor sealed after it (and, with `orders` = VDA5050, the order
+//! updates the batch completed). On shutdown sessions end with UNAVAILABLE
 //! and the robot resumes elsewhere from its last cursor.
 
 use tokio::sync::mpsc;

@@ -10,6 +10,12 @@
 //! [`ServiceError::ShuttingDown`] and the robot resumes elsewhere from its
 //! last cursor.
 //!
+//! A session may also send VDA 5050 order updates of one order (as the
+//! NDJSON stream does with `application/vnd.vda5050.order+x-ndjson`): each
+//! batch then carries the updates it completed, and its cursor resumes at
+//! the last update's decision point with the order's progress, so that a
+//! resumed session writes the same updates from there.
+//!
 //! The transport reads the robot's messages into [`RobotMessage`]s and
 //! turns each batch into its own message; everything between is here.
 
