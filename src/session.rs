@@ -155,26 +155,33 @@ impl SessionCursor {
     /// patterns for the state), the order's progress when there is one,
     /// then the plan bytes.
     pub fn encode(&self) -> Vec<u8> {
-        self.parts().concat()
+        let (head, len) = self.head();
+        let mut bytes = Vec::with_capacity(len + self.plan.len());
+        bytes.extend_from_slice(&head[..len]);
+        bytes.extend_from_slice(&self.plan);
+        bytes
     }
 
-    /// The payload in the pieces [`SessionCursor::encode`] joins.
-    fn parts(&self) -> [Vec<u8>; 2] {
+    /// The payload's bytes before the plan, and how many there are: the
+    /// fixed header, then the order's progress when there is one.
+    fn head(&self) -> ([u8; PAYLOAD_HEADER_LEN + ORDER_PROGRESS_LEN], usize) {
+        let mut head = [0u8; PAYLOAD_HEADER_LEN + ORDER_PROGRESS_LEN];
         match self.orders {
-            None => [
-                payload_header(self.state, self.remaining).to_vec(),
-                self.plan.clone(),
-            ],
+            None => {
+                head[..PAYLOAD_HEADER_LEN]
+                    .copy_from_slice(&payload_header(self.state, self.remaining));
+                (head, PAYLOAD_HEADER_LEN)
+            }
             Some(progress) => {
-                let mut head = Vec::with_capacity(PAYLOAD_HEADER_LEN + ORDER_PROGRESS_LEN);
-                head.extend_from_slice(&payload_header_versioned(
+                head[..PAYLOAD_HEADER_LEN].copy_from_slice(&payload_header_versioned(
                     PAYLOAD_VERSION_ORDERS,
                     self.state,
                     self.remaining,
                 ));
-                head.extend_from_slice(&progress.sent.to_be_bytes());
-                head.extend_from_slice(&progress.position.to_be_bytes());
-                [head, self.plan.clone()]
+                head[PAYLOAD_HEADER_LEN..PAYLOAD_HEADER_LEN + 8]
+                    .copy_from_slice(&progress.sent.to_be_bytes());
+                head[PAYLOAD_HEADER_LEN + 8..].copy_from_slice(&progress.position.to_be_bytes());
+                (head, head.len())
             }
         }
     }
@@ -228,18 +235,8 @@ impl SessionCursor {
         robot_id: &str,
         now: SystemTime,
     ) -> Result<String, CursorError> {
-        match self.orders {
-            // Without orders, the plan bytes are not copied.
-            None => keys.seal_parts(
-                robot_id,
-                &[&payload_header(self.state, self.remaining), &self.plan],
-                now,
-            ),
-            Some(_) => {
-                let [head, plan] = self.parts();
-                keys.seal_parts(robot_id, &[&head, &plan], now)
-            }
-        }
+        let (head, len) = self.head();
+        keys.seal_parts(robot_id, &[&head[..len], &self.plan], now)
     }
 
     /// Opens a cursor sealed for `robot_id`.
@@ -393,7 +390,7 @@ impl Session {
     /// the one the last waypoint's heading faces. `None` where the plan can
     /// go no further.
     pub fn following(&self) -> Option<Waypoint> {
-        self.planner.clone().next().and_then(Result::ok)
+        self.planner.following()
     }
 
     /// The cursor resuming at `at`, with the order's progress there.

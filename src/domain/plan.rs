@@ -141,12 +141,8 @@ impl PlanSpec {
         let containment = containment_of(&self.plan, &self.curve, &waypoints)
             .map_err(|e| ServiceError::Internal(format!("containment settings: {e}")))?;
         let next = planner.state();
-        let following = match self.plan.waypoints_from(next).next() {
-            Some(Ok(w)) => Some(w),
-            // Past the largest index, or out of the validated region: the
-            // last heading repeats the one before.
-            _ => None,
-        };
+        // Without one, the last heading repeats the one before.
+        let following = planner.following();
         Ok(PlanOutput {
             waypoints,
             containment,

@@ -165,6 +165,14 @@ impl LocalFrame {
         [lon, self.origin[1] + d_lat]
     }
 
+    /// [`LocalFrame::to_geographic`] of each of `local`, in one pass: the
+    /// inverse is a chain of divisions and square roots, whose latency a
+    /// tight loop overlaps across points where a writer's branches between
+    /// them would not.
+    pub fn to_geographic_all(&self, local: impl Iterator<Item = [f64; 2]>) -> Vec<[f64; 2]> {
+        local.map(|p| self.to_geographic(p)).collect()
+    }
+
     /// The straight-line distance, metres, from the origin to the point at
     /// `[lon, lat]` on the ellipsoid: within [`MAX_EXTENT`] only for points
     /// on the origin's side of the Earth, near it.

@@ -394,12 +394,10 @@ impl Placement {
             return columns;
         }
         if let Some(frame) = &self.frame {
-            (columns.lon, columns.lat) = waypoints
-                .iter()
-                .map(|w| {
-                    let [lon, lat] = frame.to_geographic([w.x, w.y]);
-                    (lon, lat)
-                })
+            (columns.lon, columns.lat) = frame
+                .to_geographic_all(waypoints.iter().map(|w| [w.x, w.y]))
+                .into_iter()
+                .map(|[lon, lat]| (lon, lat))
                 .unzip();
         }
         if self.headings {

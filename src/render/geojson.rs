@@ -53,7 +53,7 @@ pub fn plan(spec: &PlanSpec, out: &PlanOutput) -> Result<Vec<u8>, ServiceError> 
     // Projected once: `exact` writes the body twice, and the path and the
     // points both need each waypoint.
     let ring = ring(frame, contour);
-    let lon_lat = geographic(frame, out.waypoints.iter().map(|p| [p.x, p.y]));
+    let lon_lat = frame.to_geographic_all(out.waypoints.iter().map(|p| [p.x, p.y]));
     Ok(exact(|w| {
         w.raw(b"{\"features\":[");
         contour_features(w, &ring, contour, diameter);
@@ -95,8 +95,8 @@ pub fn simulation(spec: &SimulationSpec, out: &SimulationOutput) -> Result<Vec<u
     let yaws = headings(&out.waypoints, None);
     // Projected once: `exact` writes the body twice.
     let ring = ring(frame, contour);
-    let path = geographic(frame, out.samples.iter().map(|s| [s.x, s.y]));
-    let lon_lat = geographic(frame, out.waypoints.iter().map(|p| [p.x, p.y]));
+    let path = frame.to_geographic_all(out.samples.iter().map(|s| [s.x, s.y]));
+    let lon_lat = frame.to_geographic_all(out.waypoints.iter().map(|p| [p.x, p.y]));
     Ok(exact(|w| {
         w.raw(b"{\"features\":[");
         contour_features(w, &ring, contour, diameter);
@@ -125,11 +125,6 @@ fn value<T: serde::Serialize>(wire: &T) -> Result<serde_json::Value, ServiceErro
     serde_json::to_value(wire).map_err(|e| ServiceError::Internal(format!("serialising JSON: {e}")))
 }
 
-/// Local points in lon/lat.
-fn geographic(frame: &LocalFrame, local: impl Iterator<Item = [f64; 2]>) -> Vec<[f64; 2]> {
-    local.map(|p| frame.to_geographic(p)).collect()
-}
-
 /// The sampled contour in lon/lat, closed back to its first sample, in the
 /// order of travel, and whether that order is counter-clockwise.
 fn ring(frame: &LocalFrame, contour: &SampledContour) -> (Vec<[f64; 2]>, bool) {
@@ -139,7 +134,7 @@ fn ring(frame: &LocalFrame, contour: &SampledContour) -> (Vec<[f64; 2]>, bool) {
         .map(|s| [s.point.x, s.point.y])
         .collect();
     let ccw = twice_signed_area(&local) >= 0.0;
-    let mut ring: Vec<[f64; 2]> = local.iter().map(|&p| frame.to_geographic(p)).collect();
+    let mut ring = frame.to_geographic_all(local.iter().copied());
     if let Some(&first) = ring.first() {
         ring.push(first);
     }
@@ -240,7 +235,7 @@ pub(crate) fn contour_features_value(
         .iter()
         .map(|s| [s.point.x, s.point.y])
         .collect();
-    let mut ring: Vec<[f64; 2]> = local.iter().map(|&p| frame.to_geographic(p)).collect();
+    let mut ring = frame.to_geographic_all(local.iter().copied());
     if let Some(&first) = ring.first() {
         ring.push(first);
     }

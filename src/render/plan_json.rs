@@ -45,15 +45,8 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
     );
     let mut w = Writer::new(&mut bytes);
     let frame = spec.frame.as_ref();
-    // Projected in one pass before writing: the inverse projection is a
-    // chain of divisions and square roots, whose latency a tight loop
-    // overlaps across waypoints and the writer's branches would not.
-    let lon_lat: Option<Vec<[f64; 2]>> = frame.map(|f| {
-        out.waypoints
-            .iter()
-            .map(|w| f.to_geographic([w.x, w.y]))
-            .collect()
-    });
+    // Projected in one pass before writing.
+    let lon_lat = frame.map(|f| f.to_geographic_all(out.waypoints.iter().map(|w| [w.x, w.y])));
     let yaws = spec.headings.then(|| super::plan::yaws(out));
     w.raw(b"{\"waypoints\":[");
     for (i, waypoint) in out.waypoints.iter().enumerate() {

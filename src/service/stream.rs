@@ -228,7 +228,7 @@ impl PlanSource {
     /// past the end of a finite plan. `None` where the plan can go no
     /// further.
     pub fn following(&self) -> Option<Waypoint> {
-        self.planner.clone().next().and_then(Result::ok)
+        self.planner.following()
     }
 
     /// The waypoints still to produce (`None`: endless).

@@ -262,6 +262,13 @@ impl Planner {
     pub fn plan(&self) -> &Plan {
         &self.plan
     }
+
+    /// The next waypoint, without moving on: the one the last waypoint
+    /// yielded faces. `None` where the plan can go no further (past the
+    /// largest index, or out of the validated region).
+    pub fn following(&self) -> Option<Waypoint> {
+        self.clone().next().and_then(Result::ok)
+    }
 }
 
 impl Iterator for Planner {
