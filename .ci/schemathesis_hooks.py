@@ -1,9 +1,9 @@
 """Schemathesis hooks for .ci/schemathesis: what the fuzzer needs to know about
 patrol that its OpenAPI document cannot say.
 
-1. Endless streams. `POST /v1/plans/stream` without `count` or `laps` never
-   ends, and the fuzzer reads each response to its end: every stream request
-   that gives neither is given a `count`.
+1. Endless streams. `POST /v1/plans/stream` and `POST /v1/fleet/plans/stream`
+   without `count` or `laps` never end, and the fuzzer reads each response to
+   its end: every stream request that gives neither is given a `count`.
 2. NDJSON. The fuzzer validates JSON bodies only; `ndjson_lines_conformance`
    validates each line of an `application/x-ndjson` body against the schema
    the document gives for one line.
@@ -58,6 +58,13 @@ SEMANTIC = [
     (r"/a_max", r"a_max = "),
     (r"/robot/dt", r"dt = \S+ is not allowed: expected at most 0.5 / max\(k1, k2\)"),
     (r"/robot/(stall_timeout|output_interval)", r"\w+ = \S+ is not allowed: expected a number of seconds in \[dt\b"),
+    # Fleets: ids distinct and counted in bytes, offsets within the
+    # contour's perimeter, robots × waypoints within max_count, and each
+    # robot's derived seed validated as any seed.
+    (r"/robots/\d+/id", r"(robot id .* is already robot \d+'s|a robot id is 1 to \d+ bytes)"),
+    (r"/robots/\d+/id", r"this robot's seed, derived from the fleet's"),
+    (r"/robots/\d+/offset", r"offset = \S+ is outside \[0, L\)"),
+    (r"/(count|laps)", r"\d+ robots of \d+ waypoints are \d+ waypoints"),
     # A resumed state must be on a bounded orbit of the map.
     (r"/resume/state", r"state \(.*\) is not on a bounded orbit"),
     # A cursor's content is the service's own sealed text.
@@ -95,7 +102,7 @@ def _semantic(error):
 def map_case(ctx, case):
     body = case.body
     if (
-        case.operation.path == "/v1/plans/stream"
+        case.operation.path in ("/v1/plans/stream", "/v1/fleet/plans/stream")
         and isinstance(body, dict)
         and body.get("count") is None
         and body.get("laps") is None

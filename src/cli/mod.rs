@@ -40,6 +40,9 @@ pub enum Command {
     Serve(ServeArgs),
     /// Compute a finite plan from a JSON request (as for `POST /v1/plans`).
     Plan(OfflineArgs<PlanFormat>),
+    /// Compute a fleet's finite plans from a JSON request (as for `POST
+    /// /v1/fleet/plans`).
+    Fleet(OfflineArgs<FleetFormat>),
     /// Simulate the robot following a plan (as for `POST /v1/simulations`).
     Simulate(OfflineArgs<SimulationFormat>),
     /// Run an analysis from a JSON request.
@@ -119,6 +122,21 @@ pub enum PlanFormat {
     Qgc,
     /// An MCAP recording for Foxglove.
     Mcap,
+}
+
+/// Representations of a fleet's plans.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum FleetFormat {
+    /// The JSON response.
+    Json,
+}
+
+impl From<FleetFormat> for Format {
+    fn from(f: FleetFormat) -> Self {
+        match f {
+            FleetFormat::Json => Format::Json,
+        }
+    }
 }
 
 /// Representations of a simulation.
@@ -221,6 +239,18 @@ pub fn main() -> anyhow::Result<()> {
             &env,
             |bytes, config, _| {
                 plan_sealed(
+                    bytes,
+                    config,
+                    args.format.map_or(Format::Json, Format::from),
+                )
+            },
+        ),
+        Command::Fleet(args) => offline(
+            &args.file,
+            args.output.as_ref(),
+            &env,
+            |bytes, config, _| {
+                fleet_sealed(
                     bytes,
                     config,
                     args.format.map_or(Format::Json, Format::from),
@@ -367,6 +397,30 @@ pub fn plan_sealed(
         std::time::SystemTime::now(),
     )?;
     render::plan::render(format, &spec, &out)
+}
+
+/// `patrol fleet`: what `POST /v1/fleet/plans` computes, in `format`; with
+/// cursor keys configured (`PATROL_CURSOR_KEYS`), each robot's
+/// `next.cursor` is sealed as the service seals it.
+///
+/// # Errors
+/// As the handler's.
+pub fn fleet_sealed(
+    bytes: &[u8],
+    config: &Config,
+    format: Format,
+) -> Result<Rendered, ServiceError> {
+    let request: crate::wire::fleet::FleetPlanRequest = parse_json(bytes)?;
+    let keys = config
+        .cursor_key_ring()
+        .map_err(|e| ServiceError::invalid("/cursor", e.to_string()))?;
+    let (spec, outputs) = crate::service::fleets::plan(
+        &request,
+        &cli_limits(config)?,
+        keys.as_ref(),
+        std::time::SystemTime::now(),
+    )?;
+    render::fleet::render(format, &spec, &outputs)
 }
 
 /// `patrol simulate`: what `POST /v1/simulations` computes, in `format`.

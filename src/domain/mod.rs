@@ -8,6 +8,7 @@
 //! configured limits.
 
 pub mod analysis;
+pub mod fleet;
 pub mod plan;
 pub mod simulation;
 

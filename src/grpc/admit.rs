@@ -36,8 +36,9 @@ use crate::service::AppState;
 
 /// The planner's methods, the label values of the metrics (a bounded set:
 /// any other path counts as `unknown`).
-pub const METHODS: [&str; 9] = [
+pub const METHODS: [&str; 10] = [
     "Plan",
+    "PlanFleet",
     "StreamWaypoints",
     "Simulate",
     "Patrol",

@@ -10,14 +10,16 @@
 use patrol_core::Waypoint;
 
 use super::pb;
-use crate::domain::plan::PlanSpec;
-use crate::error::ServiceError;
+use crate::domain::fleet::FleetSpec;
+use crate::domain::plan::{PlanOutput, PlanSpec};
+use crate::error::{FieldError, ServiceError};
 use crate::geo::LocalFrame;
 use crate::render::export::headings;
 use crate::wire::analysis::{
     BifurcationRequest, BifurcationResponse, HorizonWire, LyapunovRequest, LyapunovResponse,
     ObserverWire, PredictabilityRequest, PredictabilityResponse,
 };
+use crate::wire::fleet::{FleetPlanRequest, FleetPlanResponse, FleetRobotWire};
 use crate::wire::plan::{ExportWire, PlanRequest, ProjectionWire, ResumeWire, WaypointWire};
 use crate::wire::{
     AdaptationWire, BoundaryWire, ChaosWire, CircleWire, ContourWire, CrsWire, DirectionWire,
@@ -482,5 +484,97 @@ pub fn bifurcation_response(r: &BifurcationResponse) -> pb::BifurcationResponse 
                 escaped: c.escaped,
             })
             .collect(),
+    }
+}
+
+/// A fleet request: the shared plan's members and the robots. A fleet's
+/// robots start at their offsets and their cursors are bound to their ids,
+/// so `resume`, `robot_id` and `export` are refused.
+///
+/// # Errors
+/// As [`plan_request`]; [`ServiceError::Invalid`] at `/resume`,
+/// `/robot_id` or `/export` when one is set.
+pub fn fleet_request(req: &pb::PlanFleetRequest) -> Result<FleetPlanRequest, ServiceError> {
+    let plan = req.plan.clone().unwrap_or_default();
+    let mut refused = Vec::new();
+    if plan.resume.is_some() {
+        refused.push(FieldError::new(
+            "/resume",
+            "a fleet's robots start at their offsets (`robots[].offset`); continue a robot from its cursor with Plan",
+        ));
+    }
+    if !plan.robot_id.is_empty() {
+        refused.push(FieldError::new(
+            "/robot_id",
+            "a fleet's cursors are bound to each robot's id (`robots[].id`)",
+        ));
+    }
+    if plan.export.is_some() {
+        refused.push(FieldError::new(
+            "/export",
+            "fleet plans have no exports; ask for each robot's plan with Plan",
+        ));
+    }
+    if !refused.is_empty() {
+        return Err(ServiceError::Invalid(refused));
+    }
+    let (wire, _) = plan_request(&plan)?;
+    Ok(FleetPlanRequest {
+        contour: wire.contour,
+        samples: wire.samples,
+        spacing: wire.spacing,
+        vicinity: wire.vicinity,
+        chaos: wire.chaos,
+        robots: req
+            .robots
+            .iter()
+            .map(|r| FleetRobotWire {
+                id: r.id.clone(),
+                offset: r.offset,
+            })
+            .collect(),
+        count: wire.count,
+        laps: wire.laps,
+        origin: wire.origin,
+        headings: wire.headings,
+    })
+}
+
+/// A fleet's plans as the wire has them, in gRPC's messages.
+pub fn fleet_response(
+    wire: &FleetPlanResponse,
+    spec: &FleetSpec,
+    outputs: &[PlanOutput],
+) -> pb::PlanFleetResponse {
+    pb::PlanFleetResponse {
+        robots: wire
+            .robots
+            .iter()
+            .zip(&spec.robots)
+            .zip(outputs)
+            .map(|((r, robot), out)| pb::RobotPlan {
+                id: r.id.clone(),
+                offset: r.offset,
+                start_index: r.start_index,
+                seed: r.seed.map(|s| pb::HenonState { x: s.x, y: s.y }),
+                waypoints: r.waypoints.iter().map(waypoint).collect(),
+                containment: Some(pb::Containment {
+                    max_offset_from_sample: r.containment.max_offset_from_sample,
+                    max_distance_to_curve: r.containment.max_distance_to_curve,
+                    mean_distance_to_curve: r.containment.mean_distance_to_curve,
+                }),
+                next: Some(pb::Continuation {
+                    state: Some(plan_state(out.next, &robot.plan)),
+                    cursor: r.next.cursor.clone().unwrap_or_default(),
+                }),
+            })
+            .collect(),
+        contour: wire
+            .contour
+            .points
+            .iter()
+            .map(|p| pb::Point { x: p[0], y: p[1] })
+            .collect(),
+        projection: wire.projection.as_ref().map(projection),
     }
 }

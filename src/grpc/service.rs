@@ -19,10 +19,10 @@ use crate::error::ServiceError;
 use crate::render;
 use crate::service::AppState;
 use crate::service::analyses;
-use crate::service::cost::large_plan;
+use crate::service::cost::{large_fleet, large_plan};
 use crate::service::exec::{self, parse_plan, serve};
 use crate::service::stream::{Ending, Gone, Outbox, PlanSource, Sink, drive};
-use crate::service::{Call, plans};
+use crate::service::{Call, fleets, plans};
 use crate::session::{self, DEFAULT_ROBOT_ID};
 use crate::wire::plan::PlanRequest;
 use patrol_core::Waypoint;
@@ -186,6 +186,39 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         self.state
             .metrics()
             .add_waypoints(response.waypoints.len() as u64);
+        Ok(Response::new(response))
+    }
+
+    #[tracing::instrument(name = "grpc.PlanFleet", skip_all)]
+    async fn plan_fleet(
+        &self,
+        request: Request<pb::PlanFleetRequest>,
+    ) -> Result<Response<pb::PlanFleetResponse>, Status> {
+        let call = call_of(&request)?;
+        let request = convert::fleet_request(request.get_ref()).map_err(Status::from)?;
+        let cost = large_fleet(&request, self.state.limits());
+        let keys_state = self.state.clone();
+        let limits = self.state.limits().clone();
+        let work = move |_: &mut Call| {
+            let (spec, outputs) = fleets::plan(
+                &request,
+                &limits,
+                Some(keys_state.keys()),
+                SystemTime::now(),
+            )?;
+            let wire = render::fleet::response(&spec, &outputs);
+            Ok(convert::fleet_response(&wire, &spec, &outputs))
+        };
+        let response = exec::plan_work(&self.state, &call, cost, false, work)
+            .await
+            .map_err(Status::from)?;
+        self.state.metrics().add_waypoints(
+            response
+                .robots
+                .iter()
+                .map(|r| r.waypoints.len() as u64)
+                .sum(),
+        );
         Ok(Response::new(response))
     }
 

@@ -77,6 +77,8 @@ pub mod offers {
     pub const SIMULATION: u8 = 3;
     /// Streams of plans: NDJSON, or VDA 5050 order updates.
     pub const PLAN_STREAM: u8 = 4;
+    /// Fleet plans: JSON.
+    pub const FLEET: u8 = 5;
 }
 
 impl<S: Send + Sync, const OFFER: u8> FromRequestParts<S> for Accept<OFFER> {
@@ -88,6 +90,7 @@ impl<S: Send + Sync, const OFFER: u8> FromRequestParts<S> for Accept<OFFER> {
             offers::ANALYSIS => render::ANALYSIS_FORMATS,
             offers::SIMULATION => render::SIMULATION_FORMATS,
             offers::PLAN_STREAM => render::PLAN_STREAM_FORMATS,
+            offers::FLEET => render::FLEET_FORMATS,
             _ => render::STREAM_FORMATS,
         };
         let accept: Option<String> = {

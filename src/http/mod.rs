@@ -14,6 +14,7 @@ pub mod bench;
 pub mod bifurcation;
 mod export_examples;
 pub mod extract;
+pub mod fleet;
 pub mod health;
 pub mod lyapunov;
 pub mod metrics;
@@ -61,6 +62,8 @@ fn v1_routes() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(plans::create))
         .routes(routes!(stream::create))
+        .routes(routes!(fleet::create))
+        .routes(routes!(fleet::stream))
         .routes(routes!(simulations::create))
         .routes(routes!(simulation_stream::create))
         .routes(routes!(lyapunov::create))

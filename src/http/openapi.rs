@@ -20,6 +20,7 @@ use crate::error::{FieldError, Problem};
     components(schemas(Problem, FieldError)),
     tags(
         (name = "plans", description = "Waypoint plans and streams"),
+        (name = "fleets", description = "Several robots on one boundary, each on its own derived orbit"),
         (name = "simulations", description = "The robot following a plan: trajectories and lap metrics"),
         (name = "analysis", description = "Lyapunov exponents, bifurcation diagrams, vicinity sweeps and boundary surveillance"),
         (name = "operations", description = "Probes, metrics and this document"),

@@ -10,6 +10,7 @@
 
 pub mod analysis;
 pub mod export;
+pub mod fleet;
 pub mod geojson;
 pub mod mcap;
 pub mod nav2;
@@ -159,6 +160,9 @@ pub const SIMULATION_FORMATS: &[Format] = &[
     Format::Svg,
     Format::Mcap,
 ];
+
+/// Formats offered for fleet plans.
+pub const FLEET_FORMATS: &[Format] = &[Format::Json];
 
 /// Formats offered for analyses, in order of preference.
 pub const ANALYSIS_FORMATS: &[Format] = &[Format::Json, Format::Csv, Format::Svg];

@@ -89,42 +89,57 @@ impl NextWire {
 /// The JSON response: the core's numbers, unchanged.
 pub fn response(spec: &PlanSpec, out: &PlanOutput) -> PlanResponse {
     let contour = spec.plan.contour();
-    let yaws = spec.headings.then(|| yaws(out));
     PlanResponse {
-        waypoints: out
-            .waypoints
-            .iter()
-            .enumerate()
-            .map(|(i, w)| {
-                let lon_lat = spec.frame.as_ref().map(|f| f.to_geographic([w.x, w.y]));
-                WaypointWire {
-                    lon: lon_lat.map(|p| p[0]),
-                    lat: lon_lat.map(|p| p[1]),
-                    yaw: yaws.as_ref().map(|y| y[i]),
-                    ..WaypointWire::from(w)
-                }
-            })
-            .collect(),
-        contour: SampledContourWire {
-            samples: contour.len() as u64,
-            perimeter: contour.perimeter(),
-            points: contour
-                .samples()
-                .iter()
-                .map(|s| [s.point.x, s.point.y])
-                .collect(),
-        },
-        containment: ContainmentWire {
-            waypoints: out.containment.waypoints,
-            max_offset_from_sample: out.containment.max_offset_from_sample,
-            max_distance_to_curve: out.containment.max_distance_to_curve,
-            mean_distance_to_curve: out.containment.mean_distance_to_curve,
-        },
+        waypoints: waypoint_wires(spec, out),
+        contour: contour_wire(contour),
+        containment: containment_wire(out),
         next: NextWire {
             cursor: out.cursor.clone(),
             ..NextWire::new(out.next, &spec.plan)
         },
         projection: projection(spec.frame.as_ref(), &spec.curve, contour),
+    }
+}
+
+/// The waypoints of a computed plan as the wire has them: with `lon`,
+/// `lat` on the Earth and `yaw` when the spec asks for headings.
+pub fn waypoint_wires(spec: &PlanSpec, out: &PlanOutput) -> Vec<WaypointWire> {
+    let yaws = spec.headings.then(|| yaws(out));
+    out.waypoints
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            let lon_lat = spec.frame.as_ref().map(|f| f.to_geographic([w.x, w.y]));
+            WaypointWire {
+                lon: lon_lat.map(|p| p[0]),
+                lat: lon_lat.map(|p| p[1]),
+                yaw: yaws.as_ref().map(|y| y[i]),
+                ..WaypointWire::from(w)
+            }
+        })
+        .collect()
+}
+
+/// The sampled contour as the wire has it.
+pub fn contour_wire(contour: &SampledContour) -> SampledContourWire {
+    SampledContourWire {
+        samples: contour.len() as u64,
+        perimeter: contour.perimeter(),
+        points: contour
+            .samples()
+            .iter()
+            .map(|s| [s.point.x, s.point.y])
+            .collect(),
+    }
+}
+
+/// A computed plan's containment figures as the wire has them.
+pub fn containment_wire(out: &PlanOutput) -> ContainmentWire {
+    ContainmentWire {
+        waypoints: out.containment.waypoints,
+        max_offset_from_sample: out.containment.max_offset_from_sample,
+        max_distance_to_curve: out.containment.max_distance_to_curve,
+        mean_distance_to_curve: out.containment.mean_distance_to_curve,
     }
 }
 

@@ -22,6 +22,7 @@ use crate::domain::Limits;
 use crate::domain::analysis::observer_of;
 use crate::domain::simulation::{DEFAULT_LAPS, DEFAULT_SWEEP_LAPS, DEFAULT_SWEEP_STEPS};
 use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityRequest};
+use crate::wire::fleet::FleetPlanRequest;
 use crate::wire::plan::PlanRequest;
 use crate::wire::simulation::{
     RobotWire, SimulationRequest, SurveillanceRequest, VicinitySweepRequest,
@@ -234,6 +235,20 @@ pub fn large_plan(request: &PlanRequest, limits: &Limits) -> Option<Cost> {
         (None, None) => return None,
     };
     let waypoints = waypoints.min(limits.max_count as f64);
+    (waypoints >= LARGE_PLAN_WAYPOINTS as f64).then(|| Cost::new(WorkKind::Plan, waypoints))
+}
+
+/// The cost of a fleet plan of [`LARGE_PLAN_WAYPOINTS`] waypoints or more in
+/// all, in waypoints; `None` for a smaller one.
+pub fn large_fleet(request: &FleetPlanRequest, limits: &Limits) -> Option<Cost> {
+    let per_robot = match (request.count, request.laps) {
+        (Some(n), _) => n as f64,
+        (None, Some(laps)) => {
+            laps as f64 * samples_per_lap(&request.contour, request.samples, request.spacing)
+        }
+        (None, None) => return None,
+    };
+    let waypoints = (per_robot * request.robots.len() as f64).min(limits.max_count as f64);
     (waypoints >= LARGE_PLAN_WAYPOINTS as f64).then(|| Cost::new(WorkKind::Plan, waypoints))
 }
 

@@ -12,7 +12,7 @@
 //! - [`exec`]: light work inline, heavy work on the blocking pool, stopped
 //!   when its caller goes away or its deadline passes.
 //! - The use cases, each from its wire request to the core's result, shared
-//!   by HTTP, gRPC and the command line: [`plans`], [`simulations`],
+//!   by HTTP, gRPC and the command line: [`plans`], [`fleets`], [`simulations`],
 //!   [`analyses`] and [`sessions`] (a robot's session over a stream).
 //! - [`stream`]: one engine under every stream, yielding batches and why
 //!   the stream ended.
@@ -26,6 +26,7 @@ pub mod analyses;
 pub mod budget;
 pub mod cost;
 pub mod exec;
+pub mod fleets;
 pub mod plans;
 pub mod sessions;
 pub mod settings;

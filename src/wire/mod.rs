@@ -7,6 +7,7 @@
 //! describe shapes; [`crate::domain`] turns them into validated specs.
 
 pub mod analysis;
+pub mod fleet;
 pub mod json;
 pub mod plan;
 pub mod schema;

@@ -25,6 +25,7 @@ use patrol_core::analysis::predictability::{
     MAX_GRID_VALUES, MAX_HORIZON_CAP, MAX_NOISE, MAX_OBSERVATIONS, MAX_TRIALS,
 };
 use patrol_core::contour::{MAX_COORDINATE, MIN_SAMPLES};
+use patrol_core::fleet::{MAX_ROBOT_ID_BYTES, MAX_ROBOTS};
 use patrol_core::keyed::MAX_RESEED_EVERY;
 use patrol_core::robot::control::MAX_GAIN;
 use patrol_core::robot::limits::MAX_LIMIT;
@@ -38,6 +39,7 @@ use patrol_core::vicinity::{MAX_DIAMETER, MIN_DIAMETER};
 use patrol_core::{HenonParams, chaos::MAX_SEED_KEY_BYTES};
 
 use super::analysis::{BifurcationRequest, LyapunovRequest, ObserverWire, PredictabilityRequest};
+use super::fleet::{FleetPlanBody, FleetPlanRequest, FleetRobotWire};
 use super::plan::ExportWire;
 use super::plan::{ContinueRequest, PlanBody, PlanRequest, ResumeWire};
 use super::simulation::{
@@ -276,6 +278,43 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
                 at_most_one("count", "laps"),
                 at_most_one("resume", "start_index"),
             ],
+        );
+    }));
+    out.push(patched::<FleetPlanRequest>(|s| {
+        sampling_members(s, max_samples);
+        members(s, length.clone());
+        members(
+            s,
+            json!({
+                "robots": {"minItems": 1, "maxItems": MAX_ROBOTS},
+                "origin": nullable_geo_position(),
+            }),
+        );
+        all_of(
+            s,
+            vec![
+                exactly_one(("samples", "integer"), ("spacing", "number")),
+                at_most_one("count", "laps"),
+            ],
+        );
+    }));
+    out.push(patched::<FleetPlanBody>(|s| {
+        let description = s.get("description").cloned();
+        *s = json!({"allOf": [
+            {"$ref": "#/components/schemas/FleetPlanRequest"},
+            {"anyOf": [required("count", "integer"), required("laps", "integer")]},
+        ]});
+        if let Some(d) = description {
+            s["description"] = d;
+        }
+    }));
+    out.push(patched::<FleetRobotWire>(|s| {
+        members(
+            s,
+            json!({
+                "id": {"minLength": 1, "maxLength": MAX_ROBOT_ID_BYTES},
+                "offset": {"minimum": 0},
+            }),
         );
     }));
     out.push(patched::<ContinueRequest>(|s| {

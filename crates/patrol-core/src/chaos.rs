@@ -391,12 +391,21 @@ pub fn seed_from_key(key: &str) -> Result<HenonState, ChaosError> {
             max: MAX_SEED_KEY_BYTES,
         });
     }
-    for k in 0..=u8::MAX {
-        let digest = Sha256::new()
+    Ok(seed_in_omega(
+        Sha256::new()
             .chain_update(b"patrol/seed/v1\0")
-            .chain_update(key.as_bytes())
-            .chain_update([k])
-            .finalize();
+            .chain_update(key.as_bytes()),
+    ))
+}
+
+/// The first point of Ω among the candidates `SHA-256(message ‖ k)`, for
+/// `k = 0, 1, …, 255` as one byte, with `message` already absorbed by
+/// `prefix`: the digest's first eight bytes, read big-endian and shifted
+/// right by 11, times 2⁻⁵³, give `u ∈ [0, 1)`, the next eight `v`, and the
+/// candidate is `(−1.33 + 2.65·u, −0.5 + 0.92·v)` in Ω's bounding box.
+pub(crate) fn seed_in_omega(prefix: Sha256) -> HenonState {
+    for k in 0..=u8::MAX {
+        let digest = prefix.clone().chain_update([k]).finalize();
         let unit = |bytes: &[u8]| {
             let word = u64::from_be_bytes(bytes.try_into().expect("an 8-byte slice"));
             (word >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
@@ -405,7 +414,7 @@ pub fn seed_from_key(key: &str) -> Result<HenonState, ChaosError> {
         let v = unit(&digest[8..16]);
         let candidate = HenonState::new(-1.33 + 2.65 * u, -0.5 + 0.92 * v);
         if trapping::contains(candidate) {
-            return Ok(candidate);
+            return candidate;
         }
     }
     // 256 rejections in a row happen with probability about 0.45^256.

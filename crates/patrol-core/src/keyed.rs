@@ -160,6 +160,18 @@ impl ChaosSecret {
         Self::from_bytes(&bytes)
     }
 
+    /// A secret derived by a keyed function from another (a fleet robot's):
+    /// uniformly random to whoever lacks the key, so not checked for typed
+    /// patterns.
+    pub(crate) fn derived(bytes: [u8; 32]) -> Self {
+        let mut stored = [0u8; MAX_SECRET_BYTES];
+        stored[..32].copy_from_slice(&bytes);
+        Self {
+            bytes: stored,
+            len: 32,
+        }
+    }
+
     /// The secret's bytes.
     pub fn expose(&self) -> &[u8] {
         &self.bytes[..self.len as usize]

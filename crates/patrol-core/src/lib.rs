@@ -37,6 +37,7 @@ pub mod analysis;
 pub mod chaos;
 pub mod contour;
 pub mod error;
+pub mod fleet;
 pub mod geometry;
 pub mod henon;
 pub mod keyed;

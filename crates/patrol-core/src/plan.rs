@@ -9,7 +9,7 @@ use std::sync::Arc;
 use crate::chaos::ChaosSpec;
 use crate::contour::SampledContour;
 use crate::error::PlanError;
-use crate::henon::HenonState;
+use crate::henon::{HenonParams, HenonState};
 use crate::keyed::{EPOCH_BATCH, EpochSeeder, plan_identity};
 use crate::vicinity::{Vicinity, VicinityTransform};
 
@@ -308,4 +308,171 @@ impl Iterator for Planner {
             y: c.point.y + offset.y,
         }))
     }
+}
+
+/// Most planners [`step_lanes`] steps side by side.
+pub(crate) const LANES: usize = 8;
+
+/// Steps up to [`LANES`] planners `count` times each, side by side, into
+/// `rows[l][0..count]` (already that long): bit for bit each planner's own
+/// [`Planner::next`], the same operations in the same order, with the
+/// planners' states in local arrays so that their independent chains of
+/// eq. (1) overlap in the processor. Returns how many waypoints each lane
+/// wrote and the first lane that failed, with its error.
+///
+/// The fast path needs what a fleet's planners share: one sampled contour,
+/// one vicinity transform, one map with a proven bound. Other planners are
+/// stepped in turn through [`Planner::next`].
+pub(crate) fn step_lanes(
+    planners: &mut [Planner],
+    count: usize,
+    rows: &mut [Vec<Waypoint>],
+) -> ([usize; LANES], Option<(usize, PlanError)>) {
+    debug_assert!(planners.len() <= LANES && rows.len() >= planners.len());
+    let shared = planners.first().is_some_and(|first| {
+        planners.iter().all(|p| {
+            !p.stopped
+                && p.plan.chaos.bound_is_proven()
+                && Arc::ptr_eq(&p.plan.contour, &first.plan.contour)
+                && p.plan.transform == first.plan.transform
+                && p.plan.chaos.params() == first.plan.chaos.params()
+                && p.epochs.as_ref().map(|e| e.seeder.every())
+                    == first.epochs.as_ref().map(|e| e.seeder.every())
+        })
+    });
+    if shared {
+        step_shared(planners, count, rows);
+        return ([count; LANES], None);
+    }
+    step_in_turn(planners, count, rows)
+}
+
+/// [`step_lanes`] for planners with nothing in common.
+fn step_in_turn(
+    planners: &mut [Planner],
+    count: usize,
+    rows: &mut [Vec<Waypoint>],
+) -> ([usize; LANES], Option<(usize, PlanError)>) {
+    let mut ends = [count; LANES];
+    for step in 0..count {
+        for (r, (planner, row)) in planners.iter_mut().zip(rows.iter_mut()).enumerate() {
+            let failure = match planner.next() {
+                Some(Ok(w)) => {
+                    row[step] = w;
+                    continue;
+                }
+                Some(Err(e)) => Some((r, e)),
+                None => None,
+            };
+            // The lanes before this one have their waypoint `step`.
+            for (l, end) in ends.iter_mut().enumerate() {
+                *end = if l < r { step + 1 } else { step };
+            }
+            return (ends, failure);
+        }
+    }
+    (ends, None)
+}
+
+/// [`step_lanes`] for up to [`LANES`] planners of one contour, transform
+/// and proven-bounded map, none stopped: never fails. Stepped in groups of
+/// 8, 4, 2 and 1, each a fixed number of lanes, so that the lanes' loop
+/// unrolls and their states stay in registers.
+fn step_shared(planners: &mut [Planner], count: usize, rows: &mut [Vec<Waypoint>]) {
+    let mut first = 0;
+    while first < planners.len() {
+        let left = planners.len() - first;
+        let (lanes, rows) = (&mut planners[first..], &mut rows[first..]);
+        first += match left {
+            8.. => step_group::<8>(lanes, count, rows),
+            4.. => step_group::<4>(lanes, count, rows),
+            2.. => step_group::<2>(lanes, count, rows),
+            _ => step_group::<1>(lanes, count, rows),
+        };
+    }
+}
+
+/// Steps the first `N` of `planners` `count` times into the first `N`
+/// rows, as [`step_shared`]; returns `N`.
+// Indexed loops: each step walks the lanes' arrays side by side.
+#[allow(clippy::needless_range_loop)]
+#[inline(never)]
+fn step_group<const N: usize>(
+    planners: &mut [Planner],
+    count: usize,
+    rows: &mut [Vec<Waypoint>],
+) -> usize {
+    let lanes = &mut planners[..N];
+    let plan = lanes[0].plan.clone();
+    let params = plan.chaos.params();
+    let transform = plan.transform;
+    let samples = plan.contour.samples();
+    let p = samples.len();
+    let every = lanes[0].epochs.as_ref().map(|e| e.seeder.every());
+    let mut xs: [f64; N] = std::array::from_fn(|l| lanes[l].state.henon.x);
+    let mut ys: [f64; N] = std::array::from_fn(|l| lanes[l].state.henon.y);
+    let mut at: [usize; N] = std::array::from_fn(|l| lanes[l].sample);
+    let mut next: [u64; N] = std::array::from_fn(|l| lanes[l].state.next_index);
+    let mut until: [u64; N] = std::array::from_fn(|l| {
+        lanes[l]
+            .epochs
+            .as_ref()
+            .map_or(u64::MAX, |e| e.until_reseed)
+    });
+    let outs: Vec<&mut [Waypoint]> = rows[..N].iter_mut().map(|r| &mut r[..count]).collect();
+    let Ok::<[&mut [Waypoint]; N], _>(outs) = outs.try_into() else {
+        unreachable!("N rows")
+    };
+    let HenonParams { a, b } = params;
+    for step in 0..count {
+        // Planner::next, term for term, in three passes over the lanes: the
+        // map (the lanes' dependency chains, side by side), the waypoints,
+        // and the epochs.
+        let mut hx = [0.0; N];
+        let mut hy = [0.0; N];
+        for l in 0..N {
+            // Eq. (1) in the contract's order, as `HenonParams::step`.
+            hx[l] = (ys[l] + 1.0) - (a * xs[l]) * xs[l];
+            hy[l] = b * xs[l];
+        }
+        for l in 0..N {
+            let c = &samples[at[l]];
+            let offset = transform.offset_in_world(HenonState::new(hx[l], hy[l]), c.tangent);
+            outs[l][step] = Waypoint {
+                index: next[l],
+                x: c.point.x + offset.x,
+                y: c.point.y + offset.y,
+            };
+            at[l] += 1;
+            if at[l] == p {
+                at[l] = 0;
+            }
+            next[l] += 1;
+        }
+        xs = hx;
+        ys = hy;
+        // EpochCursor::advance, with the count kept here.
+        if let Some(every) = every {
+            for l in 0..N {
+                until[l] -= 1;
+                if until[l] == 0 {
+                    until[l] = every;
+                    let epochs = lanes[l].epochs.as_mut().expect("every lane is keyed");
+                    let start = epochs.epoch_start(next[l] / every);
+                    (xs[l], ys[l]) = (start.x, start.y);
+                }
+            }
+        }
+    }
+    for (l, planner) in lanes.iter_mut().enumerate() {
+        planner.state = PlanState {
+            next_index: next[l],
+            henon: HenonState::new(xs[l], ys[l]),
+        };
+        planner.sample = at[l];
+        if let Some(epochs) = &mut planner.epochs {
+            epochs.until_reseed = until[l];
+        }
+    }
+    N
 }

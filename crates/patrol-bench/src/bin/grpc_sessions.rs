@@ -331,6 +331,13 @@ impl PatrolPlanner for Floor {
         Err(Status::unimplemented("baseline server"))
     }
 
+    async fn plan_fleet(
+        &self,
+        _: Request<pb::PlanFleetRequest>,
+    ) -> Result<Response<pb::PlanFleetResponse>, Status> {
+        Err(Status::unimplemented("baseline server"))
+    }
+
     type StreamWaypointsStream = Unimplemented<pb::StreamWaypointsResponse>;
 
     async fn stream_waypoints(

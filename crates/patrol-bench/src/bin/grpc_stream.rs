@@ -119,6 +119,13 @@ impl PatrolPlanner for Ceiling {
         Err(Status::unimplemented("baseline server"))
     }
 
+    async fn plan_fleet(
+        &self,
+        _: Request<pb::PlanFleetRequest>,
+    ) -> Result<Response<pb::PlanFleetResponse>, Status> {
+        Err(Status::unimplemented("baseline server"))
+    }
+
     type StreamWaypointsStream = BoxStream<pb::StreamWaypointsResponse>;
 
     async fn stream_waypoints(
