@@ -198,7 +198,7 @@ fn robots(
     shared: &PlanSpec,
     limits: &Limits,
 ) -> Result<Vec<FleetRobot>, ServiceError> {
-    let contour = Arc::new(shared.plan.contour().clone());
+    let contour = shared.plan.shared_contour();
     let k = req.robots.len();
     let fleet_chaos = shared.plan.chaos();
     req.robots
@@ -217,9 +217,9 @@ fn robots(
             })?;
             let offset = robot
                 .offset
-                .unwrap_or_else(|| default_offset(&contour, i, k));
-            let first = start_index(&contour, offset);
-            let plan = Plan::new(Arc::clone(&contour), shared.plan.vicinity(), chaos);
+                .unwrap_or_else(|| default_offset(contour, i, k));
+            let first = start_index(contour, offset);
+            let plan = Plan::new(Arc::clone(contour), shared.plan.vicinity(), chaos);
             let start = plan
                 .state_at(first)
                 .map_err(|e| ServiceError::Internal(format!("a robot's start: {e}")))?;

@@ -20,7 +20,9 @@ use crate::wire::analysis::{
     ObserverWire, PredictabilityRequest, PredictabilityResponse,
 };
 use crate::wire::fleet::{FleetPlanRequest, FleetPlanResponse, FleetRobotWire};
-use crate::wire::plan::{ExportWire, PlanRequest, ProjectionWire, ResumeWire, WaypointWire};
+use crate::wire::plan::{
+    ContainmentWire, ExportWire, PlanRequest, ProjectionWire, ResumeWire, WaypointWire,
+};
 use crate::wire::{
     AdaptationWire, BoundaryWire, ChaosWire, CircleWire, ContourWire, CrsWire, DirectionWire,
     GeoJsonContourWire, KeyWire, OrientationWire, ParametrizationWire, PointWire, PolygonWire,
@@ -540,6 +542,15 @@ pub fn fleet_request(req: &pb::PlanFleetRequest) -> Result<FleetPlanRequest, Ser
     })
 }
 
+/// A plan's containment figures.
+pub fn containment(c: &ContainmentWire) -> pb::Containment {
+    pb::Containment {
+        max_offset_from_sample: c.max_offset_from_sample,
+        max_distance_to_curve: c.max_distance_to_curve,
+        mean_distance_to_curve: c.mean_distance_to_curve,
+    }
+}
+
 /// A fleet's plans as the wire has them, in gRPC's messages.
 pub fn fleet_response(
     wire: &FleetPlanResponse,
@@ -558,11 +569,7 @@ pub fn fleet_response(
                 start_index: r.start_index,
                 seed: r.seed.map(|s| pb::HenonState { x: s.x, y: s.y }),
                 waypoints: r.waypoints.iter().map(waypoint).collect(),
-                containment: Some(pb::Containment {
-                    max_offset_from_sample: r.containment.max_offset_from_sample,
-                    max_distance_to_curve: r.containment.max_distance_to_curve,
-                    mean_distance_to_curve: r.containment.mean_distance_to_curve,
-                }),
+                containment: Some(containment(&r.containment)),
                 next: Some(pb::Continuation {
                     state: Some(plan_state(out.next, &robot.plan)),
                     cursor: r.next.cursor.clone().unwrap_or_default(),

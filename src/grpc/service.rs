@@ -168,11 +168,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
                     .iter()
                     .map(|p| pb::Point { x: p[0], y: p[1] })
                     .collect(),
-                containment: Some(pb::Containment {
-                    max_offset_from_sample: wire.containment.max_offset_from_sample,
-                    max_distance_to_curve: wire.containment.max_distance_to_curve,
-                    mean_distance_to_curve: wire.containment.mean_distance_to_curve,
-                }),
+                containment: Some(convert::containment(&wire.containment)),
                 next: Some(pb::Continuation {
                     state: Some(convert::plan_state(out.next, &spec.plan)),
                     cursor,

@@ -203,9 +203,7 @@ impl Sink<FleetSource> for NdjsonFleet<'_> {
                 })
                 .collect(),
         };
-        let mut line = serde_json::to_vec(&end).unwrap_or_default();
-        line.push(b'\n');
-        let _ = self.out.send(Bytes::from(line));
+        super::stream::send_line(self.out, &end);
         tracing::info!("fleet stream ended: shutting down");
     }
 }

@@ -208,7 +208,8 @@ pub fn produce(
     end
 }
 
-fn send_line<T: Serialize>(out: &Outbox<Bytes>, value: &T) {
+/// Sends `value` as one NDJSON line, if the client still takes it.
+pub(crate) fn send_line<T: Serialize>(out: &Outbox<Bytes>, value: &T) {
     let mut line = serde_json::to_vec(value).unwrap_or_default();
     line.push(b'\n');
     let _ = out.send(Bytes::from(line));

@@ -108,6 +108,12 @@ impl Plan {
         &self.contour
     }
 
+    /// The sampled contour, shared: plans built on it (a fleet's robots)
+    /// hold the same samples, not copies.
+    pub fn shared_contour(&self) -> &Arc<SampledContour> {
+        &self.contour
+    }
+
     /// The vicinity.
     pub fn vicinity(&self) -> Vicinity {
         self.vicinity
