@@ -68,6 +68,15 @@ pub struct Command {
 impl Command {
     /// At rest.
     pub const STOP: Self = Self { v: 0.0, omega: 0.0 };
+
+    /// Both speeds times `factor`.
+    #[inline]
+    pub fn scaled(self, factor: f64) -> Self {
+        Self {
+            v: self.v * factor,
+            omega: self.omega * factor,
+        }
+    }
 }
 
 /// Gains of the Lee et al. law, eq. (12).

@@ -51,6 +51,7 @@
 
 pub mod control;
 pub mod error;
+pub mod fleet;
 pub mod laps;
 pub mod limits;
 pub mod params;
@@ -62,6 +63,10 @@ pub mod wheels;
 
 pub use control::{Command, LeeGains, TrackingError, wrap_angle};
 pub use error::{SimulationError, SimulationField, SweepError, SweepField};
+pub use fleet::{
+    Approach, FleetReport, FleetSample, FleetSimulation, FleetSimulationError, SeparationConfig,
+    SeparationReport, TeamSurveillance, Violation, Yielding,
+};
 pub use laps::{LapMetrics, LapSummary, MAX_LAP_RECORDS};
 pub use limits::Limits;
 pub use params::{InitialPose, RobotConfig, RobotParams};

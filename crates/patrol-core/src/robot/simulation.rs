@@ -42,7 +42,7 @@ use super::params::{InitialPose, RobotParams};
 use super::surveillance::{
     PointIdleness, SurveillanceConfig, SurveillanceMonitor, SurveillanceReport,
 };
-use super::unicycle::{Pose, Unicycle};
+use super::unicycle::{Pose, Rk4Step, Unicycle};
 use super::wheels::WheelSpeeds;
 use crate::contour::Contour;
 use crate::geometry::CurveIndex;
@@ -118,8 +118,8 @@ pub struct RobotSample {
     pub v: f64,
     /// Turn rate commanded at `t`, rad/s.
     pub omega: f64,
-    /// Index of the waypoint being tracked from `t` on, which is also the
-    /// number of waypoints reached so far.
+    /// Index of the waypoint being tracked from `t` on; for a plan
+    /// followed from waypoint 0, also the number of waypoints reached so far.
     pub target_index: u64,
     /// Wheel speeds realising `(v, ω)`, when the wheel geometry is given.
     pub wheels: Option<WheelSpeeds>,
@@ -202,6 +202,9 @@ pub struct Simulation {
     max_steps: u64,
     output_every: NonZeroU64,
 
+    /// Index of the first waypoint followed: 0 unless the planner started
+    /// further on ([`Simulation::following`]).
+    first_index: u64,
     robot: Unicycle,
     /// `u_n`, the command in effect at the current step.
     velocity: Command,
@@ -238,6 +241,24 @@ impl Simulation {
         robot: RobotParams,
         run: RunConfig,
     ) -> Result<Self, SimulationError> {
+        Self::following(plan.waypoints(), contour, robot, run)
+    }
+
+    /// A simulation of `robot` following `planner` from its next waypoint,
+    /// which may be any index i (a fleet's robot starts at its own sample):
+    /// the default initial pose is then on sample `C[i mod p]`, heading
+    /// along the contour, and laps, the end condition and
+    /// [`SimulationReport::waypoints_reached`] count the waypoints reached
+    /// from i on. From index 0 it is [`Simulation::new`], bit for bit.
+    ///
+    /// # Errors
+    /// As [`Simulation::new`]'s.
+    pub fn following(
+        mut planner: Planner,
+        contour: &Contour,
+        robot: RobotParams,
+        run: RunConfig,
+    ) -> Result<Self, SimulationError> {
         let dt = robot.dt();
         if !(1..=MAX_STEPS).contains(&run.max_steps) {
             return Err(SimulationError::CountOutOfRange {
@@ -257,7 +278,7 @@ impl Simulation {
         }
         let output_every =
             NonZeroU64::new((interval / dt).round() as u64).unwrap_or(NonZeroU64::MIN);
-        let samples_per_lap = plan.contour().len() as u64;
+        let samples_per_lap = planner.plan().contour().len() as u64;
         let stop = match run.end {
             EndCondition::Waypoints(n) => {
                 if !(1..=run.max_steps).contains(&n) {
@@ -301,9 +322,10 @@ impl Simulation {
             .surveillance
             .map(|config| SurveillanceMonitor::new(contour, config))
             .transpose()?;
+        let first = next_waypoint(&mut planner)?;
         let pose = match robot.initial_pose() {
             InitialPose::ContourStart => {
-                let c0 = plan.contour().samples()[0];
+                let c0 = planner.plan().contour().sample_for_index(first.index);
                 Pose::new(
                     c0.point.x,
                     c0.point.y,
@@ -312,8 +334,6 @@ impl Simulation {
             }
             InitialPose::At(pose) => pose,
         };
-        let mut planner = plan.waypoints();
-        let first = next_waypoint(&mut planner)?;
         let mut sim = Self {
             planner,
             samples_per_lap,
@@ -326,6 +346,7 @@ impl Simulation {
             stop,
             max_steps: run.max_steps,
             output_every,
+            first_index: first.index,
             robot: Unicycle::new(pose),
             velocity: Command::STOP,
             step: 0,
@@ -423,7 +444,7 @@ impl Simulation {
     /// `done` reaches `total` when the run ends normally.
     pub fn progress(&self) -> (u64, u64) {
         match self.stop {
-            Stop::Waypoints(n) => (self.target_index.min(n), n),
+            Stop::Waypoints(n) => (self.waypoints_reached().min(n), n),
             Stop::Steps(n) => (self.step.min(n), n),
         }
     }
@@ -466,7 +487,7 @@ impl Simulation {
         SimulationReport {
             steps: self.step,
             time: self.time(),
-            waypoints_reached: self.target_index,
+            waypoints_reached: self.waypoints_reached(),
             path_length: self.path_length,
             pose: self.robot.pose(),
             laps: self.laps.summary(),
@@ -492,6 +513,16 @@ impl Simulation {
     /// Index of the waypoint being tracked.
     pub fn target_index(&self) -> u64 {
         self.target_index
+    }
+
+    /// Total path length so far, metres.
+    pub fn path_length(&self) -> f64 {
+        self.path_length
+    }
+
+    /// Waypoints reached so far.
+    pub fn waypoints_reached(&self) -> u64 {
+        self.target_index - self.first_index
     }
 
     /// The robot parameters.
@@ -554,14 +585,14 @@ impl Simulation {
         let mut finished = false;
         if tracking.rho2 < self.switch_radius2 {
             self.target_index += 1;
-            if self.target_index % self.samples_per_lap == 0 {
+            if self.waypoints_reached() % self.samples_per_lap == 0 {
                 let coverage = self.monitor.as_mut().map(|m| m.end_lap());
                 self.laps.complete(self.time(), coverage);
                 // The position at the boundary belongs to the new lap too.
                 self.measure_distance();
             }
             if let Stop::Waypoints(n) = self.stop {
-                finished = self.target_index >= n;
+                finished = self.waypoints_reached() >= n;
             }
             let next = next_waypoint(&mut self.planner)?;
             self.target = Point2::new(next.x, next.y);
@@ -605,13 +636,116 @@ impl Simulation {
     /// Step 5.
     #[inline]
     fn integrate(&mut self) {
+        let step = self.propose();
+        self.commit(step);
+    }
+
+    /// Step 5's RK4 step, not yet taken.
+    #[inline]
+    pub(super) fn propose(&self) -> Rk4Step {
         let gains = self.params.gains();
         let limits = self.limits;
         let target = self.target;
         let start = self.velocity;
-        let step = self.robot.step(start, self.dt, |stage, elapsed| {
+        self.robot.step(start, self.dt, |stage, elapsed| {
             limits.apply(gains.command(stage, target), start, elapsed)
-        });
+        })
+    }
+
+    /// Step 5's RK4 step with the command scaled by `scale` in (0, 1) at
+    /// every stage: the robot slowed, not yet taken.
+    pub(super) fn propose_slowed(&self, scale: f64) -> Rk4Step {
+        let gains = self.params.gains();
+        let limits = self.limits;
+        let target = self.target;
+        let start = self.velocity;
+        self.robot
+            .step(start.scaled(scale), self.dt, |stage, elapsed| {
+                limits
+                    .apply(gains.command(stage, target), start, elapsed)
+                    .scaled(scale)
+            })
+    }
+
+    /// The step that holds the robot where it is.
+    pub(super) fn hold(&self) -> Rk4Step {
+        Rk4Step {
+            unicycle: self.robot,
+            path_length: 0.0,
+        }
+    }
+
+    /// Sets the command the robot applies this step, after a fleet's
+    /// [`Simulation::arrive_in_fleet`]: the law's own, or slowed by a
+    /// separation keeper. The sample of this step shows it, and the next
+    /// step's rate limits start from it.
+    pub(super) fn apply_in_fleet(&mut self, command: Command) {
+        debug_assert_eq!(self.phase, Phase::Integrate);
+        self.velocity = command;
+    }
+
+    /// Takes a step that [`Simulation::propose`], [`Simulation::propose_slowed`]
+    /// or [`Simulation::hold`] gave for the command set by
+    /// [`Simulation::apply_in_fleet`].
+    pub(super) fn take_in_fleet(&mut self, step: Rk4Step) {
+        debug_assert_eq!(self.phase, Phase::Integrate);
+        self.commit(step);
+        self.phase = Phase::Arrive;
+    }
+
+    /// The robot's along-track position, metres in [0, L): the arc length
+    /// of its target's contour sample less its distance to that sample.
+    pub(super) fn along_track(&self) -> f64 {
+        let contour = self.planner.plan().contour();
+        let sample = contour.sample_for_index(self.target_index);
+        let behind = (self.robot.position() - sample.point).norm();
+        (sample.arc_position - behind).rem_euclid(contour.perimeter())
+    }
+
+    /// The command in effect at the current step.
+    pub(super) fn command(&self) -> Command {
+        self.velocity
+    }
+
+    /// Steps 1–3 of the current step, for a fleet that integrates its
+    /// robots together: `Ok(true)` when the run ends here (the robot then
+    /// stays where it is), `Ok(false)` when a step is to be taken with
+    /// [`Simulation::take_in_fleet`].
+    pub(super) fn arrive_in_fleet(&mut self) -> Result<bool, SimulationError> {
+        debug_assert_eq!(self.phase, Phase::Arrive);
+        match self.arrive() {
+            Err(e) => {
+                self.phase = Phase::Done;
+                self.failure = Some(e.clone());
+                Err(e)
+            }
+            Ok(true) => {
+                self.phase = Phase::Done;
+                Ok(true)
+            }
+            Ok(false) => {
+                self.phase = Phase::Integrate;
+                Ok(false)
+            }
+        }
+    }
+
+    /// The sampled state now.
+    pub(super) fn sample_now(&self) -> RobotSample {
+        self.sample()
+    }
+
+    /// Whether the current step is one to sample (every `output_interval`).
+    pub(super) fn is_output_step(&self) -> bool {
+        self.step % self.output_every == 0
+    }
+
+    /// The robot's position now.
+    pub(super) fn position(&self) -> Point2<f64> {
+        self.robot.position()
+    }
+
+    fn commit(&mut self, step: Rk4Step) {
         self.robot = step.unicycle;
         self.step += 1;
         self.path_length += step.path_length;

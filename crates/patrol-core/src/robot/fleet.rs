@@ -1,0 +1,1037 @@
+//! A fleet of robots on one boundary and one clock: each robot follows its
+//! own plan under the Lee law exactly as [`Simulation`] would alone, all of
+//! them stepped together, so that the fleet can be measured as a team (the
+//! closest two robots ever came, the boundary's idleness under every
+//! sensor) and, optionally, kept apart.
+//!
+//! # One step of the fleet
+//!
+//! At `t_n = n·dt`, every robot still running takes steps 1–3 of its own
+//! step ([`super::simulation`]: switch, end, command). Then:
+//!
+//! 1. **Keep apart** (when a [`SeparationConfig`] keeps a minimum
+//!    separation `s`). Every robot's RK4 step is proposed at its full
+//!    command. First the robot behind gives way early: while two robots
+//!    would end the step closer than `2s` and closer than they began it,
+//!    the one behind along the contour is slowed (its command scaled by ½,
+//!    then ¼ at every RK4 stage, then held for the step: zero command),
+//!    which leaves the one ahead room to weave across the vicinity. Then
+//!    the rule itself: while two robots would end the step closer than
+//!    `s`, the one behind is slowed, or the other one if the one behind
+//!    is already held. Robots that all hold cannot come closer, so this
+//!    ends, and if no two robots start closer than `s` none ever ends a
+//!    step closer than `s`. A slowed robot's next step starts its rate
+//!    limits from the command it actually applied. Which robot is behind:
+//!    the one whose along-track position (its target sample's arc length
+//!    less its distance to that sample) is less than half a lap behind the
+//!    other's. A robot that has ended has left the boundary: it is no
+//!    longer in anyone's way, nor watching.
+//! 2. **Sample.** Every `output_interval`, and at a robot's last step, its
+//!    state is emitted ([`FleetSample`], robots in order within a step).
+//! 3. **Integrate** every running robot with the step chosen in 1.
+//! 4. **Measure** at `t_{n+1}`: every pair's distance (the closest
+//!    approach, and each interval two robots spend closer than `s`: a
+//!    [`Violation`]), and, with a sensor, the boundary watched by the team:
+//!    a point is watched when any robot is within range; robots that have
+//!    ended are left out.
+//!
+//! The keeper can deadlock: two robots each waiting for the other to move
+//! away, when the waypoints of each lie within `s` of the other. The one
+//! that waits longer than its stall timeout then fails the run, and its
+//! error says how long the keeper held it.
+//!
+//! Without a keeper every robot's samples, laps and report are those of
+//! [`Simulation::following`] with its planner alone, bit for bit. The step
+//! budget `max_steps` is shared: each of k robots may take
+//! `max_steps / k` steps.
+
+use std::collections::VecDeque;
+
+use nalgebra::Point2;
+use thiserror::Error;
+
+use super::control::Command;
+use super::error::SimulationError;
+use super::laps::{LapMetrics, LapSummary};
+use super::params::{InitialPose, RobotParams};
+use super::simulation::{RobotSample, RunConfig, Simulation, SimulationReport};
+use super::surveillance::{PointIdleness, SurveillanceMonitor, SurveillanceReport};
+use super::unicycle::Rk4Step;
+use crate::contour::{Contour, MAX_COORDINATE};
+use crate::fleet::MAX_ROBOTS;
+use crate::plan::Planner;
+use crate::progress::{Progress, REPORT_EVERY, checkpoint};
+
+/// Most separation violations a fleet keeps individually (all are counted).
+pub const MAX_VIOLATION_RECORDS: usize = 1_000;
+
+/// The command scales tried before a robot is held for a step.
+const SLOWER: [f64; 2] = [0.5, 0.25];
+/// The robot behind gives way (is slowed while it closes in) within this
+/// many minimum separations, leaving the one ahead room to move.
+const YIELD_FACTOR: f64 = 2.0;
+/// The level at which a robot holds: past every scale of [`SLOWER`].
+const HELD: u8 = SLOWER.len() as u8 + 1;
+
+/// How closely the fleet's robots may come.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeparationConfig {
+    /// The smallest distance allowed between two robots at the end of any
+    /// step, metres, in `(0, 1e7]`.
+    pub min_separation: f64,
+    /// Whether to keep it by slowing the robot behind (otherwise only
+    /// report the violations).
+    pub keep: bool,
+}
+
+/// One robot's sampled state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FleetSample {
+    /// The robot, by its position in the fleet.
+    pub robot: usize,
+    /// Its state.
+    pub sample: RobotSample,
+}
+
+/// The closest two robots came, at a step end.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Approach {
+    /// Their distance, metres.
+    pub distance: f64,
+    /// When, seconds (the first time if it happened more than once).
+    pub time: f64,
+    /// The two robots, by position in the fleet, the lower first.
+    pub robots: (usize, usize),
+}
+
+/// An interval during which two robots were closer than the minimum
+/// separation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Violation {
+    /// The two robots, the lower first.
+    pub robots: (usize, usize),
+    /// The first step end at which they were too close, seconds.
+    pub start: f64,
+    /// The first step end at which they were again far enough apart, or the
+    /// end of the run if they never were.
+    pub end: f64,
+    /// Their smallest distance during it, metres.
+    pub closest: f64,
+    /// When it happened, seconds.
+    pub closest_at: f64,
+}
+
+/// What keeping the separation cost one robot.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Yielding {
+    /// Steps it took slowed (at half or a quarter of its command).
+    pub slowed_steps: u64,
+    /// Steps it was held still.
+    pub held_steps: u64,
+}
+
+/// The separation figures of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeparationReport {
+    /// The minimum separation, metres.
+    pub min_separation: f64,
+    /// Whether it was kept.
+    pub kept: bool,
+    /// The violations, in the order they began (the first
+    /// [`MAX_VIOLATION_RECORDS`]).
+    pub violations: Vec<Violation>,
+    /// How many there were in all.
+    pub violation_count: u64,
+    /// What the keeper cost each robot, in fleet order.
+    pub yielding: Vec<Yielding>,
+}
+
+/// How well the team watched the boundary.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TeamSurveillance {
+    /// Coverage and idleness with every robot's sensor.
+    pub report: SurveillanceReport,
+    /// The team's mean speed: the robots' total path length over k·T, m/s.
+    pub mean_speed: f64,
+    /// The ideal's revisit period L / (k·v̄): how often k robots evenly
+    /// spaced on the contour at the team's mean speed pass any point,
+    /// seconds.
+    pub ideal_period: f64,
+    /// The ideal's worst idleness (L − 2rk)⁺ / (k·v̄): each of those robots
+    /// watches 2r of the boundary at a time, seconds.
+    pub ideal_worst_idleness: f64,
+}
+
+/// Why a fleet simulation was refused or stopped.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum FleetSimulationError {
+    /// A fleet has 1 to [`MAX_ROBOTS`] robots.
+    #[error("a fleet has 1 to {MAX_ROBOTS} robots, not {0}")]
+    RobotCount(usize),
+    /// The minimum separation is not a positive distance.
+    #[error(
+        "min_separation = {0} is not allowed: expected a positive number of metres up to {MAX_COORDINATE:e}"
+    )]
+    Separation(f64),
+    /// The robots of a fleet start on their own samples.
+    #[error("the robots of a fleet start on their own samples: an initial pose cannot be given")]
+    InitialPose,
+    /// Two robots start closer than the separation they are to keep.
+    #[error("robots {} and {} start {distance} m apart, closer than min_separation = {min_separation} m", robots.0, robots.1)]
+    StartTooClose {
+        /// The two robots, the lower first.
+        robots: (usize, usize),
+        /// Their distance at t = 0, metres.
+        distance: f64,
+        /// The separation asked for, metres.
+        min_separation: f64,
+    },
+    /// One robot's run was refused or failed.
+    #[error("robot {robot}: {error}")]
+    Robot {
+        /// The robot, by position in the fleet.
+        robot: usize,
+        /// Its error.
+        error: SimulationError,
+        /// Steps it was held by the separation keeper before it failed.
+        held_steps: u64,
+    },
+    /// The caller's [`Progress`] asked the run to stop.
+    #[error(transparent)]
+    Stopped(#[from] crate::progress::Stopped),
+}
+
+/// Robots following their plans together: an iterator of sampled states in
+/// time order.
+///
+/// # Examples
+/// ```
+/// use nalgebra::Point2;
+/// use patrol_core::contour::{Circle, Contour, Direction, Sampling};
+/// use patrol_core::robot::{EndCondition, FleetSimulation, RobotParams, RunConfig, SeparationConfig};
+/// use patrol_core::{ChaosSpec, Plan, Vicinity};
+///
+/// let circle = Contour::Circle(Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise)?);
+/// let sampled = std::sync::Arc::new(circle.sample(Sampling::Count(40))?);
+/// let planners = ["north", "south"].iter().zip([0, 20]).map(|(key, start)| {
+///     let plan = Plan::new(sampled.clone(), Vicinity::NONE, ChaosSpec::from_key(key).unwrap());
+///     plan.waypoints_from(plan.state_at(start).unwrap())
+/// }).collect();
+/// let keep = SeparationConfig { min_separation: 1.0, keep: true };
+/// let mut fleet = FleetSimulation::new(planners, &circle, RobotParams::default(), RunConfig::new(EndCondition::Laps(1)), Some(keep))?;
+/// let report = fleet.run_to_end()?;
+/// assert!(report.closest.unwrap().distance >= 1.0);
+/// assert_eq!(report.robots[1].laps.unwrap().laps, 1);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct FleetSimulation {
+    robots: Vec<Simulation>,
+    /// The contour's perimeter L, metres.
+    perimeter: f64,
+    separation: Option<SeparationConfig>,
+    monitor: Option<SurveillanceMonitor>,
+    dt: f64,
+    step: u64,
+    closest: Option<Approach>,
+    /// Per pair (i < j, in `pair_index` order): the violation under way.
+    open: Vec<Option<Violation>>,
+    violations: Vec<Violation>,
+    violation_count: u64,
+    yielding: Vec<Yielding>,
+    pending: VecDeque<FleetSample>,
+    /// Per robot: the command it applies this step and the step itself.
+    chosen: Vec<Option<(Command, Rk4Step)>>,
+    done: bool,
+    failure: Option<FleetSimulationError>,
+}
+
+impl FleetSimulation {
+    /// A fleet of `planners.len()` robots on `contour`, robot i following
+    /// `planners[i]` from its next waypoint and starting at rest on that
+    /// waypoint's sample, heading along the contour. `robot` and `run` are
+    /// every robot's; `run.surveillance` watches the boundary with every
+    /// robot's sensor together, and `run.max_steps` is shared among the
+    /// robots.
+    ///
+    /// # Errors
+    /// [`FleetSimulationError::RobotCount`], [`FleetSimulationError::Separation`],
+    /// [`FleetSimulationError::InitialPose`] for an explicit initial pose,
+    /// [`FleetSimulationError::Robot`] for a run a robot could not make
+    /// alone, [`FleetSimulationError::StartTooClose`] when a kept
+    /// separation is broken at t = 0, and the surveillance settings'
+    /// errors as robot 0's.
+    pub fn new(
+        planners: Vec<Planner>,
+        contour: &Contour,
+        robot: RobotParams,
+        run: RunConfig,
+        separation: Option<SeparationConfig>,
+    ) -> Result<Self, FleetSimulationError> {
+        let k = planners.len();
+        if !(1..=MAX_ROBOTS).contains(&k) {
+            return Err(FleetSimulationError::RobotCount(k));
+        }
+        if let Some(s) = separation {
+            let d = s.min_separation;
+            if !(d.is_finite() && d > 0.0 && d <= MAX_COORDINATE) {
+                return Err(FleetSimulationError::Separation(d));
+            }
+        }
+        if robot.initial_pose() != InitialPose::ContourStart {
+            return Err(FleetSimulationError::InitialPose);
+        }
+        let each = RunConfig {
+            max_steps: (run.max_steps / k as u64).max(1),
+            surveillance: None,
+            ..run
+        };
+        let robots = planners
+            .into_iter()
+            .enumerate()
+            .map(|(i, planner)| {
+                Simulation::following(planner, contour, robot, each).map_err(|error| {
+                    FleetSimulationError::Robot {
+                        robot: i,
+                        error,
+                        held_steps: 0,
+                    }
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let monitor = run
+            .surveillance
+            .map(|config| SurveillanceMonitor::new(contour, config))
+            .transpose()
+            .map_err(|error| FleetSimulationError::Robot {
+                robot: 0,
+                error,
+                held_steps: 0,
+            })?;
+        let mut fleet = Self {
+            perimeter: contour.perimeter(),
+            separation,
+            monitor,
+            dt: robot.dt(),
+            step: 0,
+            closest: None,
+            open: vec![None; k * (k - 1) / 2],
+            violations: Vec::new(),
+            violation_count: 0,
+            yielding: vec![Yielding::default(); k],
+            pending: VecDeque::new(),
+            chosen: vec![None; k],
+            done: false,
+            failure: None,
+            robots,
+        };
+        if let Some(s) = separation.filter(|s| s.keep)
+            && let Some((i, j, distance)) = fleet.pairs_closer_than(s.min_separation).next()
+        {
+            return Err(FleetSimulationError::StartTooClose {
+                robots: (i, j),
+                distance,
+                min_separation: s.min_separation,
+            });
+        }
+        fleet.measure();
+        Ok(fleet)
+    }
+
+    /// The robots' simulations, in fleet order.
+    pub fn robots(&self) -> &[Simulation] {
+        &self.robots
+    }
+
+    /// Fleet steps taken: the clock, in steps of `dt`.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    /// RK4 steps taken by all robots together (a held robot's steps count).
+    pub fn robot_steps(&self) -> u64 {
+        self.robots.iter().map(Simulation::steps).sum()
+    }
+
+    /// Simulated time, seconds.
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+
+    /// Whether every robot has ended (or one has failed).
+    pub fn is_done(&self) -> bool {
+        self.done && self.pending.is_empty()
+    }
+
+    /// How far the run is, `(done, total)` summed over the robots' own
+    /// [`Simulation::progress`].
+    pub fn progress(&self) -> (u64, u64) {
+        self.robots.iter().fold((0, 0), |(d, t), sim| {
+            let (done, total) = sim.progress();
+            (d + done, t + total)
+        })
+    }
+
+    /// Robot `i`'s completed laps.
+    pub fn laps(&self, i: usize) -> &[LapMetrics] {
+        self.robots[i].laps()
+    }
+
+    /// Robot `i`'s figures over its completed laps.
+    pub fn lap_summary(&self, i: usize) -> Option<LapSummary> {
+        self.robots[i].lap_summary()
+    }
+
+    /// The closest two robots have come so far (none for one robot).
+    pub fn closest(&self) -> Option<Approach> {
+        self.closest
+    }
+
+    /// The separation figures so far, when a separation is given; the
+    /// violations under way are reported up to now.
+    pub fn separation(&self) -> Option<SeparationReport> {
+        let config = self.separation?;
+        let now = self.time();
+        let mut violations = self.violations.clone();
+        let mut count = self.violation_count;
+        for open in self.open.iter().flatten() {
+            count += 1;
+            if violations.len() < MAX_VIOLATION_RECORDS {
+                violations.push(Violation { end: now, ..*open });
+            }
+        }
+        violations.sort_by(|a, b| a.start.total_cmp(&b.start));
+        Some(SeparationReport {
+            min_separation: config.min_separation,
+            kept: config.keep,
+            violations,
+            violation_count: count,
+            yielding: self.yielding.clone(),
+        })
+    }
+
+    /// How well the team has watched the boundary so far, with a sensor
+    /// (O(M)).
+    pub fn surveillance(&self) -> Option<TeamSurveillance> {
+        let monitor = self.monitor.as_ref()?;
+        let time = self.time();
+        let report = monitor.report(time);
+        let k = self.robots.len() as f64;
+        let length: f64 = self.robots.iter().map(Simulation::path_length).sum();
+        let mean_speed = if time > 0.0 { length / (k * time) } else { 0.0 };
+        let ideal_period = self.perimeter / (k * mean_speed);
+        let uncovered = (self.perimeter - 2.0 * report.sensor_range * k).max(0.0);
+        Some(TeamSurveillance {
+            report,
+            mean_speed,
+            ideal_period,
+            ideal_worst_idleness: uncovered / (k * mean_speed),
+        })
+    }
+
+    /// Each boundary point's idleness under the team so far, along the
+    /// contour, with a sensor (O(M log M)).
+    pub fn surveillance_profile(&self) -> Option<Vec<PointIdleness>> {
+        self.monitor.as_ref().map(|m| m.profile(self.time()))
+    }
+
+    /// Where every robot stands, in fleet order.
+    pub fn reports(&self) -> Vec<SimulationReport> {
+        self.robots.iter().map(Simulation::report).collect()
+    }
+
+    /// Runs to the end without building samples.
+    ///
+    /// # Errors
+    /// The error that ended the run.
+    pub fn run_to_end(&mut self) -> Result<FleetReport, FleetSimulationError> {
+        self.run_to_end_with_progress(&mut crate::progress::NoProgress)
+    }
+
+    /// [`FleetSimulation::run_to_end`], reporting [`FleetSimulation::progress`]
+    /// every [`REPORT_EVERY`] fleet steps and at the end.
+    ///
+    /// # Errors
+    /// As [`FleetSimulation::run_to_end`]'s, and
+    /// [`FleetSimulationError::Stopped`].
+    pub fn run_to_end_with_progress(
+        &mut self,
+        progress: &mut dyn Progress,
+    ) -> Result<FleetReport, FleetSimulationError> {
+        while !self.done {
+            self.advance()?;
+            self.pending.clear();
+            if self.step % REPORT_EVERY == 0 && !self.done {
+                let (done, total) = self.progress();
+                checkpoint(progress, done, total)?;
+            }
+        }
+        let (done, total) = self.progress();
+        progress.report(done, total);
+        match &self.failure {
+            Some(e) => Err(e.clone()),
+            None => Ok(self.report()),
+        }
+    }
+
+    /// The next sample, as [`Iterator::next`] gives it, asking `progress`
+    /// every [`REPORT_EVERY`] fleet steps while no sample is due.
+    ///
+    /// # Errors
+    /// The iterator's, and [`FleetSimulationError::Stopped`].
+    pub fn next_sample_with_progress(
+        &mut self,
+        progress: &mut dyn Progress,
+    ) -> Option<Result<FleetSample, FleetSimulationError>> {
+        loop {
+            if let Some(sample) = self.pending.pop_front() {
+                return Some(Ok(sample));
+            }
+            if self.done {
+                return None;
+            }
+            if let Err(e) = self.advance() {
+                return Some(Err(e));
+            }
+            if self.step % REPORT_EVERY == 0 && !self.done {
+                let (done, total) = self.progress();
+                if let Err(stopped) = checkpoint(progress, done, total) {
+                    let e = FleetSimulationError::from(stopped);
+                    self.fail(e.clone());
+                    return Some(Err(e));
+                }
+            }
+        }
+    }
+
+    /// The run's figures now.
+    pub fn report(&self) -> FleetReport {
+        FleetReport {
+            steps: self.step,
+            time: self.time(),
+            robots: self.reports(),
+            closest: self.closest,
+            separation: self.separation(),
+            surveillance: self.surveillance(),
+        }
+    }
+
+    fn fail(&mut self, e: FleetSimulationError) {
+        self.done = true;
+        self.pending.clear();
+        self.failure = Some(e);
+    }
+
+    /// One fleet step: arrive, keep apart, sample, integrate, measure.
+    fn advance(&mut self) -> Result<(), FleetSimulationError> {
+        debug_assert!(!self.done);
+        let mut running = false;
+        for (i, sim) in self.robots.iter_mut().enumerate() {
+            if sim.is_done() {
+                continue;
+            }
+            match sim.arrive_in_fleet() {
+                Err(error) => {
+                    let e = FleetSimulationError::Robot {
+                        robot: i,
+                        error,
+                        held_steps: self.yielding[i].held_steps,
+                    };
+                    self.fail(e.clone());
+                    return Err(e);
+                }
+                Ok(finished) => {
+                    if finished {
+                        self.pending.push_back(FleetSample {
+                            robot: i,
+                            sample: sim.sample_now(),
+                        });
+                    }
+                    running |= !finished;
+                }
+            }
+        }
+        if !running {
+            self.done = true;
+            return Ok(());
+        }
+        self.choose_steps();
+        for (i, chosen) in self.chosen.iter().enumerate() {
+            let Some((command, _)) = chosen else { continue };
+            let sim = &mut self.robots[i];
+            sim.apply_in_fleet(*command);
+            if sim.is_output_step() {
+                self.pending.push_back(FleetSample {
+                    robot: i,
+                    sample: sim.sample_now(),
+                });
+            }
+        }
+        for (sim, chosen) in self.robots.iter_mut().zip(&mut self.chosen) {
+            if let Some((_, step)) = chosen.take() {
+                sim.take_in_fleet(step);
+            }
+        }
+        self.step += 1;
+        self.measure();
+        Ok(())
+    }
+
+    /// Fills `self.chosen` with each running robot's step: its full command,
+    /// or, keeping a separation, slowed as the module documentation says.
+    fn choose_steps(&mut self) {
+        for (sim, chosen) in self.robots.iter().zip(&mut self.chosen) {
+            *chosen = (!sim.is_done()).then(|| (sim.command(), sim.propose()));
+        }
+        let Some(min) = self.separation.filter(|s| s.keep).map(|s| s.min_separation) else {
+            return;
+        };
+        let min2 = min * min;
+        let k = self.robots.len();
+        let mut level = vec![0u8; k];
+        for (i, sim) in self.robots.iter().enumerate() {
+            if sim.is_done() {
+                level[i] = HELD;
+            }
+        }
+        let now: Vec<Option<Point2<f64>>> = self
+            .robots
+            .iter()
+            .map(|r| (!r.is_done()).then(|| r.position()))
+            .collect();
+        let soft2 = (YIELD_FACTOR * min) * (YIELD_FACTOR * min);
+        // Soft: the robot behind gives way early while it closes in.
+        loop {
+            let next: Vec<Option<Point2<f64>>> = (0..k).map(|i| self.next_position(i)).collect();
+            let yielding = closing_pairs(&now, &next, soft2).find_map(|(i, j)| {
+                let behind = if self.is_behind(i, j) { i } else { j };
+                (level[behind] < HELD).then_some(behind)
+            });
+            let Some(slow) = yielding else { break };
+            self.slow_down(slow, &mut level);
+        }
+        // Hard: no two robots end the step closer than `min`.
+        loop {
+            let next: Vec<Option<Point2<f64>>> = (0..k).map(|i| self.next_position(i)).collect();
+            let Some((i, j)) = first_pair_within(&next, min2) else {
+                break;
+            };
+            let (behind, ahead) = if self.is_behind(i, j) { (i, j) } else { (j, i) };
+            let slow = if level[behind] < HELD { behind } else { ahead };
+            if level[slow] >= HELD {
+                // Both hold at their positions, which were far enough apart.
+                debug_assert!(false, "two held robots too close");
+                break;
+            }
+            self.slow_down(slow, &mut level);
+        }
+        for (i, &l) in level.iter().enumerate() {
+            if self.robots[i].is_done() {
+                continue;
+            }
+            match l {
+                0 => {}
+                HELD => self.yielding[i].held_steps += 1,
+                _ => self.yielding[i].slowed_steps += 1,
+            }
+        }
+    }
+
+    /// Slows robot `i` one level more: ½, ¼ of its command, then held.
+    fn slow_down(&mut self, i: usize, level: &mut [u8]) {
+        level[i] += 1;
+        let sim = &self.robots[i];
+        self.chosen[i] = Some(match SLOWER.get(usize::from(level[i]) - 1) {
+            Some(&scale) => (sim.command().scaled(scale), sim.propose_slowed(scale)),
+            None => (Command::STOP, sim.hold()),
+        });
+    }
+
+    /// Where robot `i` will be after the step chosen for it; none once it
+    /// has ended.
+    fn next_position(&self, i: usize) -> Option<Point2<f64>> {
+        self.chosen[i].map(|(_, step)| step.unicycle.position())
+    }
+
+    /// Whether robot `i` is behind robot `j` along the contour: `j` is less
+    /// than half a lap ahead of it (ties: the higher index is behind).
+    fn is_behind(&self, i: usize, j: usize) -> bool {
+        let a = self.robots[i].along_track();
+        let b = self.robots[j].along_track();
+        let gap = (b - a).rem_euclid(self.perimeter);
+        if gap == 0.0 {
+            i > j
+        } else {
+            gap < 0.5 * self.perimeter
+        }
+    }
+
+    /// The pairs closer than `min` now, with their distance.
+    fn pairs_closer_than(&self, min: f64) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+        let k = self.robots.len();
+        (0..k).flat_map(move |i| {
+            (i + 1..k).filter_map(move |j| {
+                let d = (self.robots[i].position() - self.robots[j].position()).norm();
+                (d < min).then_some((i, j, d))
+            })
+        })
+    }
+
+    /// Step 4 at the current time.
+    fn measure(&mut self) {
+        let t = self.time();
+        if let Some(m) = &mut self.monitor {
+            for sim in self.robots.iter().filter(|r| !r.is_done()) {
+                m.observe(t, sim.position());
+            }
+        }
+        let k = self.robots.len();
+        let min2 = self.separation.map(|s| s.min_separation * s.min_separation);
+        let mut pair = 0;
+        for i in 0..k {
+            let p = self.robots[i].position();
+            for j in i + 1..k {
+                if self.robots[i].is_done() || self.robots[j].is_done() {
+                    // A robot that has ended has left the boundary: its
+                    // pairs' violations under way end now.
+                    self.track_violation(pair, (i, j), f64::INFINITY, 0.0, t);
+                    pair += 1;
+                    continue;
+                }
+                let d2 = (p - self.robots[j].position()).norm_squared();
+                if self.closest.is_none_or(|c| d2 < c.distance * c.distance) {
+                    self.closest = Some(Approach {
+                        distance: d2.sqrt(),
+                        time: t,
+                        robots: (i, j),
+                    });
+                }
+                if let Some(min2) = min2 {
+                    self.track_violation(pair, (i, j), d2, min2, t);
+                }
+                pair += 1;
+            }
+        }
+    }
+
+    fn track_violation(&mut self, pair: usize, robots: (usize, usize), d2: f64, min2: f64, t: f64) {
+        let open = &mut self.open[pair];
+        match open {
+            Some(v) if d2 < min2 => {
+                let d = d2.sqrt();
+                if d < v.closest {
+                    v.closest = d;
+                    v.closest_at = t;
+                }
+            }
+            Some(v) => {
+                let ended = Violation { end: t, ..*v };
+                *open = None;
+                self.violation_count += 1;
+                if self.violations.len() < MAX_VIOLATION_RECORDS {
+                    self.violations.push(ended);
+                }
+            }
+            None if d2 < min2 => {
+                *open = Some(Violation {
+                    robots,
+                    start: t,
+                    end: t,
+                    closest: d2.sqrt(),
+                    closest_at: t,
+                });
+            }
+            None => {}
+        }
+    }
+}
+
+/// The pairs (in `(i, j)`, `i < j` order) that end the step closer than
+/// `√within2` and closer than they began it.
+fn closing_pairs<'a>(
+    now: &'a [Option<Point2<f64>>],
+    next: &'a [Option<Point2<f64>>],
+    within2: f64,
+) -> impl Iterator<Item = (usize, usize)> + 'a {
+    let k = now.len();
+    (0..k).flat_map(move |i| {
+        (i + 1..k)
+            .filter(move |&j| match (now[i], now[j], next[i], next[j]) {
+                (Some(a), Some(b), Some(c), Some(d)) => {
+                    let after = (c - d).norm_squared();
+                    after < within2 && after < (a - b).norm_squared()
+                }
+                _ => false,
+            })
+            .map(move |j| (i, j))
+    })
+}
+
+/// The first pair (in `(i, j)`, `i < j` order) of `points` closer than
+/// `√min2`, among the robots on duty.
+fn first_pair_within(points: &[Option<Point2<f64>>], min2: f64) -> Option<(usize, usize)> {
+    for (i, p) in points.iter().enumerate() {
+        let Some(p) = p else { continue };
+        for (j, q) in points.iter().enumerate().skip(i + 1) {
+            if q.is_some_and(|q| (p - q).norm_squared() < min2) {
+                return Some((i, j));
+            }
+        }
+    }
+    None
+}
+
+/// A fleet run's figures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FleetReport {
+    /// Fleet steps: the clock, in steps of `dt`.
+    pub steps: u64,
+    /// Simulated time, seconds.
+    pub time: f64,
+    /// Every robot's own report, in fleet order.
+    pub robots: Vec<SimulationReport>,
+    /// The closest two robots came (none for one robot).
+    pub closest: Option<Approach>,
+    /// The separation figures, when one is given.
+    pub separation: Option<SeparationReport>,
+    /// The team's watch of the boundary, with a sensor.
+    pub surveillance: Option<TeamSurveillance>,
+}
+
+impl Iterator for FleetSimulation {
+    type Item = Result<FleetSample, FleetSimulationError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            if let Some(sample) = self.pending.pop_front() {
+                return Some(Ok(sample));
+            }
+            if self.done {
+                return None;
+            }
+            if let Err(e) = self.advance() {
+                return Some(Err(e));
+            }
+        }
+    }
+}
+
+impl std::iter::FusedIterator for FleetSimulation {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contour::{Circle, Direction, Sampling};
+    use crate::robot::EndCondition;
+    use crate::{ChaosSpec, Plan, Vicinity};
+    use std::sync::Arc;
+
+    fn circle(radius: f64) -> Contour {
+        Contour::Circle(
+            Circle::new(
+                Point2::new(0.0, 0.0),
+                radius,
+                0.0,
+                Direction::CounterClockwise,
+            )
+            .unwrap(),
+        )
+    }
+
+    fn planners(contour: &Contour, samples: u64, starts: &[u64], diameter: f64) -> Vec<Planner> {
+        let sampled = Arc::new(contour.sample(Sampling::Count(samples)).unwrap());
+        let vicinity = if diameter > 0.0 {
+            Vicinity::new(
+                crate::Adaptation::Paper { diameter },
+                crate::Orientation::Fixed,
+            )
+            .unwrap()
+        } else {
+            Vicinity::NONE
+        };
+        starts
+            .iter()
+            .enumerate()
+            .map(|(i, &start)| {
+                let plan = Plan::new(
+                    Arc::clone(&sampled),
+                    vicinity,
+                    ChaosSpec::from_key(&format!("robot {i}")).unwrap(),
+                );
+                plan.waypoints_from(plan.state_at(start).unwrap())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn without_a_keeper_each_robot_is_its_simulation_alone() {
+        let c = circle(5.0);
+        let fleet_planners = planners(&c, 40, &[0, 13, 27], 1.2);
+        let run = RunConfig::new(EndCondition::Laps(2));
+        let alone: Vec<(Vec<RobotSample>, SimulationReport, Vec<LapMetrics>)> = fleet_planners
+            .iter()
+            .map(|planner| {
+                let each = RunConfig {
+                    max_steps: run.max_steps / 3,
+                    ..run
+                };
+                let mut sim =
+                    Simulation::following(planner.clone(), &c, RobotParams::default(), each)
+                        .unwrap();
+                let samples = sim.by_ref().map(Result::unwrap).collect();
+                (samples, sim.report(), sim.laps().to_vec())
+            })
+            .collect();
+        let mut fleet = FleetSimulation::new(
+            fleet_planners,
+            &c,
+            RobotParams::default(),
+            run,
+            Some(SeparationConfig {
+                min_separation: 0.5,
+                keep: false,
+            }),
+        )
+        .unwrap();
+        let mut per_robot: Vec<Vec<RobotSample>> = vec![Vec::new(); 3];
+        let mut last_t = 0.0;
+        for s in fleet.by_ref() {
+            let s = s.unwrap();
+            assert!(s.sample.t >= last_t, "time order");
+            last_t = s.sample.t;
+            per_robot[s.robot].push(s.sample);
+        }
+        for (i, (samples, report, laps)) in alone.iter().enumerate() {
+            assert_eq!(&per_robot[i], samples, "robot {i}");
+            assert_eq!(&fleet.robots()[i].report(), report);
+            assert_eq!(fleet.laps(i), laps.as_slice());
+        }
+        // Robot 1 starts on sample 13: its first target is waypoint 13.
+        assert_eq!(per_robot[1][0].target_index, 13);
+        assert_eq!(alone[1].1.waypoints_reached, 80);
+        let report = fleet.report();
+        assert_eq!(report.time, fleet.time());
+        assert!(report.closest.is_some());
+    }
+
+    #[test]
+    fn the_keeper_keeps_robots_apart_where_they_would_meet() {
+        // Two robots three samples (2.33 m) apart, each wandering ±0.75 m
+        // across the contour: left alone they come within 0.24 m of each
+        // other in the fourth lap.
+        let c = circle(5.0);
+        let min = 1.0;
+        let run = RunConfig::new(EndCondition::Laps(4));
+        let make = |keep| {
+            FleetSimulation::new(
+                planners(&c, 40, &[0, 3], 1.5),
+                &c,
+                RobotParams::default(),
+                run,
+                Some(SeparationConfig {
+                    min_separation: min,
+                    keep,
+                }),
+            )
+            .unwrap()
+        };
+        let free = make(false).run_to_end().unwrap();
+        assert!(free.closest.unwrap().distance < min, "{:?}", free.closest);
+        let sep = free.separation.unwrap();
+        assert!(sep.violation_count > 0);
+        assert!(
+            sep.violations
+                .iter()
+                .all(|v| v.closest < min && v.end >= v.start)
+        );
+        let kept = make(true).run_to_end().unwrap();
+        assert!(kept.closest.unwrap().distance >= min, "{:?}", kept.closest);
+        let sep = kept.separation.unwrap();
+        assert_eq!(sep.violation_count, 0);
+        assert!(
+            sep.yielding
+                .iter()
+                .any(|y| y.slowed_steps + y.held_steps > 0)
+        );
+        assert_eq!(kept.robots[0].laps.unwrap().laps, 4);
+        assert_eq!(kept.robots[1].laps.unwrap().laps, 4);
+    }
+
+    #[test]
+    fn bad_fleets_are_refused() {
+        let c = circle(5.0);
+        let run = RunConfig::new(EndCondition::Laps(1));
+        let robot = RobotParams::default();
+        assert_eq!(
+            FleetSimulation::new(Vec::new(), &c, robot, run, None).err(),
+            Some(FleetSimulationError::RobotCount(0))
+        );
+        let keep = |d| {
+            Some(SeparationConfig {
+                min_separation: d,
+                keep: true,
+            })
+        };
+        assert_eq!(
+            FleetSimulation::new(planners(&c, 40, &[0, 20], 0.0), &c, robot, run, keep(-1.0)).err(),
+            Some(FleetSimulationError::Separation(-1.0))
+        );
+        // Samples 0 and 1 are 0.785 m apart.
+        match FleetSimulation::new(planners(&c, 40, &[0, 1], 0.0), &c, robot, run, keep(1.0)) {
+            Err(FleetSimulationError::StartTooClose {
+                robots, distance, ..
+            }) => {
+                assert_eq!(robots, (0, 1));
+                assert!((distance - 0.785).abs() < 1e-3);
+            }
+            other => panic!("{other:?}"),
+        }
+        let posed = RobotParams::try_from(crate::robot::RobotConfig {
+            initial_pose: InitialPose::At(crate::robot::Pose::new(0.0, 0.0, 0.0)),
+            ..Default::default()
+        })
+        .unwrap();
+        assert_eq!(
+            FleetSimulation::new(planners(&c, 40, &[0], 0.0), &c, posed, run, None).err(),
+            Some(FleetSimulationError::InitialPose)
+        );
+    }
+
+    #[test]
+    fn the_team_watches_the_boundary_together() {
+        let c = circle(5.0);
+        let mut run = RunConfig::new(EndCondition::Laps(2));
+        run.surveillance = Some(crate::robot::SurveillanceConfig {
+            sensor_range: 1.0,
+            spacing: None,
+        });
+        let one = FleetSimulation::new(
+            planners(&c, 40, &[0], 0.0),
+            &c,
+            RobotParams::default(),
+            run,
+            None,
+        )
+        .unwrap()
+        .run_to_end()
+        .unwrap()
+        .surveillance
+        .unwrap();
+        let four = FleetSimulation::new(
+            planners(&c, 40, &[0, 10, 20, 30], 0.0),
+            &c,
+            RobotParams::default(),
+            run,
+            None,
+        )
+        .unwrap()
+        .run_to_end()
+        .unwrap()
+        .surveillance
+        .unwrap();
+        assert!(four.report.worst_idleness < 0.5 * one.report.worst_idleness);
+        assert!(four.ideal_period < 0.3 * one.ideal_period);
+        assert_eq!(four.report.watched_fraction, 1.0);
+        assert!(four.mean_speed > 0.0);
+    }
+}

@@ -1,0 +1,225 @@
+//! The fleet's separation keeper over random fleets: with it on, no two
+//! robots ever end an RK4 step closer than `min_separation`, whatever the
+//! contour, vicinity, limits and starts; with it off, every robot is its
+//! simulation alone.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use nalgebra::Point2;
+use patrol_core::contour::{Circle, Contour, Direction, Polygon, Sampling};
+use patrol_core::robot::{
+    EndCondition, FleetSimulation, FleetSimulationError, RobotConfig, RobotParams, RobotSample,
+    RunConfig, SeparationConfig, Simulation,
+};
+use patrol_core::{Adaptation, ChaosSpec, Orientation, Plan, Planner, Vicinity};
+use proptest::prelude::*;
+
+fn contour() -> impl Strategy<Value = Contour> {
+    prop_oneof![
+        (3.0..12.0f64).prop_map(|r| Contour::Circle(
+            Circle::new(Point2::new(0.0, 0.0), r, 0.3, Direction::CounterClockwise).unwrap()
+        )),
+        (4.0..15.0f64, 3.0..10.0f64).prop_map(|(w, h)| Contour::Polygon(
+            Polygon::new(vec![
+                Point2::new(0.0, 0.0),
+                Point2::new(w, 0.0),
+                Point2::new(w, h),
+                Point2::new(0.0, h),
+            ])
+            .unwrap()
+        )),
+    ]
+}
+
+/// A fleet's robots: each on its own keyed orbit from its own start.
+fn planners(contour: &Contour, samples: u64, diameter: f64, starts: &[u64]) -> Vec<Planner> {
+    let sampled = Arc::new(contour.sample(Sampling::Count(samples)).unwrap());
+    let vicinity = Vicinity::new(Adaptation::Paper { diameter }, Orientation::Fixed).unwrap();
+    starts
+        .iter()
+        .enumerate()
+        .map(|(i, &start)| {
+            let chaos = ChaosSpec::from_key(&format!("robot {i}")).unwrap();
+            let plan = Plan::new(Arc::clone(&sampled), vicinity, chaos);
+            plan.waypoints_from(plan.state_at(start).unwrap())
+        })
+        .collect()
+}
+
+fn robot(v_max: Option<f64>, acceleration: Option<f64>) -> RobotParams {
+    RobotParams::try_from(RobotConfig {
+        v_max,
+        linear_acceleration: acceleration,
+        ..RobotConfig::default()
+    })
+    .unwrap()
+}
+
+/// Every state of a run, by step time (output every step).
+fn states_by_time(fleet: &mut FleetSimulation) -> BTreeMap<u64, Vec<(usize, RobotSample)>> {
+    let mut by_time: BTreeMap<u64, Vec<(usize, RobotSample)>> = BTreeMap::new();
+    for sample in fleet.by_ref() {
+        // A deadlocked run fails with a stall: the states before it count.
+        let Ok(s) = sample else { break };
+        by_time
+            .entry((s.sample.t * 100.0).round() as u64)
+            .or_default()
+            .push((s.robot, s.sample));
+    }
+    by_time
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    #[test]
+    fn the_keeper_never_lets_two_robots_closer_than_min_separation(
+        contour in contour(),
+        samples in 20u64..80,
+        diameter in 0.05..2.0f64,
+        min_separation in 0.2..1.5f64,
+        starts in prop::collection::btree_set(0u64..80, 2..6),
+        v_max in prop::option::of(0.3..2.0f64),
+        acceleration in prop::option::of(0.5..4.0f64),
+        duration in 20.0..80.0f64,
+    ) {
+        let starts: Vec<u64> = starts.into_iter().map(|s| s % samples).collect();
+        let mut run = RunConfig::new(EndCondition::Duration(duration));
+        run.output_interval = 0.01;
+        let keep = SeparationConfig { min_separation, keep: true };
+        let fleet = FleetSimulation::new(
+            planners(&contour, samples, diameter, &starts),
+            &contour,
+            robot(v_max, acceleration),
+            run,
+            Some(keep),
+        );
+        let mut fleet = match fleet {
+            Ok(fleet) => fleet,
+            // Starts closer than the separation (or on one sample) are
+            // refused up front.
+            Err(FleetSimulationError::StartTooClose { distance, .. }) => {
+                prop_assert!(distance < min_separation);
+                return Ok(());
+            }
+            Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
+        };
+        let by_time = states_by_time(&mut fleet);
+        prop_assert!(!by_time.is_empty());
+        for (t, states) in &by_time {
+            for (a, (i, p)) in states.iter().enumerate() {
+                for (j, q) in &states[a + 1..] {
+                    let d = (p.x - q.x).hypot(p.y - q.y);
+                    prop_assert!(
+                        d >= min_separation,
+                        "robots {i} and {j} {d} m apart at t = {} s (min {min_separation})",
+                        *t as f64 / 100.0
+                    );
+                }
+            }
+        }
+        let report = fleet.report();
+        prop_assert!(report.closest.unwrap().distance >= min_separation);
+        prop_assert_eq!(report.separation.unwrap().violation_count, 0);
+    }
+
+    #[test]
+    fn without_a_keeper_every_robot_is_its_simulation_alone(
+        contour in contour(),
+        samples in 20u64..60,
+        diameter in 0.05..2.0f64,
+        starts in prop::collection::btree_set(0u64..60, 1..5),
+        v_max in prop::option::of(0.3..2.0f64),
+        laps in 1u64..3,
+    ) {
+        let starts: Vec<u64> = starts.into_iter().map(|s| s % samples).collect();
+        let robot = robot(v_max, None);
+        let run = RunConfig::new(EndCondition::Laps(laps));
+        let k = starts.len() as u64;
+        let each = RunConfig { max_steps: run.max_steps / k, ..run };
+        let fleet_planners = planners(&contour, samples, diameter, &starts);
+        let alone: Vec<Vec<RobotSample>> = fleet_planners
+            .iter()
+            .map(|p| {
+                Simulation::following(p.clone(), &contour, robot, each)
+                    .unwrap()
+                    .map(Result::unwrap)
+                    .collect()
+            })
+            .collect();
+        let monitored = SeparationConfig { min_separation: 0.5, keep: false };
+        let fleet = FleetSimulation::new(fleet_planners, &contour, robot, run, Some(monitored)).unwrap();
+        let mut together = vec![Vec::new(); starts.len()];
+        for s in fleet {
+            let s = s.unwrap();
+            together[s.robot].push(s.sample);
+        }
+        prop_assert_eq!(together, alone);
+    }
+}
+
+/// Perimeter patrol's closed form (Czyzowicz et al.): k robots evenly
+/// spaced on a circle of perimeter L, sweeping it at speed v with sensors
+/// of range r, leave each point unseen for at most (L − 2rk)/(k·v). The
+/// robots here are the deterministic sweep (no vicinity: every waypoint on
+/// the contour), at the team's measured mean speed; the estimate's error
+/// comes from the sensor's footprint on the curve (a chord of 2r spans an
+/// arc of 4R·asin(r/2R), longer by r³/(12R²)), the boundary points r/4
+/// apart, the robots cutting inside the circle between waypoints and their
+/// speed varying along each sample interval, together well under 1 %
+/// here (0.03 % for one robot, 0.4 % for eight).
+#[test]
+fn evenly_spaced_sweepers_on_a_circle_meet_the_closed_form_idleness() {
+    let radius = 10.0;
+    let circle = Contour::Circle(
+        Circle::new(
+            Point2::new(0.0, 0.0),
+            radius,
+            0.0,
+            Direction::CounterClockwise,
+        )
+        .unwrap(),
+    );
+    let samples = 400;
+    let sampled = Arc::new(circle.sample(Sampling::Count(samples)).unwrap());
+    let perimeter = circle.perimeter();
+    for (k, r) in [(1usize, 1.0), (2, 1.0), (4, 0.5), (4, 2.0), (8, 1.0)] {
+        let planners = (0..k)
+            .map(|i| {
+                // A vicinity of a micrometre: waypoints on the contour.
+                let plan = Plan::new(
+                    Arc::clone(&sampled),
+                    Vicinity::new(
+                        Adaptation::Fit {
+                            diameter: patrol_core::vicinity::MIN_DIAMETER,
+                        },
+                        Orientation::Fixed,
+                    )
+                    .unwrap(),
+                    ChaosSpec::from_key("sweep").unwrap(),
+                );
+                plan.waypoints_from(plan.state_at(i as u64 * samples / k as u64).unwrap())
+            })
+            .collect();
+        let mut run = RunConfig::new(EndCondition::Laps(3));
+        run.surveillance = Some(patrol_core::robot::SurveillanceConfig {
+            sensor_range: r,
+            spacing: None,
+        });
+        let robot = RobotParams::default();
+        let full = FleetSimulation::new(planners, &circle, robot, run, None)
+            .unwrap()
+            .run_to_end()
+            .unwrap();
+        let team = full.surveillance.unwrap();
+        let closed = (perimeter - 2.0 * r * k as f64) / (k as f64 * team.mean_speed);
+        assert_eq!(team.ideal_worst_idleness, closed);
+        let error = team.report.worst_idleness / closed - 1.0;
+        assert!(
+            error.abs() < 0.01,
+            "k = {k}, r = {r}: worst idleness {} s against the closed form's {closed} s",
+            team.report.worst_idleness
+        );
+    }
+}
