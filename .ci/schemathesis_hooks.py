@@ -65,6 +65,10 @@ SEMANTIC = [
     (r"/robots/\d+/id", r"this robot's seed, derived from the fleet's"),
     (r"/robots/\d+/offset", r"offset = \S+ is outside \[0, L\)"),
     (r"/(count|laps)", r"\d+ robots of \d+ waypoints are \d+ waypoints"),
+    # Fleet simulations: robots that start closer than the separation they
+    # are to keep, and a robot's run named by its id.
+    (r"/min_separation", r"robots \".*\" and \".*\" start \S+ m apart, closer than min_separation"),
+    (r"/robot", r"robot \".*\": the robot did not reach waypoint"),
     # A resumed state must be on a bounded orbit of the map.
     (r"/resume/state", r"state \(.*\) is not on a bounded orbit"),
     # A cursor's content is the service's own sealed text.

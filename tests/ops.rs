@@ -21,6 +21,8 @@ const ROUTES: &[(&str, &str)] = &[
     ("POST", "/v1/analysis/vicinity"),
     ("POST", "/v1/fleet/plans"),
     ("POST", "/v1/fleet/plans/stream"),
+    ("POST", "/v1/fleet/simulations"),
+    ("POST", "/v1/fleet/simulations/stream"),
     ("POST", "/v1/plans"),
     ("POST", "/v1/plans/stream"),
     ("POST", "/v1/simulations"),

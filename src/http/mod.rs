@@ -15,6 +15,7 @@ pub mod bifurcation;
 mod export_examples;
 pub mod extract;
 pub mod fleet;
+pub mod fleet_simulations;
 pub mod health;
 pub mod lyapunov;
 pub mod metrics;
@@ -64,6 +65,8 @@ fn v1_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(stream::create))
         .routes(routes!(fleet::create))
         .routes(routes!(fleet::stream))
+        .routes(routes!(fleet_simulations::create))
+        .routes(routes!(fleet_simulations::stream))
         .routes(routes!(simulations::create))
         .routes(routes!(simulation_stream::create))
         .routes(routes!(lyapunov::create))

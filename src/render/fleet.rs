@@ -1,14 +1,24 @@
-//! A fleet's plans: each robot's waypoints, containment and continuation,
-//! with the contour and projection they share.
+//! A fleet's plans (each robot's waypoints, containment and continuation,
+//! with the contour and projection they share) and its simulations (each
+//! robot's run, and the fleet's figures).
+
+use patrol_core::robot::{FleetReport, FleetSimulation};
 
 use super::plan::{containment_wire, contour_wire, projection, waypoint_wires};
+use super::simulation::run_report;
 use super::{Format, Rendered};
 use crate::domain::fleet::FleetSpec;
 use crate::domain::plan::PlanOutput;
+use crate::domain::simulation::{FleetSimulationOutput, FleetSimulationSpec};
 use crate::error::ServiceError;
 use crate::wire::StateWire;
-use crate::wire::fleet::{FleetPlanResponse, RobotPlanWire};
-use crate::wire::plan::NextWire;
+use crate::wire::fleet::{
+    ApproachWire, FleetFiguresWire, FleetPlanResponse, FleetSimulationEndWire,
+    FleetSimulationResponse, RobotPlanWire, RobotRunEndWire, RobotRunWire, SeparationWire,
+    TeamSurveillanceWire, ViolationWire, YieldingWire,
+};
+use crate::wire::plan::{NextWire, WaypointWire};
+use crate::wire::simulation::{LapSummaryWire, LapWire, RobotSampleWire, SurveillanceReportWire};
 
 /// The wire response of a computed fleet; `outputs` in the robots' order.
 pub fn response(spec: &FleetSpec, outputs: &[PlanOutput]) -> FleetPlanResponse {
@@ -52,6 +62,126 @@ pub fn render(
         other => {
             return Err(ServiceError::Internal(format!(
                 "fleet plans are not offered as {other:?}"
+            )));
+        }
+    };
+    Ok(Rendered { format, body })
+}
+
+/// A fleet's figures as a whole, with the robots named by id.
+pub fn fleet_figures(spec: &FleetSimulationSpec, report: &FleetReport) -> FleetFiguresWire {
+    let ids: Vec<&str> = spec.ids().collect();
+    let pair = |(i, j): (usize, usize)| [ids[i].to_owned(), ids[j].to_owned()];
+    let dt = spec.simulation.robots()[0].params().dt();
+    FleetFiguresWire {
+        time: report.time,
+        steps: report.steps,
+        closest_approach: report.closest.map(|a| ApproachWire {
+            distance: a.distance,
+            time: a.time,
+            robots: pair(a.robots),
+        }),
+        separation: report.separation.as_ref().map(|s| SeparationWire {
+            min_separation: s.min_separation,
+            kept: s.kept,
+            violations: s
+                .violations
+                .iter()
+                .map(|v| ViolationWire {
+                    robots: pair(v.robots),
+                    start: v.start,
+                    end: v.end,
+                    closest: v.closest,
+                    closest_at: v.closest_at,
+                })
+                .collect(),
+            violation_count: s.violation_count,
+            yielding: s
+                .yielding
+                .iter()
+                .zip(&ids)
+                .map(|(y, id)| YieldingWire {
+                    robot: (*id).to_owned(),
+                    slowed_time: y.slowed_steps as f64 * dt,
+                    held_time: y.held_steps as f64 * dt,
+                })
+                .collect(),
+        }),
+        surveillance: report.surveillance.as_ref().map(|t| TeamSurveillanceWire {
+            report: SurveillanceReportWire::from(&t.report),
+            mean_speed: t.mean_speed,
+            ideal_period: t.ideal_period,
+            ideal_worst_idleness: t.ideal_worst_idleness,
+        }),
+    }
+}
+
+/// The wire response of a simulated fleet.
+pub fn simulation_response(
+    spec: &FleetSimulationSpec,
+    out: &FleetSimulationOutput,
+) -> FleetSimulationResponse {
+    let shared = &spec.fleet.shared;
+    FleetSimulationResponse {
+        robots: spec
+            .fleet
+            .robots
+            .iter()
+            .enumerate()
+            .map(|(i, robot)| RobotRunWire {
+                id: robot.id.clone(),
+                offset: robot.offset,
+                start_index: robot.start.next_index,
+                seed: robot.seed.map(|s| StateWire { x: s.x, y: s.y }),
+                samples: out.samples[i].iter().map(RobotSampleWire::from).collect(),
+                laps: out.laps[i].iter().map(LapWire::from).collect(),
+                summary: out.summaries[i].as_ref().map(LapSummaryWire::from),
+                report: run_report(&out.report.robots[i], out.output_interval),
+                waypoints: out.waypoints[i].iter().map(WaypointWire::from).collect(),
+            })
+            .collect(),
+        fleet: fleet_figures(spec, &out.report),
+        contour: contour_wire(shared.plan.contour()),
+    }
+}
+
+/// The last line of a fleet stream that ran to its end.
+pub fn simulation_stream_end(
+    spec: &FleetSimulationSpec,
+    sim: &FleetSimulation,
+) -> FleetSimulationEndWire {
+    let report = sim.report();
+    let interval = sim.robots()[0].output_interval();
+    FleetSimulationEndWire {
+        robots: spec
+            .ids()
+            .enumerate()
+            .map(|(i, id)| RobotRunEndWire {
+                id: id.to_owned(),
+                laps: sim.laps(i).iter().map(LapWire::from).collect(),
+                summary: sim.lap_summary(i).as_ref().map(LapSummaryWire::from),
+                report: run_report(&report.robots[i], interval),
+            })
+            .collect(),
+        fleet: fleet_figures(spec, &report),
+    }
+}
+
+/// Renders a simulated fleet: JSON.
+///
+/// # Errors
+/// [`ServiceError::Internal`] for a format fleet simulations do not offer.
+pub fn render_simulation(
+    format: Format,
+    spec: &FleetSimulationSpec,
+    out: &FleetSimulationOutput,
+) -> Result<Rendered, ServiceError> {
+    let body = match format {
+        Format::Json => serde_json::to_vec(&simulation_response(spec, out))
+            .map_err(|e| ServiceError::Internal(format!("serialising a fleet simulation: {e}")))?,
+        other => {
+            return Err(ServiceError::Internal(format!(
+                "fleet simulations are not offered as {other:?}"
             )));
         }
     };

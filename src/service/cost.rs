@@ -22,7 +22,7 @@ use crate::domain::Limits;
 use crate::domain::analysis::observer_of;
 use crate::domain::simulation::{DEFAULT_LAPS, DEFAULT_SWEEP_LAPS, DEFAULT_SWEEP_STEPS};
 use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityRequest};
-use crate::wire::fleet::FleetPlanRequest;
+use crate::wire::fleet::{FleetPlanRequest, FleetSimulationRequest};
 use crate::wire::plan::PlanRequest;
 use crate::wire::simulation::{
     RobotWire, SimulationRequest, SurveillanceRequest, VicinitySweepRequest,
@@ -170,6 +170,25 @@ macro_rules! run_estimate {
 }
 
 run_estimate!(SimulationRequest, WorkKind::Simulation);
+
+/// A fleet simulation costs its robots' [`run_steps`] together.
+impl Estimate for FleetSimulationRequest {
+    fn cost(&self, limits: &Limits) -> Cost {
+        let each = run_steps(
+            &self.contour,
+            self.samples,
+            self.spacing,
+            self.robot.as_ref(),
+            self.end.as_ref(),
+            limits,
+        );
+        let robots = self.robots.len().max(1) as f64;
+        Cost::new(
+            WorkKind::Simulation,
+            (each * robots).min(limits.max_steps as f64),
+        )
+    }
+}
 run_estimate!(SurveillanceRequest, WorkKind::Surveillance);
 
 impl Estimate for VicinitySweepRequest {

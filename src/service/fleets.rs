@@ -1,21 +1,26 @@
-//! The fleet use case: k robots' finite plans on one contour, each with a
-//! cursor sealed for its robot that continues its single-robot plan.
-//! HTTP's `POST /v1/fleet/plans`, gRPC's `PlanFleet` and `patrol fleet`
-//! all go through [`plan`].
+//! The fleet use cases: k robots' finite plans on one contour, each with a
+//! cursor sealed for its robot that continues its single-robot plan
+//! (HTTP's `POST /v1/fleet/plans`, gRPC's `PlanFleet` and `patrol fleet`
+//! all go through [`plan`]), and the fleet simulated on one clock
+//! ([`simulate`], and [`FleetSimulationSource`] for its stream).
 
 use std::time::SystemTime;
 
 use patrol_core::fleet::FleetPlanner;
-use patrol_core::{Planner, Waypoint};
+use patrol_core::robot::{FleetSample, FleetSimulation};
+use patrol_core::{Planner, Progress, Waypoint};
 
+use super::exec::{Effort, blocking};
 use super::stream::{BatchSource, Ending};
+use super::{AppState, Call};
 use crate::cursor::KeyRing;
 use crate::domain::fleet::FleetSpec;
 use crate::domain::plan::{Finiteness, Length, PlanOutput};
+use crate::domain::simulation::{FleetSimulationOutput, FleetSimulationSpec, Output};
 use crate::domain::{Limits, MAX_INDEX};
 use crate::error::ServiceError;
 use crate::session;
-use crate::wire::fleet::FleetPlanRequest;
+use crate::wire::fleet::{FleetPlanRequest, FleetSimulationRequest};
 
 /// Validates and computes a fleet request; with `keys`, each robot's `next`
 /// carries a cursor sealed for the robot's id. CPU-bound.
@@ -130,6 +135,90 @@ impl BatchSource for FleetSource {
             *left -= rounds;
             if *left == 0 {
                 return Some(Ending::Finished);
+            }
+        }
+        None
+    }
+}
+
+/// A fleet simulation run to its end, as one response.
+pub struct FleetSimulated {
+    /// The validated request.
+    pub spec: FleetSimulationSpec,
+    /// Every robot's trajectory, laps and report, and the fleet's figures.
+    pub output: FleetSimulationOutput,
+}
+
+impl Effort for FleetSimulated {
+    fn simulated_steps(&self) -> u64 {
+        self.output.report.robots.iter().map(|r| r.steps).sum()
+    }
+}
+
+/// Simulates a fleet to its end, within the response caps.
+///
+/// # Errors
+/// The request's validation errors; a stalled robot, a spent step budget or
+/// a passed cap, naming the member to change and the robot;
+/// [`ServiceError::Cancelled`] when `progress` asks to stop.
+pub fn simulate(
+    request: &FleetSimulationRequest,
+    limits: &Limits,
+    progress: &mut dyn Progress,
+) -> Result<FleetSimulated, ServiceError> {
+    let spec = FleetSimulationSpec::parse(request, limits, Output::Response)?;
+    let output = spec.compute_with_progress(progress)?;
+    Ok(FleetSimulated { spec, output })
+}
+
+/// Validates a fleet simulation to be streamed (no response caps), off the
+/// async threads.
+///
+/// # Errors
+/// The request's validation errors.
+pub async fn open_simulation_stream(
+    state: &AppState,
+    call: &Call,
+    request: FleetSimulationRequest,
+) -> Result<FleetSimulationSpec, ServiceError> {
+    let limits = state.limits().clone();
+    blocking(call, move |_| {
+        FleetSimulationSpec::parse(&request, &limits, Output::Stream)
+    })
+    .await
+}
+
+/// A fleet simulation's states in time order.
+#[derive(Debug)]
+pub struct FleetSimulationSource<'a> {
+    spec: &'a FleetSimulationSpec,
+    simulation: FleetSimulation,
+}
+
+impl<'a> FleetSimulationSource<'a> {
+    /// The run `spec` describes.
+    pub fn new(spec: &'a FleetSimulationSpec) -> Self {
+        Self {
+            spec,
+            simulation: spec.simulation.clone(),
+        }
+    }
+
+    /// The fleet, after the last state produced.
+    pub fn simulation(&self) -> &FleetSimulation {
+        &self.simulation
+    }
+}
+
+impl BatchSource for FleetSimulationSource<'_> {
+    type Item = FleetSample;
+
+    fn fill(&mut self, batch: &mut Vec<FleetSample>, max: usize) -> Option<Ending> {
+        while batch.len() < max {
+            match self.simulation.next() {
+                Some(Ok(sample)) => batch.push(sample),
+                Some(Err(e)) => return Some(Ending::Failed(self.spec.run_error(&e))),
+                None => return Some(Ending::Finished),
             }
         }
         None

@@ -1,4 +1,5 @@
-//! Fleets: `POST /v1/fleet/plans` and `POST /v1/fleet/plans/stream`.
+//! Fleets: `POST /v1/fleet/plans`, `POST /v1/fleet/simulations` and their
+//! streams.
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -6,7 +7,12 @@ use utoipa::ToSchema;
 use super::plan::{
     ContainmentWire, NextWire, PlanRequest, ProjectionWire, SampledContourWire, WaypointWire,
 };
+use super::simulation::{
+    EndWire, LapSummaryWire, LapWire, RobotSampleWire, RobotWire, RunReportWire,
+    SurveillanceReportWire, SurveillanceWire,
+};
 use super::{ChaosWire, ContourWire, PointWire, StateWire, VicinityWire};
+use crate::error::Problem;
 
 /// A fleet plan request: one contour, vicinity and generator, and the
 /// robots that patrol it. Each robot's chaos is derived from the fleet's
@@ -146,4 +152,248 @@ pub struct FleetWaypointWire {
     /// The waypoint.
     #[serde(flatten)]
     pub waypoint: WaypointWire,
+}
+
+/// A fleet simulation request: a fleet (as for `/v1/fleet/plans`, without
+/// its length), the robot every member is, when to stop, a sensor, and how
+/// far apart the robots must stay.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "contour": {"type": "circle", "center": [0, 0], "radius": 5},
+    "samples": 40,
+    "vicinity": {"diameter": 1.2},
+    "chaos": {"seed": {"x": 0.1, "y": 0.1}},
+    "robots": [{"id": "alpha"}, {"id": "bravo"}, {"id": "charlie"}],
+    "robot": {"output_interval": 1.0},
+    "end": {"laps": 1},
+    "surveillance": {"sensor_range": 1.0},
+    "min_separation": 1.0
+}))]
+pub struct FleetSimulationRequest {
+    /// The closed contour the fleet patrols.
+    pub contour: ContourWire,
+    /// Samples per lap p, 2 to the configured `max_samples`.
+    pub samples: Option<u64>,
+    /// Target spacing of the samples along the contour, metres.
+    pub spacing: Option<f64>,
+    /// The vicinity. Omitted: adaptation `none`.
+    pub vicinity: Option<VicinityWire>,
+    /// The fleet's generator, from which each robot's is derived.
+    pub chaos: Option<ChaosWire>,
+    /// The robots, 1 to 64, with distinct ids; each starts at rest on the
+    /// sample nearest its offset, heading along the contour.
+    pub robots: Vec<FleetRobotWire>,
+    /// The robot and controller every member of the fleet is (without
+    /// `initial_pose`). Omitted: every default.
+    pub robot: Option<RobotWire>,
+    /// When each robot stops; the run ends when every robot has. Omitted:
+    /// two laps each.
+    pub end: Option<EndWire>,
+    /// Every robot watches the boundary with a sensor of this range: the
+    /// team's coverage and idleness.
+    pub surveillance: Option<SurveillanceWire>,
+    /// The smallest distance two robots may come to, metres, in (0, 1e7],
+    /// checked at every RK4 step; each interval two robots spend closer is
+    /// reported.
+    pub min_separation: Option<f64>,
+    /// Keep `min_separation` by slowing the robot behind (to ½, ¼ of its
+    /// command, then holding it for a step). Default true; false only
+    /// reports the violations. Needs `min_separation`.
+    pub keep_separation: Option<bool>,
+    /// `[lon, lat]` of the local frame's (0, 0), as for plans.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<[f64; 2]>, min_items = 2, max_items = 2, example = json!([2.2945, 48.8584]))]
+    pub origin: Option<PointWire>,
+}
+
+impl FleetSimulationRequest {
+    /// The fleet plan request the simulated robots follow (endless).
+    pub fn fleet_plan(&self) -> FleetPlanRequest {
+        FleetPlanRequest {
+            contour: self.contour.clone(),
+            samples: self.samples,
+            spacing: self.spacing,
+            vicinity: self.vicinity.clone(),
+            chaos: self.chaos.clone(),
+            robots: self.robots.clone(),
+            count: None,
+            laps: None,
+            origin: self.origin,
+            headings: None,
+        }
+    }
+}
+
+/// A simulated fleet.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct FleetSimulationResponse {
+    /// Each robot's run, in the order of the request.
+    pub robots: Vec<RobotRunWire>,
+    /// The fleet's figures.
+    #[serde(flatten)]
+    pub fleet: FleetFiguresWire,
+    /// The sampled contour, shared by every robot.
+    pub contour: SampledContourWire,
+}
+
+/// The figures of a fleet's run as a whole.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct FleetFiguresWire {
+    /// Simulated time until the last robot ended, seconds.
+    pub time: f64,
+    /// Steps of the fleet's clock (each robot's RK4 steps are in its report).
+    pub steps: u64,
+    /// The closest two robots came, at any RK4 step; null for one robot.
+    pub closest_approach: Option<ApproachWire>,
+    /// With `min_separation`: its violations and what keeping it cost.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub separation: Option<SeparationWire>,
+    /// With a sensor: the team's watch of the boundary beside the ideal.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub surveillance: Option<TeamSurveillanceWire>,
+}
+
+/// One robot's run in a fleet.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct RobotRunWire {
+    /// The robot's id.
+    pub id: String,
+    /// Arc length of its first sample, metres.
+    pub offset: f64,
+    /// Index of its first waypoint.
+    pub start_index: u64,
+    /// Its derived seed, in the paper's mode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed: Option<StateWire>,
+    /// Its sampled states, every `output_interval` and at its end.
+    pub samples: Vec<RobotSampleWire>,
+    /// Its completed laps (the first 10,000).
+    pub laps: Vec<LapWire>,
+    /// Figures over its completed laps; null before the first.
+    pub summary: Option<LapSummaryWire>,
+    /// Where its run ended.
+    pub report: RunReportWire,
+    /// The waypoints it reached, in order (from `start_index`).
+    pub waypoints: Vec<WaypointWire>,
+}
+
+/// Two robots at their closest.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[schema(example = json!({"distance": 2.91, "time": 14.37, "robots": ["alpha", "bravo"]}))]
+pub struct ApproachWire {
+    /// Their distance, metres.
+    pub distance: f64,
+    /// When, seconds (the first time, if more than once).
+    pub time: f64,
+    /// The two robots' ids, in fleet order.
+    pub robots: [String; 2],
+}
+
+/// The separation figures of a fleet's run.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SeparationWire {
+    /// The minimum separation, metres.
+    pub min_separation: f64,
+    /// Whether it was kept (then `violations` is empty).
+    pub kept: bool,
+    /// Every interval two robots spent closer than `min_separation`, in the
+    /// order they began (the first 1,000).
+    pub violations: Vec<ViolationWire>,
+    /// How many there were in all.
+    pub violation_count: u64,
+    /// What keeping the separation cost each robot, in fleet order.
+    pub yielding: Vec<YieldingWire>,
+}
+
+/// Two robots too close, from `start` to `end`.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct ViolationWire {
+    /// The two robots' ids, in fleet order.
+    pub robots: [String; 2],
+    /// The first step end at which they were too close, seconds.
+    pub start: f64,
+    /// The first step end at which they were far enough apart again (or
+    /// the end of the run), seconds.
+    pub end: f64,
+    /// Their smallest distance meanwhile, metres.
+    pub closest: f64,
+    /// When, seconds.
+    pub closest_at: f64,
+}
+
+/// What the separation keeper cost one robot.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct YieldingWire {
+    /// The robot's id.
+    pub robot: String,
+    /// Time it spent slowed to ½ or ¼ of its command, seconds.
+    pub slowed_time: f64,
+    /// Time it spent held still, seconds.
+    pub held_time: f64,
+}
+
+/// The team's watch of the boundary: a point is watched while any robot is
+/// within the sensor range of it.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct TeamSurveillanceWire {
+    /// Coverage and idleness under the whole team.
+    #[serde(flatten)]
+    pub report: SurveillanceReportWire,
+    /// The team's mean speed: total path length over k·T, m/s.
+    pub mean_speed: f64,
+    /// How often k robots evenly spaced along the contour at that speed
+    /// would pass each point, L / (k·v), seconds.
+    pub ideal_period: f64,
+    /// Their worst idleness, (L − 2rk) / (k·v) or 0, seconds: the figure
+    /// to set `worst_idleness` beside.
+    pub ideal_worst_idleness: f64,
+}
+
+/// One state of a fleet's stream: which robot, and its state.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[schema(example = json!({"robot": "alpha", "t": 0.5, "x": 5.25574138878707, "y": 0.056965842916610984, "theta": -0.23167145566451347, "v": 0.6533033574597646, "omega": -1.320491613941893, "target_index": 0}))]
+pub struct FleetSampleWire {
+    /// The robot's id.
+    pub robot: String,
+    /// Its state.
+    #[serde(flatten)]
+    pub sample: RobotSampleWire,
+}
+
+/// The last line of a fleet simulation stream that ran to its end.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct FleetSimulationEndWire {
+    /// Each robot's laps and report, in fleet order.
+    pub robots: Vec<RobotRunEndWire>,
+    /// The fleet's figures.
+    #[serde(flatten)]
+    pub fleet: FleetFiguresWire,
+}
+
+/// One robot's laps and report at the end of a fleet stream.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct RobotRunEndWire {
+    /// The robot's id.
+    pub id: String,
+    /// Its completed laps (the first 10,000).
+    pub laps: Vec<LapWire>,
+    /// Figures over its completed laps.
+    pub summary: Option<LapSummaryWire>,
+    /// Where its run ended.
+    pub report: RunReportWire,
+}
+
+/// One line of a fleet simulation stream: states in time order (robots in
+/// fleet order within a step), then the figures of a run that ended, or
+/// problem details for one that stopped early.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum FleetSimulationStreamLine {
+    /// A robot's state.
+    Sample(FleetSampleWire),
+    /// The last line of a run that ended.
+    End(FleetSimulationEndWire),
+    /// The last line of a run that stopped early.
+    Stopped(Problem),
 }

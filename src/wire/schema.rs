@@ -39,7 +39,7 @@ use patrol_core::vicinity::{MAX_DIAMETER, MIN_DIAMETER};
 use patrol_core::{HenonParams, chaos::MAX_SEED_KEY_BYTES};
 
 use super::analysis::{BifurcationRequest, LyapunovRequest, ObserverWire, PredictabilityRequest};
-use super::fleet::{FleetPlanBody, FleetPlanRequest, FleetRobotWire};
+use super::fleet::{FleetPlanBody, FleetPlanRequest, FleetRobotWire, FleetSimulationRequest};
 use super::plan::ExportWire;
 use super::plan::{ContinueRequest, PlanBody, PlanRequest, ResumeWire};
 use super::simulation::{
@@ -315,6 +315,29 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
                 "id": {"minLength": 1, "maxLength": MAX_ROBOT_ID_BYTES},
                 "offset": {"minimum": 0},
             }),
+        );
+    }));
+    out.push(patched::<FleetSimulationRequest>(|s| {
+        sampling_members(s, max_samples);
+        members(
+            s,
+            json!({
+                "robots": {"minItems": 1, "maxItems": MAX_ROBOTS},
+                "origin": nullable_geo_position(),
+                "robot": robot_without_initial_pose(),
+                "min_separation": {"exclusiveMinimum": 0, "maximum": MAX_COORDINATE},
+            }),
+        );
+        all_of(
+            s,
+            vec![
+                exactly_one(("samples", "integer"), ("spacing", "number")),
+                // `keep_separation` needs `min_separation`.
+                json!({"anyOf": [
+                    {"type": "object", "properties": {"keep_separation": {"type": "null"}}},
+                    required("min_separation", "number"),
+                ]}),
+            ],
         );
     }));
     out.push(patched::<ContinueRequest>(|s| {
@@ -787,6 +810,14 @@ fn robot_without_output_interval() -> Value {
     json!({"oneOf": [{"type": "null"}, {"allOf": [
         {"$ref": "#/components/schemas/RobotWire"},
         {"type": "object", "properties": {"output_interval": {"type": "null"}}},
+    ]}]})
+}
+
+/// The robot of a fleet, whose members start on their own samples.
+fn robot_without_initial_pose() -> Value {
+    json!({"oneOf": [{"type": "null"}, {"allOf": [
+        {"$ref": "#/components/schemas/RobotWire"},
+        {"type": "object", "properties": {"initial_pose": {"type": "null"}}},
     ]}]})
 }
 

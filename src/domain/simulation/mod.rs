@@ -11,10 +11,12 @@
 //! [`surveillance`] and [`sweep`]; the conversions they share (the robot, the
 //! end condition, the run, the errors' pointers) are here.
 
+mod fleet;
 mod run;
 mod surveillance;
 mod sweep;
 
+pub use fleet::{FleetSimulationOutput, FleetSimulationSpec};
 pub use run::{Output, SimulationOutput, SimulationSpec};
 pub use surveillance::{SurveillanceOutput, SurveillanceSpec};
 pub use sweep::{SweepOutput, SweepSpec};

@@ -1,0 +1,299 @@
+//! Fleet simulations against the real service: every robot follows its
+//! single-robot plan (its waypoints are `POST /v1/plans`'s for its derived
+//! seed or secret and start index, bit for bit), a robot starting on sample
+//! 0 is `POST /v1/simulations` of its seed, the stream is the response in
+//! time order, the separation keeper keeps what it is asked to, the team
+//! watches the boundary together, and bad fleets are refused at the field.
+
+mod common;
+
+use common::{TestApp, pointers, problem};
+use patrol_core::ChaosSecret;
+use serde_json::{Value, json};
+
+/// A secret for these tests only.
+const SECRET: &str = "3f8e1c9a7b5d2e4f6a8c0b1d3e5f7a9c2b4d6e8f0a1c3e5b7d9f1a2c4e6b8d0f";
+
+/// The paper's polygon (Fig. 7) with three robots, one at a given offset (25 m: the others are at 0 and L/3).
+fn fleet(chaos: Value) -> Value {
+    json!({
+        "contour": {"type": "polygon", "vertices": [[0, 0], [10, 0], [12, 6], [6, 10], [-1, 7]]},
+        "spacing": 0.5,
+        "vicinity": {"diameter": 1.2, "adaptation": "fit"},
+        "chaos": chaos,
+        "robots": [{"id": "alpha"}, {"id": "bravo"}, {"id": "charlie", "offset": 25.0}],
+        "robot": {"output_interval": 1.0},
+        "end": {"laps": 1},
+    })
+}
+
+fn paper_fleet() -> Value {
+    fleet(json!({"seed": {"key": "north-fence"}}))
+}
+
+fn keyed_fleet() -> Value {
+    fleet(json!({"seed": {"secret": SECRET}, "reseed_every": 8}))
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The chaos of robot `robot` of a fleet's response: its derived seed, or,
+/// keyed, its derived secret.
+fn robot_chaos(robot: &Value) -> Value {
+    match robot.get("seed") {
+        Some(seed) => json!({"seed": seed}),
+        None => {
+            let fleet_secret = ChaosSecret::from_hex(SECRET).unwrap();
+            let id = robot["id"].as_str().unwrap();
+            let secret = patrol_core::fleet::robot_secret(&fleet_secret, id);
+            json!({"seed": {"secret": hex(secret.expose())}, "reseed_every": 8})
+        }
+    }
+}
+
+async fn post_json(app: &TestApp, path: &str, body: &Value) -> Value {
+    let response = app.post(path, body).await;
+    let status = response.status();
+    let text = response.text().await.unwrap();
+    assert_eq!(status, 200, "{path}: {text}");
+    serde_json::from_str(&text).unwrap()
+}
+
+async fn ndjson(app: &TestApp, path: &str, body: &Value) -> Vec<Value> {
+    let response = app.post(path, body).await;
+    assert_eq!(response.status(), 200, "{path}");
+    let text = response.text().await.unwrap();
+    text.lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[tokio::test]
+async fn every_robot_follows_its_single_robot_plan_on_the_response_and_the_stream() {
+    let app = TestApp::spawn().await;
+    for request in [paper_fleet(), keyed_fleet()] {
+        let fleet = post_json(&app, "/v1/fleet/simulations", &request).await;
+        let robots = fleet["robots"].as_array().unwrap();
+        assert_eq!(robots.len(), 3);
+        let samples = fleet["contour"]["samples"].as_u64().unwrap();
+        for robot in robots {
+            let start = robot["start_index"].as_u64().unwrap();
+            let reached = robot["report"]["waypoints_reached"].as_u64().unwrap();
+            assert_eq!(reached, samples, "one lap each");
+            // The state at t = 0 is sampled after the first switch check.
+            let first = robot["samples"][0]["target_index"].as_u64().unwrap();
+            assert!(first == start || first == start + 1, "{first} from {start}");
+            assert_eq!(robot["laps"].as_array().unwrap().len(), 1);
+            // Its waypoints are its single-robot plan's from its start.
+            let mut plan = request.clone();
+            let plan_map = plan.as_object_mut().unwrap();
+            for member in ["robots", "robot", "end"] {
+                plan_map.remove(member);
+            }
+            plan_map.insert("chaos".into(), robot_chaos(robot));
+            plan_map.insert("start_index".into(), json!(start));
+            plan_map.insert("count".into(), json!(reached));
+            let single = post_json(&app, "/v1/plans", &plan).await;
+            assert_eq!(robot["waypoints"], single["waypoints"], "{}", robot["id"]);
+        }
+        // Robot alpha starts on sample 0: its run is the single-robot
+        // simulation of its derived seed or secret, bit for bit.
+        let alpha = &robots[0];
+        assert_eq!(alpha["start_index"], 0);
+        let mut single = request.clone();
+        single.as_object_mut().unwrap().remove("robots");
+        single["chaos"] = robot_chaos(alpha);
+        let alone = post_json(&app, "/v1/simulations", &single).await;
+        for member in ["samples", "laps", "summary", "waypoints"] {
+            assert_eq!(alpha[member], alone[member], "{member}");
+        }
+        assert_eq!(alpha["report"], alone["report"]);
+        assert_eq!(fleet["contour"], alone["contour"]);
+        let closest = &fleet["closest_approach"];
+        assert!(closest["distance"].as_f64().unwrap() > 0.0, "{closest}");
+        assert_ne!(closest["robots"][0], closest["robots"][1]);
+        assert!(fleet.get("separation").is_none());
+
+        // The stream: the same states in time order, then the figures.
+        let lines = ndjson(&app, "/v1/fleet/simulations/stream", &request).await;
+        let (end, states) = lines.split_last().unwrap();
+        assert!(
+            states
+                .windows(2)
+                .all(|w| w[0]["t"].as_f64() <= w[1]["t"].as_f64())
+        );
+        for (i, robot) in robots.iter().enumerate() {
+            let own: Vec<Value> = states
+                .iter()
+                .filter(|s| s["robot"] == robot["id"])
+                .map(|s| {
+                    let mut s = s.clone();
+                    s.as_object_mut().unwrap().remove("robot");
+                    s
+                })
+                .collect();
+            assert_eq!(Value::Array(own), robot["samples"], "{}", robot["id"]);
+            assert_eq!(end["robots"][i]["id"], robot["id"]);
+            assert_eq!(end["robots"][i]["laps"], robot["laps"]);
+            assert_eq!(end["robots"][i]["report"], robot["report"]);
+        }
+        for member in ["time", "steps", "closest_approach"] {
+            assert_eq!(end[member], fleet[member], "{member}");
+        }
+    }
+    let steps = app.metric("patrol_simulation_steps_total").await;
+    assert!(steps > 0.0);
+}
+
+/// Two robots three samples (2.36 m) apart on a circle, each wandering
+/// ±0.75 m across it.
+fn close_pair(keep: bool) -> Value {
+    json!({
+        "contour": {"type": "circle", "radius": 5},
+        "samples": 40,
+        "vicinity": {"diameter": 1.5},
+        "chaos": {"seed": {"key": "close pair"}},
+        "robots": [{"id": "a"}, {"id": "b", "offset": 2.356194490192345}],
+        "robot": {"output_interval": 10},
+        "end": {"laps": 6},
+        "min_separation": 1.0,
+        "keep_separation": keep,
+    })
+}
+
+#[tokio::test]
+async fn the_keeper_keeps_the_separation_that_the_free_run_breaks() {
+    let app = TestApp::spawn().await;
+    let free = post_json(&app, "/v1/fleet/simulations", &close_pair(false)).await;
+    let separation = &free["separation"];
+    assert_eq!(separation["kept"], false);
+    let count = separation["violation_count"].as_u64().unwrap();
+    assert!(count > 0, "{separation}");
+    let violations = separation["violations"].as_array().unwrap();
+    assert_eq!(violations.len() as u64, count);
+    for v in violations {
+        assert_eq!(v["robots"], json!(["a", "b"]));
+        assert!(v["closest"].as_f64().unwrap() < 1.0);
+        assert!(v["start"].as_f64() <= v["closest_at"].as_f64());
+        assert!(v["closest_at"].as_f64() <= v["end"].as_f64());
+    }
+    let closest = free["closest_approach"]["distance"].as_f64().unwrap();
+    let smallest = violations
+        .iter()
+        .map(|v| v["closest"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(closest, smallest);
+    assert_eq!(free["closest_approach"]["robots"], json!(["a", "b"]));
+
+    let kept = post_json(&app, "/v1/fleet/simulations", &close_pair(true)).await;
+    let separation = &kept["separation"];
+    assert_eq!(separation["kept"], true);
+    assert_eq!(separation["violation_count"], 0);
+    assert_eq!(separation["violations"], json!([]));
+    assert!(kept["closest_approach"]["distance"].as_f64().unwrap() >= 1.0);
+    let yielding = separation["yielding"].as_array().unwrap();
+    assert_eq!(yielding[0]["robot"], "a");
+    let gave_way: f64 = yielding
+        .iter()
+        .map(|y| y["slowed_time"].as_f64().unwrap() + y["held_time"].as_f64().unwrap())
+        .sum();
+    assert!(gave_way > 0.0, "{separation}");
+    for robot in kept["robots"].as_array().unwrap() {
+        assert_eq!(robot["summary"]["laps"], 6);
+    }
+    // `keep_separation` defaults to true.
+    let mut default = close_pair(true);
+    default.as_object_mut().unwrap().remove("keep_separation");
+    let again = post_json(&app, "/v1/fleet/simulations", &default).await;
+    assert_eq!(again, kept);
+}
+
+#[tokio::test]
+async fn the_team_watches_the_boundary_together() {
+    let app = TestApp::spawn().await;
+    let team = |ids: &[&str]| {
+        let robots: Vec<Value> = ids.iter().map(|id| json!({"id": id})).collect();
+        let mut body = paper_fleet();
+        body["robots"] = Value::Array(robots);
+        body["surveillance"] = json!({"sensor_range": 1.0});
+        body
+    };
+    let one = post_json(&app, "/v1/fleet/simulations", &team(&["alpha"])).await;
+    let four = post_json(
+        &app,
+        "/v1/fleet/simulations",
+        &team(&["alpha", "bravo", "charlie", "delta"]),
+    )
+    .await;
+    let (one, four) = (&one["surveillance"], &four["surveillance"]);
+    assert!(one["closest_approach"].is_null());
+    for s in [one, four] {
+        assert_eq!(s["sensor_range"], 1.0);
+        assert_eq!(s["watched_fraction"], 1.0);
+        let ideal = s["ideal_worst_idleness"].as_f64().unwrap();
+        let period = s["ideal_period"].as_f64().unwrap();
+        assert!(ideal > 0.0 && ideal < period, "{s}");
+        assert!(s["worst_idleness"].as_f64().unwrap() >= ideal, "{s}");
+    }
+    assert!(
+        four["worst_idleness"].as_f64().unwrap() < 0.5 * one["worst_idleness"].as_f64().unwrap()
+    );
+    assert!(four["mean_idleness"].as_f64().unwrap() < one["mean_idleness"].as_f64().unwrap());
+}
+
+#[tokio::test]
+async fn bad_fleet_simulations_are_refused_with_the_field_named() {
+    let app = TestApp::spawn().await;
+    let with = |patch: Value| {
+        let mut body = paper_fleet();
+        for (k, v) in patch.as_object().unwrap() {
+            body[k] = v.clone();
+        }
+        body
+    };
+    let cases = [
+        (with(json!({"robots": []})), vec!["/robots"]),
+        (
+            with(json!({"robots": [{"id": "a"}, {"id": "b"}, {"id": "a"}]})),
+            vec!["/robots/2/id"],
+        ),
+        (
+            with(json!({"robots": [{"id": "a", "offset": -1}, {"id": "b", "offset": 1000}]})),
+            vec!["/robots/0/offset", "/robots/1/offset"],
+        ),
+        (
+            with(json!({"robot": {"initial_pose": {"x": 0, "y": 0, "theta": 0}}})),
+            vec!["/robot/initial_pose"],
+        ),
+        (with(json!({"min_separation": 0})), vec!["/min_separation"]),
+        (
+            with(json!({"keep_separation": true})),
+            vec!["/keep_separation"],
+        ),
+        (
+            with(json!({"robots": [{"id": "a"}, {"id": "b", "offset": 0.3}], "min_separation": 1})),
+            vec!["/min_separation"],
+        ),
+        (
+            with(json!({"robot": {"k1": -1}, "end": {"laps": 0}})),
+            vec!["/robot/k1", "/end/laps"],
+        ),
+    ];
+    for path in ["/v1/fleet/simulations", "/v1/fleet/simulations/stream"] {
+        for (body, expected) in &cases {
+            let (status, problem) = problem(app.post(path, body).await).await;
+            assert_eq!(status, 422, "{problem}");
+            assert_eq!(&pointers(&problem), expected, "{path}: {problem}");
+        }
+    }
+    // The robots that start too close are named.
+    let (_, problem) = problem(app.post("/v1/fleet/simulations", &cases[6].0).await).await;
+    assert!(
+        problem
+            .to_string()
+            .contains(r#"robots \"a\" and \"b\" start"#),
+        "{problem}"
+    );
+}
