@@ -242,6 +242,7 @@ pub struct FleetSimulation {
     pending: VecDeque<FleetSample>,
     /// Per robot: the command it applies this step and the step itself.
     chosen: Vec<Option<(Command, Rk4Step)>>,
+    scratch: Scratch,
     done: bool,
     failure: Option<FleetSimulationError>,
 }
@@ -321,6 +322,7 @@ impl FleetSimulation {
             yielding: vec![Yielding::default(); k],
             pending: VecDeque::new(),
             chosen: vec![None; k],
+            scratch: Scratch::default(),
             done: false,
             failure: None,
             robots,
@@ -555,6 +557,25 @@ impl FleetSimulation {
             self.done = true;
             return Ok(());
         }
+        if !self.separation.is_some_and(|s| s.keep) {
+            // Nothing to choose: every robot takes its own step, as alone.
+            for (i, sim) in self.robots.iter_mut().enumerate() {
+                if sim.is_done() {
+                    continue;
+                }
+                if sim.is_output_step() {
+                    self.pending.push_back(FleetSample {
+                        robot: i,
+                        sample: sim.sample_now(),
+                    });
+                }
+                let step = sim.propose();
+                sim.take_in_fleet(step);
+            }
+            self.step += 1;
+            self.measure();
+            return Ok(());
+        }
         self.choose_steps();
         for (i, chosen) in self.chosen.iter().enumerate() {
             let Some((command, _)) = chosen else { continue };
@@ -577,8 +598,9 @@ impl FleetSimulation {
         Ok(())
     }
 
-    /// Fills `self.chosen` with each running robot's step: its full command,
-    /// or, keeping a separation, slowed as the module documentation says.
+    /// Fills `self.chosen` with each running robot's step, keeping the
+    /// separation: its full command, or slowed as the module documentation
+    /// says.
     fn choose_steps(&mut self) {
         for (sim, chosen) in self.robots.iter().zip(&mut self.chosen) {
             *chosen = (!sim.is_done()).then(|| (sim.command(), sim.propose()));
@@ -587,35 +609,23 @@ impl FleetSimulation {
             return;
         };
         let min2 = min * min;
-        let k = self.robots.len();
-        let mut level = vec![0u8; k];
-        for (i, sim) in self.robots.iter().enumerate() {
-            if sim.is_done() {
-                level[i] = HELD;
-            }
-        }
-        let now: Vec<Option<Point2<f64>>> = self
-            .robots
-            .iter()
-            .map(|r| (!r.is_done()).then(|| r.position()))
-            .collect();
+        // Buffers kept between steps: this runs at every step.
+        let mut scratch = std::mem::take(&mut self.scratch);
+        scratch.fill(self);
+        let Scratch { level, now, next } = &mut scratch;
         let soft2 = (YIELD_FACTOR * min) * (YIELD_FACTOR * min);
         // Soft: the robot behind gives way early while it closes in.
         loop {
-            let next: Vec<Option<Point2<f64>>> = (0..k).map(|i| self.next_position(i)).collect();
-            let yielding = closing_pairs(&now, &next, soft2).find_map(|(i, j)| {
+            let yielding = closing_pairs(now, next, soft2).find_map(|(i, j)| {
                 let behind = if self.is_behind(i, j) { i } else { j };
                 (level[behind] < HELD).then_some(behind)
             });
             let Some(slow) = yielding else { break };
-            self.slow_down(slow, &mut level);
+            self.slow_down(slow, level);
+            next[slow] = self.next_position(slow);
         }
         // Hard: no two robots end the step closer than `min`.
-        loop {
-            let next: Vec<Option<Point2<f64>>> = (0..k).map(|i| self.next_position(i)).collect();
-            let Some((i, j)) = first_pair_within(&next, min2) else {
-                break;
-            };
+        while let Some((i, j)) = first_pair_within(next, min2) {
             let (behind, ahead) = if self.is_behind(i, j) { (i, j) } else { (j, i) };
             let slow = if level[behind] < HELD { behind } else { ahead };
             if level[slow] >= HELD {
@@ -623,7 +633,8 @@ impl FleetSimulation {
                 debug_assert!(false, "two held robots too close");
                 break;
             }
-            self.slow_down(slow, &mut level);
+            self.slow_down(slow, level);
+            next[slow] = self.next_position(slow);
         }
         for (i, &l) in level.iter().enumerate() {
             if self.robots[i].is_done() {
@@ -635,6 +646,7 @@ impl FleetSimulation {
                 _ => self.yielding[i].slowed_steps += 1,
             }
         }
+        self.scratch = scratch;
     }
 
     /// Slows robot `i` one level more: ½, ¼ of its command, then held.
@@ -779,6 +791,31 @@ fn first_pair_within(points: &[Option<Point2<f64>>], min2: f64) -> Option<(usize
         }
     }
     None
+}
+
+/// The keeper's working state for one step, per robot: how much it is
+/// slowed, where it is, and where its chosen step takes it (none once it
+/// has ended).
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    level: Vec<u8>,
+    now: Vec<Option<Point2<f64>>>,
+    next: Vec<Option<Point2<f64>>>,
+}
+
+impl Scratch {
+    fn fill(&mut self, fleet: &FleetSimulation) {
+        let robots = &fleet.robots;
+        self.level.clear();
+        self.level
+            .extend(robots.iter().map(|r| if r.is_done() { HELD } else { 0 }));
+        self.now.clear();
+        self.now
+            .extend(robots.iter().map(|r| (!r.is_done()).then(|| r.position())));
+        self.next.clear();
+        self.next
+            .extend((0..robots.len()).map(|i| fleet.next_position(i)));
+    }
 }
 
 /// A fleet run's figures.
