@@ -22,6 +22,12 @@
 //!   ‖ id)`, 32 bytes, with the same m; its epochs follow from it as any
 //!   secret's ([`crate::keyed`]). Knowing one robot's secret tells nothing
 //!   of the fleet's or of another robot's.
+//! - **Trials** (for estimates over many secrets or seeds, such as a
+//!   detection probability): trial n's fleet generator is seeded with the
+//!   first point of Ω among the candidates of `SHA-256("patrol/fleet/trial/v1"
+//!   ‖ 0x00 ‖ BE64(bits(x)) ‖ BE64(bits(y)) ‖ BE64(n) ‖ k)`, or keyed with
+//!   `HMAC-SHA-256(s, "patrol/fleet/trial/v1" ‖ 0x00 ‖ BE64(n))` and the same
+//!   m ([`trial_chaos`]); its robots derive theirs from it as above.
 //! - **Start**: robot i of k without an offset starts at arc length
 //!   `i · L / k` along the lap (L the contour's perimeter); with an offset,
 //!   there. Its first waypoint is the one of the sample nearest that arc
@@ -102,6 +108,47 @@ pub fn robot_chaos(
             )?,
         ),
         None => ChaosSpec::new_remembered(fleet.params(), robot_seed(fleet.seed(), id), seeds),
+    }
+}
+
+/// The fleet generator of trial `n` of an estimate over many secrets (or
+/// seeds) drawn from the fleet's `fleet` (see the [module
+/// documentation](self)): independent of every other trial's, and of the
+/// fleet's own.
+///
+/// # Errors
+/// As [`robot_chaos`]'s.
+pub fn trial_chaos(
+    fleet: &ChaosSpec,
+    n: u64,
+    seeds: &ValidatedSeeds,
+) -> Result<ChaosSpec, ChaosError> {
+    const LABEL: &[u8] = b"patrol/fleet/trial/v1\0";
+    match fleet.reseeding() {
+        Some(reseeding) => {
+            let mut mac = <Hmac<Sha256> as Mac>::new_from_slice(reseeding.secret().expose())
+                .expect("HMAC takes a key of any length");
+            mac.update(LABEL);
+            mac.update(&n.to_be_bytes());
+            ChaosSpec::keyed(
+                fleet.params(),
+                Reseeding::new(
+                    ChaosSecret::derived(mac.finalize().into_bytes().into()),
+                    u64::from(reseeding.every()),
+                )?,
+            )
+        }
+        None => {
+            let seed = fleet.seed();
+            let trial = seed_in_omega(
+                Sha256::new()
+                    .chain_update(LABEL)
+                    .chain_update(seed.x.to_bits().to_be_bytes())
+                    .chain_update(seed.y.to_bits().to_be_bytes())
+                    .chain_update(n.to_be_bytes()),
+            );
+            ChaosSpec::new_remembered(fleet.params(), trial, seeds)
+        }
     }
 }
 

@@ -223,3 +223,122 @@ fn evenly_spaced_sweepers_on_a_circle_meet_the_closed_form_idleness() {
         );
     }
 }
+
+/// A team of three on a circle, each robot with a sensor: the boundary's
+/// idleness profile of one run.
+fn team_profile(
+    contour: &Contour,
+    vicinity: Vicinity,
+    fleet_chaos: &ChaosSpec,
+) -> (Vec<patrol_core::robot::PointIdleness>, f64) {
+    let sampled = Arc::new(contour.sample(Sampling::Count(60)).unwrap());
+    let seeds = patrol_core::ValidatedSeeds::default();
+    let planners = ["alpha", "bravo", "charlie"]
+        .iter()
+        .enumerate()
+        .map(|(i, id)| {
+            let chaos = patrol_core::fleet::robot_chaos(fleet_chaos, id, &seeds).unwrap();
+            let plan = Plan::new(Arc::clone(&sampled), vicinity, chaos);
+            plan.waypoints_from(plan.state_at(i as u64 * 20).unwrap())
+        })
+        .collect();
+    let mut run = RunConfig::new(EndCondition::Duration(90.0));
+    run.surveillance = Some(patrol_core::robot::SurveillanceConfig {
+        sensor_range: 0.8,
+        spacing: None,
+    });
+    let mut fleet =
+        FleetSimulation::new(planners, contour, RobotParams::default(), run, None).unwrap();
+    let report = fleet.run_to_end().unwrap();
+    (
+        fleet.surveillance_profile().unwrap(),
+        report.surveillance.unwrap().report.worst_idleness,
+    )
+}
+
+/// Detection probability (Agmon, Kraus & Kaminka 2008): a deterministic
+/// sweep detects everywhere once τ reaches its worst idleness and nowhere
+/// at its weakest point below it; a chaotic fleet's estimate over n
+/// secrets converges, its Wilson intervals narrowing as n grows.
+#[test]
+fn detection_probability_of_a_sweep_and_of_a_chaotic_fleet() {
+    use patrol_core::robot::detection::{DetectionTally, Z_95};
+    let circle = Contour::Circle(
+        Circle::new(Point2::new(0.0, 0.0), 5.0, 0.0, Direction::CounterClockwise).unwrap(),
+    );
+    let micrometre = Vicinity::new(
+        Adaptation::Fit {
+            diameter: patrol_core::vicinity::MIN_DIAMETER,
+        },
+        Orientation::Fixed,
+    )
+    .unwrap();
+    let (sweep, sweep_worst) =
+        team_profile(&circle, micrometre, &ChaosSpec::from_key("sweep").unwrap());
+    let mut at_worst = DetectionTally::new(sweep_worst).unwrap();
+    at_worst.add(&sweep).unwrap();
+    let e = at_worst.estimate(Z_95).unwrap();
+    assert_eq!(e.weakest.probability, 1.0);
+    assert_eq!(e.mean, 1.0);
+    let mut below = DetectionTally::new(sweep_worst - 0.5).unwrap();
+    below.add(&sweep).unwrap();
+    assert_eq!(below.estimate(Z_95).unwrap().weakest.probability, 0.0);
+
+    // The chaotic fleet over 256 secrets: at the sweep's worst idleness it
+    // almost never detects at its weakest point (unpredictable patrols are
+    // slower along the boundary); at 1.2 times it, it sometimes does.
+    let fleet = ChaosSpec::keyed(
+        patrol_core::HenonParams::CLASSICAL,
+        patrol_core::Reseeding::new(
+            patrol_core::ChaosSecret::from_hex(
+                "6c1f0e9d8b7a65432f1e0d9c8b7a6f5e4d3c2b1a0f9e8d7c6b5a493827161504",
+            )
+            .unwrap(),
+            8,
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let vicinity = Vicinity::new(Adaptation::Fit { diameter: 1.5 }, Orientation::Fixed).unwrap();
+    let seeds = patrol_core::ValidatedSeeds::default();
+    let mut at_sweep_worst = DetectionTally::new(sweep_worst).unwrap();
+    let mut tally = DetectionTally::new(1.2 * sweep_worst).unwrap();
+    let mut estimates = Vec::new();
+    for n in 0..256u64 {
+        let trial = patrol_core::fleet::trial_chaos(&fleet, n, &seeds).unwrap();
+        let profile = team_profile(&circle, vicinity, &trial).0;
+        at_sweep_worst.add(&profile).unwrap();
+        tally.add(&profile).unwrap();
+        if [16, 64, 256].contains(&tally.runs()) {
+            estimates.push(tally.estimate(Z_95).unwrap());
+        }
+    }
+    assert!(at_sweep_worst.estimate(Z_95).unwrap().weakest.probability < 0.05);
+    let [few, some, many] = [&estimates[0], &estimates[1], &estimates[2]];
+    // Secrets differ: some runs detect where others do not.
+    assert!(
+        many.points
+            .iter()
+            .any(|p| p.detected > 0 && p.detected < 256)
+    );
+    let width = |e: &patrol_core::robot::detection::DetectionEstimate| {
+        e.points
+            .iter()
+            .map(|p| p.interval.1 - p.interval.0)
+            .fold(0.0, f64::max)
+    };
+    assert!(width(many) < width(some) && width(some) < width(few));
+    assert!(width(many) < 0.13, "{}", width(many));
+    // The estimate at 256 secrets lies within the 64-secret interval at
+    // nearly every point.
+    let inside = some
+        .points
+        .iter()
+        .zip(&many.points)
+        .filter(|(s, m)| s.interval.0 <= m.probability && m.probability <= s.interval.1)
+        .count();
+    assert!(inside as f64 >= 0.9 * many.points.len() as f64, "{inside}");
+    let weakest = many.weakest;
+    assert!(weakest.probability > 0.0 && weakest.probability < many.mean);
+    assert!(weakest.interval.0 < weakest.probability && weakest.probability < weakest.interval.1);
+}

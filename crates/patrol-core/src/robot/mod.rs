@@ -50,6 +50,7 @@
 //! ```
 
 pub mod control;
+pub mod detection;
 pub mod error;
 pub mod fleet;
 pub mod laps;
