@@ -297,3 +297,98 @@ async fn bad_fleet_simulations_are_refused_with_the_field_named() {
         "{problem}"
     );
 }
+
+fn detection(tau: f64, trials: u64) -> Value {
+    json!({
+        "contour": {"type": "circle", "radius": 5},
+        "samples": 60,
+        "vicinity": {"diameter": 1.5},
+        "chaos": {"seed": {"secret": SECRET}, "reseed_every": 8},
+        "robots": [{"id": "alpha"}, {"id": "bravo"}, {"id": "charlie"}],
+        "end": {"duration": 90},
+        "surveillance": {"sensor_range": 0.8},
+        "tau": tau,
+        "trials": trials,
+    })
+}
+
+#[tokio::test]
+async fn detection_probability_beside_the_sweep() {
+    let app = TestApp::spawn().await;
+    // A first look gives the sweep's worst idleness.
+    let first = post_json(&app, "/v1/fleet/analysis/detection", &detection(30.0, 4)).await;
+    let sweep_worst = first["sweep"]["worst_idleness"].as_f64().unwrap();
+    let at = post_json(
+        &app,
+        "/v1/fleet/analysis/detection",
+        &detection(sweep_worst, 32),
+    )
+    .await;
+    assert_eq!(
+        at["sweep"]["worst_idleness"],
+        first["sweep"]["worst_idleness"]
+    );
+    assert_eq!(at["sweep"]["detected_fraction"], 1.0);
+    assert_eq!(at["confidence"], 0.95);
+    let chaotic = &at["chaotic"];
+    assert_eq!(chaotic["trials"], 32);
+    let points = at["boundary_points"].as_u64().unwrap() as usize;
+    let profile = chaotic["profile"].as_array().unwrap();
+    assert_eq!(profile.len(), points);
+    assert_eq!(at["sweep"]["profile"].as_array().unwrap().len(), points);
+    let least = profile
+        .iter()
+        .map(|p| p["probability"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(chaotic["weakest"]["probability"].as_f64().unwrap(), least);
+    assert!(least <= chaotic["mean_probability"].as_f64().unwrap());
+    for p in profile {
+        let (lo, hi) = (
+            p["interval"][0].as_f64().unwrap(),
+            p["interval"][1].as_f64().unwrap(),
+        );
+        let q = p["probability"].as_f64().unwrap();
+        assert!(lo <= q && q <= hi, "{p}");
+    }
+    assert!(at["ideal_worst_idleness"].as_f64().unwrap() > 0.0);
+    assert!(chaotic["mean_worst_idleness"].as_f64().unwrap() > 0.0);
+    // Just below its worst idleness the sweep misses its weakest point.
+    let below = post_json(
+        &app,
+        "/v1/fleet/analysis/detection",
+        &detection(sweep_worst - 0.5, 4),
+    )
+    .await;
+    assert!(below["sweep"]["detected_fraction"].as_f64().unwrap() < 1.0);
+    // The same request gives the same bits.
+    let again = post_json(
+        &app,
+        "/v1/fleet/analysis/detection",
+        &detection(sweep_worst, 32),
+    )
+    .await;
+    assert_eq!(again, at);
+
+    for (patch, pointer) in [
+        (json!({"tau": 0}), "/tau"),
+        (json!({"trials": 0}), "/trials"),
+        (json!({"trials": 5000}), "/trials"),
+        (
+            json!({"robot": {"output_interval": 1}}),
+            "/robot/output_interval",
+        ),
+        (
+            json!({"robots": [{"id": "a"}, {"id": "a"}]}),
+            "/robots/1/id",
+        ),
+    ] {
+        let mut body = detection(30.0, 4);
+        for (k, v) in patch.as_object().unwrap() {
+            body[k] = v.clone();
+        }
+        let (status, problem) =
+            problem(app.post("/v1/fleet/analysis/detection", &body).await).await;
+        assert_eq!(status, 422, "{problem}");
+        assert_eq!(pointers(&problem), [pointer], "{problem}");
+    }
+}

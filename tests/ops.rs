@@ -19,6 +19,7 @@ const ROUTES: &[(&str, &str)] = &[
     ("POST", "/v1/analysis/predictability"),
     ("POST", "/v1/analysis/surveillance"),
     ("POST", "/v1/analysis/vicinity"),
+    ("POST", "/v1/fleet/analysis/detection"),
     ("POST", "/v1/fleet/plans"),
     ("POST", "/v1/fleet/plans/stream"),
     ("POST", "/v1/fleet/simulations"),

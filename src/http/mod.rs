@@ -15,6 +15,7 @@ pub mod bifurcation;
 mod export_examples;
 pub mod extract;
 pub mod fleet;
+pub mod fleet_detection;
 pub mod fleet_simulations;
 pub mod health;
 pub mod lyapunov;
@@ -67,6 +68,7 @@ fn v1_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(fleet::stream))
         .routes(routes!(fleet_simulations::create))
         .routes(routes!(fleet_simulations::stream))
+        .routes(routes!(fleet_detection::create))
         .routes(routes!(simulations::create))
         .routes(routes!(simulation_stream::create))
         .routes(routes!(lyapunov::create))

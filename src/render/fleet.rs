@@ -2,6 +2,7 @@
 //! with the contour and projection they share) and its simulations (each
 //! robot's run, and the fleet's figures).
 
+use patrol_core::robot::detection::PointDetection;
 use patrol_core::robot::{FleetReport, FleetSimulation};
 
 use super::plan::{containment_wire, contour_wire, projection, waypoint_wires};
@@ -9,12 +10,13 @@ use super::simulation::run_report;
 use super::{Format, Rendered};
 use crate::domain::fleet::FleetSpec;
 use crate::domain::plan::PlanOutput;
-use crate::domain::simulation::{FleetSimulationOutput, FleetSimulationSpec};
+use crate::domain::simulation::{DetectionOutput, FleetSimulationOutput, FleetSimulationSpec};
 use crate::error::ServiceError;
 use crate::wire::StateWire;
 use crate::wire::fleet::{
-    ApproachWire, FleetFiguresWire, FleetPlanResponse, FleetSimulationEndWire,
-    FleetSimulationResponse, RobotPlanWire, RobotRunEndWire, RobotRunWire, SeparationWire,
+    ApproachWire, ChaoticDetectionWire, FleetDetectionResponse, FleetFiguresWire,
+    FleetPlanResponse, FleetSimulationEndWire, FleetSimulationResponse, PointDetectionWire,
+    RobotPlanWire, RobotRunEndWire, RobotRunWire, SeparationWire, SweepDetectionWire,
     TeamSurveillanceWire, ViolationWire, YieldingWire,
 };
 use crate::wire::plan::{NextWire, WaypointWire};
@@ -182,6 +184,63 @@ pub fn render_simulation(
         other => {
             return Err(ServiceError::Internal(format!(
                 "fleet simulations are not offered as {other:?}"
+            )));
+        }
+    };
+    Ok(Rendered { format, body })
+}
+
+/// The wire response of a detection estimate.
+pub fn detection_response(out: &DetectionOutput) -> FleetDetectionResponse {
+    let point = |p: &PointDetection| PointDetectionWire {
+        arc_position: p.arc_position,
+        x: p.point.x,
+        y: p.point.y,
+        probability: p.probability,
+        interval: [p.interval.0, p.interval.1],
+    };
+    let e = &out.estimate;
+    let sweep = &out.sweep.report;
+    let detected = out
+        .sweep_profile
+        .iter()
+        .filter(|p| p.worst <= e.tau)
+        .count();
+    FleetDetectionResponse {
+        tau: e.tau,
+        sensor_range: sweep.sensor_range,
+        boundary_points: sweep.boundary_points,
+        confidence: 0.95,
+        chaotic: ChaoticDetectionWire {
+            trials: e.runs,
+            weakest: point(&e.weakest),
+            mean_probability: e.mean,
+            mean_worst_idleness: out.mean_worst_idleness,
+            mean_idleness: out.mean_idleness,
+            profile: e.points.iter().map(point).collect(),
+        },
+        sweep: SweepDetectionWire {
+            worst_idleness: sweep.worst_idleness,
+            mean_idleness: sweep.mean_idleness,
+            detected_fraction: detected as f64 / out.sweep_profile.len().max(1) as f64,
+            profile: out.sweep_profile.iter().map(|p| p.worst).collect(),
+        },
+        ideal_worst_idleness: out.ideal_worst_idleness,
+    }
+}
+
+/// Renders a detection estimate: JSON.
+///
+/// # Errors
+/// [`ServiceError::Internal`] for a format detection estimates do not offer.
+pub fn render_detection(format: Format, out: &DetectionOutput) -> Result<Rendered, ServiceError> {
+    let body = match format {
+        Format::Json => serde_json::to_vec(&detection_response(out)).map_err(|e| {
+            ServiceError::Internal(format!("serialising a detection estimate: {e}"))
+        })?,
+        other => {
+            return Err(ServiceError::Internal(format!(
+                "detection estimates are not offered as {other:?}"
             )));
         }
     };

@@ -20,9 +20,11 @@ use patrol_core::robot::params::{DEFAULT_DT, DEFAULT_SWITCH_RADIUS};
 use super::budget::{Cost, WorkKind};
 use crate::domain::Limits;
 use crate::domain::analysis::observer_of;
-use crate::domain::simulation::{DEFAULT_LAPS, DEFAULT_SWEEP_LAPS, DEFAULT_SWEEP_STEPS};
+use crate::domain::simulation::{
+    DEFAULT_DETECTION_TRIALS, DEFAULT_LAPS, DEFAULT_SWEEP_LAPS, DEFAULT_SWEEP_STEPS,
+};
 use crate::wire::analysis::{BifurcationRequest, LyapunovRequest, PredictabilityRequest};
-use crate::wire::fleet::{FleetPlanRequest, FleetSimulationRequest};
+use crate::wire::fleet::{FleetDetectionRequest, FleetPlanRequest, FleetSimulationRequest};
 use crate::wire::plan::PlanRequest;
 use crate::wire::simulation::{
     RobotWire, SimulationRequest, SurveillanceRequest, VicinitySweepRequest,
@@ -170,6 +172,26 @@ macro_rules! run_estimate {
 }
 
 run_estimate!(SimulationRequest, WorkKind::Simulation);
+
+/// A detection estimate costs its trials' and its sweep's fleet runs.
+impl Estimate for FleetDetectionRequest {
+    fn cost(&self, limits: &Limits) -> Cost {
+        let each = run_steps(
+            &self.contour,
+            self.samples,
+            self.spacing,
+            self.robot.as_ref(),
+            self.end.as_ref(),
+            limits,
+        );
+        let runs = self.trials.unwrap_or(DEFAULT_DETECTION_TRIALS) as f64 + 1.0;
+        let robots = self.robots.len().max(1) as f64;
+        Cost::new(
+            WorkKind::Surveillance,
+            (each * robots * runs).min(limits.max_steps as f64),
+        )
+    }
+}
 
 /// A fleet simulation costs its robots' [`run_steps`] together.
 impl Estimate for FleetSimulationRequest {

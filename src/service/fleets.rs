@@ -16,11 +16,13 @@ use super::{AppState, Call};
 use crate::cursor::KeyRing;
 use crate::domain::fleet::FleetSpec;
 use crate::domain::plan::{Finiteness, Length, PlanOutput};
-use crate::domain::simulation::{FleetSimulationOutput, FleetSimulationSpec, Output};
+use crate::domain::simulation::{
+    DetectionOutput, DetectionSpec, FleetSimulationOutput, FleetSimulationSpec, Output,
+};
 use crate::domain::{Limits, MAX_INDEX};
 use crate::error::ServiceError;
 use crate::session;
-use crate::wire::fleet::{FleetPlanRequest, FleetSimulationRequest};
+use crate::wire::fleet::{FleetDetectionRequest, FleetPlanRequest, FleetSimulationRequest};
 
 /// Validates and computes a fleet request; with `keys`, each robot's `next`
 /// carries a cursor sealed for the robot's id. CPU-bound.
@@ -169,6 +171,35 @@ pub fn simulate(
     let spec = FleetSimulationSpec::parse(request, limits, Output::Response)?;
     let output = spec.compute_with_progress(progress)?;
     Ok(FleetSimulated { spec, output })
+}
+
+/// A detection estimate with the request it answers.
+pub struct Detected {
+    /// The validated request.
+    pub spec: DetectionSpec,
+    /// The estimate and the sweep beside it.
+    pub output: DetectionOutput,
+}
+
+impl Effort for Detected {
+    fn simulated_steps(&self) -> u64 {
+        self.output.steps
+    }
+}
+
+/// Estimates a fleet's detection probability over its trials, beside a
+/// deterministic sweep.
+///
+/// # Errors
+/// As [`simulate`]'s, for the trials' runs.
+pub fn detection(
+    request: &FleetDetectionRequest,
+    limits: &Limits,
+    progress: &mut dyn Progress,
+) -> Result<Detected, ServiceError> {
+    let spec = DetectionSpec::parse(request, limits)?;
+    let output = spec.compute_with_progress(progress)?;
+    Ok(Detected { spec, output })
 }
 
 /// Validates a fleet simulation to be streamed (no response caps), off the

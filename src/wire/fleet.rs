@@ -397,3 +397,149 @@ pub enum FleetSimulationStreamLine {
     /// The last line of a run that stopped early.
     Stopped(Problem),
 }
+
+/// A fleet's detection probability against an intruder who needs `tau`
+/// seconds unseen at one boundary point: the fleet (as for
+/// `/v1/fleet/simulations`) run `trials` times, each with its own secret
+/// or seed derived from the fleet's, beside a deterministic sweep of the
+/// same robots along the contour.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "contour": {"type": "circle", "radius": 5},
+    "samples": 60,
+    "vicinity": {"diameter": 1.5},
+    "chaos": {"seed": {"key": "north-fence"}},
+    "robots": [{"id": "alpha"}, {"id": "bravo"}, {"id": "charlie"}],
+    "end": {"duration": 90},
+    "surveillance": {"sensor_range": 0.8},
+    "tau": 33.0,
+    "trials": 64
+}))]
+pub struct FleetDetectionRequest {
+    /// The closed contour the fleet patrols.
+    pub contour: ContourWire,
+    /// Samples per lap p, 2 to the configured `max_samples`.
+    pub samples: Option<u64>,
+    /// Target spacing of the samples along the contour, metres.
+    pub spacing: Option<f64>,
+    /// The vicinity. Omitted: adaptation `none`.
+    pub vicinity: Option<VicinityWire>,
+    /// The fleet's generator: trial n's is derived from it and n.
+    pub chaos: Option<ChaosWire>,
+    /// The robots, 1 to 64, with distinct ids.
+    pub robots: Vec<FleetRobotWire>,
+    /// The robot every member of the fleet is (without `initial_pose` and
+    /// `output_interval`).
+    pub robot: Option<RobotWire>,
+    /// How long each trial runs: the horizon within which every window of
+    /// `tau` must see a robot. Omitted: two laps each.
+    pub end: Option<EndWire>,
+    /// Every robot's sensor.
+    pub surveillance: SurveillanceWire,
+    /// The separation the robots keep in every trial, as for a fleet
+    /// simulation.
+    pub min_separation: Option<f64>,
+    /// Keep `min_separation` (default) or only run beside it.
+    pub keep_separation: Option<bool>,
+    /// The time the intruder needs unseen at its point, seconds, positive.
+    pub tau: f64,
+    /// Runs of the chaotic fleet, each with its own derived secret or seed,
+    /// 1 to 4,096. Default 64.
+    pub trials: Option<u64>,
+    /// `[lon, lat]` of the local frame's (0, 0), as for plans.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<[f64; 2]>, min_items = 2, max_items = 2, example = json!([2.2945, 48.8584]))]
+    pub origin: Option<PointWire>,
+}
+
+impl FleetDetectionRequest {
+    /// The fleet simulation each trial runs (with the fleet's own
+    /// generator; the trials replace it).
+    pub fn simulation(&self) -> FleetSimulationRequest {
+        FleetSimulationRequest {
+            contour: self.contour.clone(),
+            samples: self.samples,
+            spacing: self.spacing,
+            vicinity: self.vicinity.clone(),
+            chaos: self.chaos.clone(),
+            robots: self.robots.clone(),
+            robot: self.robot,
+            end: self.end,
+            surveillance: Some(self.surveillance),
+            min_separation: self.min_separation,
+            keep_separation: self.keep_separation,
+            origin: self.origin,
+        }
+    }
+}
+
+/// A fleet's detection probability, beside a deterministic sweep's.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct FleetDetectionResponse {
+    /// The intruder's time unseen, seconds.
+    pub tau: f64,
+    /// Sensor range, metres.
+    pub sensor_range: f64,
+    /// Boundary points watched.
+    pub boundary_points: u64,
+    /// Level of the intervals: 0.95.
+    pub confidence: f64,
+    /// The chaotic fleet over its trials.
+    pub chaotic: ChaoticDetectionWire,
+    /// The same robots sweeping the contour itself (a vicinity of 1 µm),
+    /// from the same starts: one run, for it never changes.
+    pub sweep: SweepDetectionWire,
+    /// k robots evenly spaced along the contour at the chaotic fleet's mean
+    /// speed: (L − 2rk)/(k·v) or 0, seconds.
+    pub ideal_worst_idleness: f64,
+}
+
+/// The chaotic fleet's detection probability.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct ChaoticDetectionWire {
+    /// Runs, each with its own secret or seed.
+    pub trials: u64,
+    /// The weakest boundary point: where the intruder should go.
+    pub weakest: PointDetectionWire,
+    /// The probability averaged over the boundary.
+    pub mean_probability: f64,
+    /// The team's worst idleness, averaged over the trials, seconds.
+    pub mean_worst_idleness: f64,
+    /// The team's mean idleness, averaged over the trials, seconds.
+    pub mean_idleness: f64,
+    /// Every boundary point along the contour.
+    pub profile: Vec<PointDetectionWire>,
+}
+
+/// Detection at one boundary point.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[schema(example = json!({"arc_position": 12.25, "x": -4.6, "y": 1.9, "probability": 0.105, "interval": [0.074, 0.149]}))]
+pub struct PointDetectionWire {
+    /// Arc-length position from the contour's start, metres.
+    pub arc_position: f64,
+    /// Abscissa, metres.
+    pub x: f64,
+    /// Ordinate, metres.
+    pub y: f64,
+    /// Fraction of the trials in which every window of `tau` saw a robot
+    /// within range of the point.
+    pub probability: f64,
+    /// Its Wilson score interval at `confidence`.
+    pub interval: [f64; 2],
+}
+
+/// The deterministic sweep's figures.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SweepDetectionWire {
+    /// Its worst idleness, seconds: it detects everywhere for `tau` at
+    /// least this.
+    pub worst_idleness: f64,
+    /// Its mean idleness, seconds.
+    pub mean_idleness: f64,
+    /// Fraction of the boundary points at which it detects.
+    pub detected_fraction: f64,
+    /// Each point's worst idleness under the sweep, along the contour
+    /// (the points of `chaotic.profile`), seconds.
+    pub profile: Vec<f64>,
+}

@@ -39,7 +39,9 @@ use patrol_core::vicinity::{MAX_DIAMETER, MIN_DIAMETER};
 use patrol_core::{HenonParams, chaos::MAX_SEED_KEY_BYTES};
 
 use super::analysis::{BifurcationRequest, LyapunovRequest, ObserverWire, PredictabilityRequest};
-use super::fleet::{FleetPlanBody, FleetPlanRequest, FleetRobotWire, FleetSimulationRequest};
+use super::fleet::{
+    FleetDetectionRequest, FleetPlanBody, FleetPlanRequest, FleetRobotWire, FleetSimulationRequest,
+};
 use super::plan::ExportWire;
 use super::plan::{ContinueRequest, PlanBody, PlanRequest, ResumeWire};
 use super::simulation::{
@@ -53,7 +55,7 @@ use super::{
 use crate::config::Config;
 use crate::domain::MAX_INDEX;
 use crate::domain::analysis::{MAX_ROBOT_SPEED, MIN_ROBOT_SPEED};
-use crate::domain::simulation::{MAX_SWEEP_LAPS, MAX_SWEEP_STEPS};
+use crate::domain::simulation::{MAX_DETECTION_TRIALS, MAX_SWEEP_LAPS, MAX_SWEEP_STEPS};
 use crate::geo::frame::{MAX_EXTENT, MAX_LATITUDE};
 
 /// Largest |θ0| of a circle, radians (the core's bound).
@@ -333,6 +335,30 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
             vec![
                 exactly_one(("samples", "integer"), ("spacing", "number")),
                 // `keep_separation` needs `min_separation`.
+                json!({"anyOf": [
+                    {"type": "object", "properties": {"keep_separation": {"type": "null"}}},
+                    required("min_separation", "number"),
+                ]}),
+            ],
+        );
+    }));
+    out.push(patched::<FleetDetectionRequest>(|s| {
+        sampling_members(s, max_samples);
+        members(
+            s,
+            json!({
+                "robots": {"minItems": 1, "maxItems": MAX_ROBOTS},
+                "origin": nullable_geo_position(),
+                "robot": fleet_robot_sampling_no_states(),
+                "min_separation": {"exclusiveMinimum": 0, "maximum": MAX_COORDINATE},
+                "tau": {"exclusiveMinimum": 0},
+                "trials": {"minimum": 1, "maximum": MAX_DETECTION_TRIALS},
+            }),
+        );
+        all_of(
+            s,
+            vec![
+                exactly_one(("samples", "integer"), ("spacing", "number")),
                 json!({"anyOf": [
                     {"type": "object", "properties": {"keep_separation": {"type": "null"}}},
                     required("min_separation", "number"),
@@ -810,6 +836,17 @@ fn robot_without_output_interval() -> Value {
     json!({"oneOf": [{"type": "null"}, {"allOf": [
         {"$ref": "#/components/schemas/RobotWire"},
         {"type": "object", "properties": {"output_interval": {"type": "null"}}},
+    ]}]})
+}
+
+/// The robot of a fleet analysis: its members start on their own samples,
+/// and no state is sampled.
+fn fleet_robot_sampling_no_states() -> Value {
+    json!({"oneOf": [{"type": "null"}, {"allOf": [
+        {"$ref": "#/components/schemas/RobotWire"},
+        {"type": "object", "properties": {
+            "initial_pose": {"type": "null"}, "output_interval": {"type": "null"},
+        }},
     ]}]})
 }
 

@@ -5,8 +5,8 @@
 use patrol_core::contour::{Contour, MAX_COORDINATE};
 use patrol_core::robot::simulation::DEFAULT_OUTPUT_INTERVAL;
 use patrol_core::robot::{
-    FleetReport, FleetSimulation, FleetSimulationError, LapMetrics, LapSummary, RobotSample,
-    RunConfig, SeparationConfig, SimulationError, SurveillanceConfig,
+    FleetReport, FleetSimulation, FleetSimulationError, LapMetrics, LapSummary, RobotParams,
+    RobotSample, RunConfig, SeparationConfig, SimulationError, SurveillanceConfig,
 };
 use patrol_core::{NoProgress, Progress, Waypoint};
 
@@ -26,8 +26,14 @@ pub struct FleetSimulationSpec {
     pub fleet: FleetSpec,
     /// The fleet simulation, validated and not started.
     pub simulation: FleetSimulation,
+    /// The robot every member is.
+    pub robot: RobotParams,
+    /// How each robot runs (every robot's end, the team's sensor).
+    pub run: RunConfig,
+    /// The separation kept or watched.
+    pub separation: Option<SeparationConfig>,
     /// Pointer of the end condition.
-    end_pointer: &'static str,
+    pub(super) end_pointer: &'static str,
     /// Most states and waypoints in a response, over all robots.
     max_samples: u64,
     max_waypoints: u64,
@@ -114,6 +120,9 @@ impl FleetSimulationSpec {
         let spec = Self {
             fleet,
             simulation,
+            robot,
+            run,
+            separation,
             end_pointer,
             max_samples: limits.max_samples_out,
             max_waypoints: limits.max_count,

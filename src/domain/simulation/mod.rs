@@ -11,11 +11,15 @@
 //! [`surveillance`] and [`sweep`]; the conversions they share (the robot, the
 //! end condition, the run, the errors' pointers) are here.
 
+mod detection;
 mod fleet;
 mod run;
 mod surveillance;
 mod sweep;
 
+pub use detection::{
+    DEFAULT_DETECTION_TRIALS, DetectionOutput, DetectionSpec, MAX_DETECTION_TRIALS,
+};
 pub use fleet::{FleetSimulationOutput, FleetSimulationSpec};
 pub use run::{Output, SimulationOutput, SimulationSpec};
 pub use surveillance::{SurveillanceOutput, SurveillanceSpec};
