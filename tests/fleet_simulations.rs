@@ -392,3 +392,48 @@ async fn detection_probability_beside_the_sweep() {
         assert_eq!(pointers(&problem), [pointer], "{problem}");
     }
 }
+
+#[tokio::test]
+async fn fleets_are_drawn_on_request() {
+    let app = TestApp::spawn().await;
+    let mut body = paper_fleet();
+    body["surveillance"] = json!({"sensor_range": 1.0});
+    body["min_separation"] = json!(0.5);
+    let response = app
+        .post_accept("/v1/fleet/simulations", &body, "image/svg+xml")
+        .await;
+    assert_eq!(response.status(), 200);
+    assert_eq!(response.headers()["content-type"], "image/svg+xml");
+    let svg = response.text().await.unwrap();
+    assert!(
+        svg.starts_with("<svg") || svg.starts_with("<?xml"),
+        "{}",
+        &svg[..80]
+    );
+    for id in ["alpha", "bravo", "charlie"] {
+        assert!(svg.contains(&format!("robot {id}")), "{id}");
+    }
+    assert!(svg.contains("closest approach") && svg.contains("team: worst idleness"));
+    let response = app
+        .post_accept(
+            "/v1/fleet/analysis/detection",
+            &detection(30.0, 4),
+            "image/svg+xml",
+        )
+        .await;
+    assert_eq!(response.status(), 200);
+    let svg = response.text().await.unwrap();
+    for text in [
+        "weakest point",
+        "deterministic sweep",
+        "chaotic fleet",
+        "95 % interval",
+    ] {
+        assert!(svg.contains(text), "{text}");
+    }
+    // Streams and fleet plans stay JSON.
+    let response = app
+        .post_accept("/v1/fleet/simulations", &body, "text/csv")
+        .await;
+    assert_eq!(response.status(), 406);
+}

@@ -79,6 +79,8 @@ pub mod offers {
     pub const PLAN_STREAM: u8 = 4;
     /// Fleet plans: JSON.
     pub const FLEET: u8 = 5;
+    /// Fleet simulations and analyses: JSON, SVG.
+    pub const FLEET_ANALYSIS: u8 = 6;
 }
 
 impl<S: Send + Sync, const OFFER: u8> FromRequestParts<S> for Accept<OFFER> {
@@ -91,6 +93,7 @@ impl<S: Send + Sync, const OFFER: u8> FromRequestParts<S> for Accept<OFFER> {
             offers::SIMULATION => render::SIMULATION_FORMATS,
             offers::PLAN_STREAM => render::PLAN_STREAM_FORMATS,
             offers::FLEET => render::FLEET_FORMATS,
+            offers::FLEET_ANALYSIS => render::FLEET_ANALYSIS_FORMATS,
             _ => render::STREAM_FORMATS,
         };
         let accept: Option<String> = {

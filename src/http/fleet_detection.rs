@@ -27,14 +27,21 @@ use crate::wire::fleet::{FleetDetectionRequest, FleetDetectionResponse};
 /// `tau` reaches its worst idleness, and the ideal (L − 2rk)/(k·v) of k
 /// robots evenly spaced at the chaotic fleet's mean speed.
 ///
-/// The trials and the sweep share the service's `max_steps`.
+/// The trials and the sweep share the service's `max_steps`. The
+/// representation follows `Accept`: `application/json` (default) or
+/// `image/svg+xml` (the probability as a strip along the contour and as
+/// curves against arc length beside the sweep's, and the sweep's idleness
+/// against `tau`).
 #[utoipa::path(
     post,
     path = "/v1/fleet/analysis/detection",
     tag = "fleets",
     request_body(content = FleetDetectionRequest, content_type = "application/json"),
     responses(
-        (status = 200, description = "The chaotic fleet's detection probability along the boundary, beside the sweep's", body = FleetDetectionResponse, content_type = "application/json"),
+        (status = 200, description = "The chaotic fleet's detection probability along the boundary, beside the sweep's", content(
+            (FleetDetectionResponse = "application/json"),
+            (String = "image/svg+xml"),
+        )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 406, description = "No acceptable representation", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
@@ -46,7 +53,7 @@ use crate::wire::fleet::{FleetDetectionRequest, FleetDetectionResponse};
 pub async fn create(
     State(state): State<AppState>,
     Extension(call): Extension<Call>,
-    Accept(format): Accept<{ offers::FLEET }>,
+    Accept(format): Accept<{ offers::FLEET_ANALYSIS }>,
     ApiJson(request): ApiJson<FleetDetectionRequest>,
 ) -> Result<Response, ServiceError> {
     let rendered = serve(&state, &call, request, fleets::detection, move |run| {

@@ -40,13 +40,18 @@ use crate::wire::simulation::RobotSampleWire;
 ///
 /// A response holds at most `max_samples_out` states and `max_count`
 /// waypoints over all robots; the robots share the service's `max_steps`.
+/// The representation follows `Accept`: `application/json` (default) or
+/// `image/svg+xml` (the map: each robot's path in its own colour).
 #[utoipa::path(
     post,
     path = "/v1/fleet/simulations",
     tag = "fleets",
     request_body(content = FleetSimulationRequest, content_type = "application/json"),
     responses(
-        (status = 200, description = "Every robot's run and the fleet's figures", body = FleetSimulationResponse, content_type = "application/json"),
+        (status = 200, description = "Every robot's run and the fleet's figures", content(
+            (FleetSimulationResponse = "application/json"),
+            (String = "image/svg+xml"),
+        )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 406, description = "No acceptable representation", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
@@ -58,7 +63,7 @@ use crate::wire::simulation::RobotSampleWire;
 pub async fn create(
     State(state): State<AppState>,
     Extension(call): Extension<Call>,
-    Accept(format): Accept<{ offers::FLEET }>,
+    Accept(format): Accept<{ offers::FLEET_ANALYSIS }>,
     ApiJson(request): ApiJson<FleetSimulationRequest>,
 ) -> Result<Response, ServiceError> {
     let rendered = serve(&state, &call, request, fleets::simulate, move |run| {

@@ -169,7 +169,7 @@ pub fn simulation_stream_end(
     }
 }
 
-/// Renders a simulated fleet: JSON.
+/// Renders a simulated fleet: JSON, or SVG (the map).
 ///
 /// # Errors
 /// [`ServiceError::Internal`] for a format fleet simulations do not offer.
@@ -181,6 +181,7 @@ pub fn render_simulation(
     let body = match format {
         Format::Json => serde_json::to_vec(&simulation_response(spec, out))
             .map_err(|e| ServiceError::Internal(format!("serialising a fleet simulation: {e}")))?,
+        Format::Svg => super::fleet_svg::simulation_svg(spec, out).into_bytes(),
         other => {
             return Err(ServiceError::Internal(format!(
                 "fleet simulations are not offered as {other:?}"
@@ -229,7 +230,7 @@ pub fn detection_response(out: &DetectionOutput) -> FleetDetectionResponse {
     }
 }
 
-/// Renders a detection estimate: JSON.
+/// Renders a detection estimate: JSON, or SVG (the strip and the curves).
 ///
 /// # Errors
 /// [`ServiceError::Internal`] for a format detection estimates do not offer.
@@ -238,6 +239,7 @@ pub fn render_detection(format: Format, out: &DetectionOutput) -> Result<Rendere
         Format::Json => serde_json::to_vec(&detection_response(out)).map_err(|e| {
             ServiceError::Internal(format!("serialising a detection estimate: {e}"))
         })?,
+        Format::Svg => super::fleet_svg::detection_svg(out).into_bytes(),
         other => {
             return Err(ServiceError::Internal(format!(
                 "detection estimates are not offered as {other:?}"

@@ -11,6 +11,7 @@
 pub mod analysis;
 pub mod export;
 pub mod fleet;
+pub mod fleet_svg;
 pub mod geojson;
 pub mod mcap;
 pub mod nav2;
@@ -163,6 +164,9 @@ pub const SIMULATION_FORMATS: &[Format] = &[
 
 /// Formats offered for fleet plans.
 pub const FLEET_FORMATS: &[Format] = &[Format::Json];
+
+/// Formats offered for fleet simulations and fleet analyses.
+pub const FLEET_ANALYSIS_FORMATS: &[Format] = &[Format::Json, Format::Svg];
 
 /// Formats offered for analyses, in order of preference.
 pub const ANALYSIS_FORMATS: &[Format] = &[Format::Json, Format::Csv, Format::Svg];
