@@ -189,10 +189,11 @@ pub fn detection_svg(out: &DetectionOutput) -> String {
         Axis::fit("arc length (m)", arc.iter().copied()),
         Axis::fit(
             "seconds",
-            out.sweep_profile
-                .iter()
-                .map(|p| p.worst)
-                .chain([0.0, e.tau, out.ideal_worst_idleness]),
+            out.sweep_profile.iter().map(|p| p.worst).chain([
+                0.0,
+                1.1 * e.tau,
+                out.ideal_worst_idleness,
+            ]),
         ),
     );
     idleness.line(
