@@ -69,7 +69,9 @@ SEMANTIC = [
     # are to keep, and a robot's run named by its id.
     (r"/min_separation", r"robots \".*\" and \".*\" start \S+ m apart, closer than min_separation"),
     (r"/robot", r"robot \".*\": the robot did not reach waypoint"),
-    # Detection estimates: each trial's generator validated as any seed.
+    # Detection estimates: each trial's generator validated as any seed, and
+    # trials × boundary points within a bound.
+    (r"/trials", r"trials × (boundary points|robots|the robots' start indices) = \d+ × \d+"),
     (r"/chaos", r"trial \d+'s generator"),
     (r"/robots/\d+/id", r"this robot's seed in a trial"),
     # A resumed state must be on a bounded orbit of the map.

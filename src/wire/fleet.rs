@@ -445,7 +445,10 @@ pub struct FleetDetectionRequest {
     /// The time the intruder needs unseen at its point, seconds, positive.
     pub tau: f64,
     /// Runs of the chaotic fleet, each with its own derived secret or seed,
-    /// 1 to 4,096. Default 64.
+    /// 1 to 4,096; trials × boundary points at most 2²⁴, trials × robots at
+    /// most 2¹⁶, and trials × the robots' start indices (the map iterations
+    /// that reach them) at most the configured `max_iterations`. Default
+    /// 64.
     pub trials: Option<u64>,
     /// `[lon, lat]` of the local frame's (0, 0), as for plans.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -26,6 +26,12 @@ use crate::wire::fleet::FleetDetectionRequest;
 pub const DEFAULT_DETECTION_TRIALS: u64 = 64;
 /// Most trials in one request.
 pub const MAX_DETECTION_TRIALS: u64 = 4096;
+/// Most trials × boundary points in one request: each trial watches every
+/// boundary point afresh, which the step budget does not count.
+pub const MAX_POINT_TRIALS: u64 = 1 << 24;
+/// Most trials × robots in one request: each trial builds every robot's
+/// simulation afresh.
+pub const MAX_ROBOT_TRIALS: u64 = 1 << 16;
 
 /// A detection request that cannot be invalid.
 #[derive(Debug, Clone)]
@@ -102,6 +108,36 @@ impl DetectionSpec {
         let Some(fleet) = fleet else {
             return problems.finish(None);
         };
+        let points = fleet
+            .simulation
+            .surveillance()
+            .map_or(0, |t| t.report.boundary_points);
+        let robots = fleet.fleet.robots.len() as u64;
+        // Each trial's robots reach their start indices along new orbits.
+        let to_starts: u64 = fleet.fleet.robots.iter().map(|r| r.start.next_index).sum();
+        if trials.saturating_mul(robots) > MAX_ROBOT_TRIALS {
+            problems.push(
+                "/trials",
+                format!(
+                    "trials × robots = {trials} × {robots} is more than {MAX_ROBOT_TRIALS}: ask for fewer trials"
+                ),
+            );
+        } else if trials.saturating_mul(to_starts) > limits.max_iterations {
+            problems.push(
+                "/trials",
+                format!(
+                    "trials × the robots' start indices = {trials} × {to_starts} map iterations is more than the configured max_iterations = {}: ask for fewer trials or fewer samples",
+                    limits.max_iterations
+                ),
+            );
+        } else if trials.saturating_mul(points) > MAX_POINT_TRIALS {
+            problems.push(
+                "/trials",
+                format!(
+                    "trials × boundary points = {trials} × {points} is more than {MAX_POINT_TRIALS}: ask for fewer trials, or watch fewer points (a wider surveillance.spacing)"
+                ),
+            );
+        }
         if !problems.is_empty() {
             return problems.finish(None);
         }
