@@ -280,6 +280,10 @@ async fn bad_fleet_simulations_are_refused_with_the_field_named() {
             with(json!({"robot": {"k1": -1}, "end": {"laps": 0}})),
             vec!["/robot/k1", "/end/laps"],
         ),
+        (
+            with(json!({"surveillance": {"sensor_range": 1.0, "spacing": 1e-9}})),
+            vec!["/surveillance/spacing"],
+        ),
     ];
     for path in ["/v1/fleet/simulations", "/v1/fleet/simulations/stream"] {
         for (body, expected) in &cases {
@@ -288,6 +292,10 @@ async fn bad_fleet_simulations_are_refused_with_the_field_named() {
             assert_eq!(&pointers(&problem), expected, "{path}: {problem}");
         }
     }
+    // The team's sensor is no robot's.
+    let (_, sensor) = problem(app.post("/v1/fleet/simulations", &cases[8].0).await).await;
+    let detail = sensor["errors"][0]["detail"].as_str().unwrap();
+    assert!(detail.starts_with("spacing = "), "{detail}");
     // The robots that start too close are named.
     let (_, problem) = problem(app.post("/v1/fleet/simulations", &cases[6].0).await).await;
     assert!(

@@ -361,6 +361,7 @@ fn fleet_error(e: &FleetSimulationError, robots: &[FleetRobot], end: &str) -> Fi
             }
             FieldError::new(field.pointer, detail)
         }
+        FleetSimulationError::Surveillance(error) => simulation_error(error, end),
         FleetSimulationError::Stopped(_) => FieldError::new("", e.to_string()),
     }
 }

@@ -196,6 +196,9 @@ pub enum FleetSimulationError {
         /// Steps it was held by the separation keeper before it failed.
         held_steps: u64,
     },
+    /// The team's sensor settings are refused (range or spacing).
+    #[error("{0}")]
+    Surveillance(SimulationError),
     /// The caller's [`Progress`] asked the run to stop.
     #[error(transparent)]
     Stopped(#[from] crate::progress::Stopped),
@@ -260,8 +263,8 @@ impl FleetSimulation {
     /// [`FleetSimulationError::InitialPose`] for an explicit initial pose,
     /// [`FleetSimulationError::Robot`] for a run a robot could not make
     /// alone, [`FleetSimulationError::StartTooClose`] when a kept
-    /// separation is broken at t = 0, and the surveillance settings'
-    /// errors as robot 0's.
+    /// separation is broken at t = 0, and
+    /// [`FleetSimulationError::Surveillance`] for the sensor's settings.
     pub fn new(
         planners: Vec<Planner>,
         contour: &Contour,
@@ -304,11 +307,7 @@ impl FleetSimulation {
             .surveillance
             .map(|config| SurveillanceMonitor::new(contour, config))
             .transpose()
-            .map_err(|error| FleetSimulationError::Robot {
-                robot: 0,
-                error,
-                held_steps: 0,
-            })?;
+            .map_err(FleetSimulationError::Surveillance)?;
         let mut fleet = Self {
             perimeter: contour.perimeter(),
             separation,
