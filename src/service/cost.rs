@@ -173,22 +173,36 @@ macro_rules! run_estimate {
 
 run_estimate!(SimulationRequest, WorkKind::Simulation);
 
+/// The RK4 steps of one run of a fleet of `robots`: each robot's
+/// [`run_steps`], together.
+fn fleet_steps(
+    contour: &ContourWire,
+    samples: Option<u64>,
+    spacing: Option<f64>,
+    robot: Option<&RobotWire>,
+    end: Option<&crate::wire::simulation::EndWire>,
+    robots: usize,
+    limits: &Limits,
+) -> f64 {
+    run_steps(contour, samples, spacing, robot, end, limits) * robots.max(1) as f64
+}
+
 /// A detection estimate costs its trials' and its sweep's fleet runs.
 impl Estimate for FleetDetectionRequest {
     fn cost(&self, limits: &Limits) -> Cost {
-        let each = run_steps(
+        let each = fleet_steps(
             &self.contour,
             self.samples,
             self.spacing,
             self.robot.as_ref(),
             self.end.as_ref(),
+            self.robots.len(),
             limits,
         );
         let runs = self.trials.unwrap_or(DEFAULT_DETECTION_TRIALS) as f64 + 1.0;
-        let robots = self.robots.len().max(1) as f64;
         Cost::new(
             WorkKind::Surveillance,
-            (each * robots * runs).min(limits.max_steps as f64),
+            (each * runs).min(limits.max_steps as f64),
         )
     }
 }
@@ -196,19 +210,16 @@ impl Estimate for FleetDetectionRequest {
 /// A fleet simulation costs its robots' [`run_steps`] together.
 impl Estimate for FleetSimulationRequest {
     fn cost(&self, limits: &Limits) -> Cost {
-        let each = run_steps(
+        let steps = fleet_steps(
             &self.contour,
             self.samples,
             self.spacing,
             self.robot.as_ref(),
             self.end.as_ref(),
+            self.robots.len(),
             limits,
         );
-        let robots = self.robots.len().max(1) as f64;
-        Cost::new(
-            WorkKind::Simulation,
-            (each * robots).min(limits.max_steps as f64),
-        )
+        Cost::new(WorkKind::Simulation, steps.min(limits.max_steps as f64))
     }
 }
 run_estimate!(SurveillanceRequest, WorkKind::Surveillance);

@@ -3,14 +3,15 @@
 //! kept apart, watching the boundary as a team.
 
 use patrol_core::contour::{Contour, MAX_COORDINATE};
-use patrol_core::robot::simulation::DEFAULT_OUTPUT_INTERVAL;
 use patrol_core::robot::{
     FleetReport, FleetSimulation, FleetSimulationError, LapMetrics, LapSummary, RobotParams,
-    RobotSample, RunConfig, SeparationConfig, SimulationError, SurveillanceConfig,
+    RobotSample, RunConfig, SeparationConfig, SimulationError,
 };
 use patrol_core::{NoProgress, Progress, Waypoint};
 
-use super::{DEFAULT_LAPS, SAMPLES_PER_REPORT, end_condition, robot_params, simulation_error};
+use super::{
+    DEFAULT_LAPS, SAMPLES_PER_REPORT, end_condition, robot_params, run_config, simulation_error,
+};
 use crate::domain::fleet::{FleetRobot, FleetSpec};
 use crate::domain::plan::Finiteness;
 use crate::domain::{Limits, Problems};
@@ -96,18 +97,7 @@ impl FleetSimulationSpec {
         if !problems.is_empty() {
             return problems.finish(None);
         }
-        let run = RunConfig {
-            end,
-            output_interval: req
-                .robot
-                .and_then(|r| r.output_interval)
-                .unwrap_or(DEFAULT_OUTPUT_INTERVAL),
-            max_steps: limits.max_steps,
-            surveillance: req.surveillance.map(|s| SurveillanceConfig {
-                sensor_range: s.sensor_range,
-                spacing: s.spacing,
-            }),
-        };
+        let run = run_config(end, req.robot.as_ref(), req.surveillance.as_ref(), limits);
         let planners = fleet
             .robots
             .iter()

@@ -296,6 +296,27 @@ fn end_condition(
     }
 }
 
+/// How a robot runs: `end`, the robot's `output_interval` (default
+/// [`DEFAULT_OUTPUT_INTERVAL`]), the service's `max_steps` and the sensor.
+fn run_config(
+    end: EndCondition,
+    robot: Option<&RobotWire>,
+    surveillance: Option<&SurveillanceWire>,
+    limits: &Limits,
+) -> RunConfig {
+    RunConfig {
+        end,
+        output_interval: robot
+            .and_then(|r| r.output_interval)
+            .unwrap_or(DEFAULT_OUTPUT_INTERVAL),
+        max_steps: limits.max_steps,
+        surveillance: surveillance.map(|s| SurveillanceConfig {
+            sensor_range: s.sensor_range,
+            spacing: s.spacing,
+        }),
+    }
+}
+
 /// The members of a request that describe one run.
 struct RunRequest<'a> {
     contour: &'a ContourWire,
@@ -341,18 +362,7 @@ fn build_run(
     if !problems.is_empty() {
         return problems.finish(None);
     }
-    let run = RunConfig {
-        end,
-        output_interval: req
-            .robot
-            .and_then(|r| r.output_interval)
-            .unwrap_or(DEFAULT_OUTPUT_INTERVAL),
-        max_steps: limits.max_steps,
-        surveillance: req.surveillance.map(|s| SurveillanceConfig {
-            sensor_range: s.sensor_range,
-            spacing: s.spacing,
-        }),
-    };
+    let run = run_config(end, req.robot, req.surveillance, limits);
     let plan = Plan::new(sampled, vicinity, chaos);
     let simulation = Simulation::new(plan, &curve, robot, run)
         .map_err(|e| invalid(simulation_error(&e, end_pointer)))?;
