@@ -1,7 +1,8 @@
 //! The fleet's separation keeper over random fleets: with it on, no two
 //! robots ever end an RK4 step closer than `min_separation`, whatever the
-//! contour, vicinity, limits and starts; with it off, every robot is its
-//! simulation alone.
+//! contour, vicinity, limits, starts and drop-outs; with it off, every
+//! robot is its simulation alone. Closed forms of a team's idleness, with
+//! and without a drop-out, and its detection probability.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -9,8 +10,8 @@ use std::sync::Arc;
 use nalgebra::Point2;
 use patrol_core::contour::{Circle, Contour, Direction, Polygon, Sampling};
 use patrol_core::robot::{
-    EndCondition, FleetSimulation, FleetSimulationError, RobotConfig, RobotParams, RobotSample,
-    RunConfig, SeparationConfig, Simulation,
+    Dropout, EndCondition, FleetSimulation, FleetSimulationError, RobotConfig, RobotParams,
+    RobotSample, RunConfig, SeparationConfig, Simulation,
 };
 use patrol_core::{Adaptation, ChaosSpec, Orientation, Plan, Planner, Vicinity};
 use proptest::prelude::*;
@@ -83,18 +84,28 @@ proptest! {
         v_max in prop::option::of(0.3..2.0f64),
         acceleration in prop::option::of(0.5..4.0f64),
         duration in 20.0..80.0f64,
+        dropout in prop::option::of((0usize..6, 1.0..60.0f64, any::<bool>())),
     ) {
         let starts: Vec<u64> = starts.into_iter().map(|s| s % samples).collect();
         let mut run = RunConfig::new(EndCondition::Duration(duration));
         run.output_interval = 0.01;
         let keep = SeparationConfig { min_separation, keep: true };
+        // A robot may drop out, and the others hold to spread again: held
+        // robots are obstacles like any other.
+        let k = starts.len();
         let fleet = FleetSimulation::new(
             planners(&contour, samples, diameter, &starts),
             &contour,
             robot(v_max, acceleration),
             run,
             Some(keep),
-        );
+        )
+        .and_then(|fleet| match dropout {
+            Some((robot, time, respread)) => {
+                fleet.with_dropouts(&[Dropout { robot: robot % k, time }], respread)
+            }
+            None => Ok(fleet),
+        });
         let mut fleet = match fleet {
             Ok(fleet) => fleet,
             // Starts closer than the separation (or on one sample) are
@@ -341,4 +352,116 @@ fn detection_probability_of_a_sweep_and_of_a_chaotic_fleet() {
     let weakest = many.weakest;
     assert!(weakest.probability > 0.0 && weakest.probability < many.mean);
     assert!(weakest.interval.0 < weakest.probability && weakest.probability < weakest.interval.1);
+}
+
+/// Four sweepers evenly spread on a circle of R = 10 m (sensor 1 m); the
+/// robot at `dropping` drops out at `at` seconds, and the others spread
+/// again (or not).
+fn sweepers_with_a_dropout(
+    respread: bool,
+    at: f64,
+    stall_timeout: f64,
+) -> patrol_core::robot::FleetReport {
+    let circle = Contour::Circle(
+        Circle::new(
+            Point2::new(0.0, 0.0),
+            10.0,
+            0.0,
+            Direction::CounterClockwise,
+        )
+        .unwrap(),
+    );
+    let samples = 400;
+    let sampled = Arc::new(circle.sample(Sampling::Count(samples)).unwrap());
+    let planners = (0..4)
+        .map(|i| {
+            let plan = Plan::new(
+                Arc::clone(&sampled),
+                Vicinity::new(
+                    Adaptation::Fit {
+                        diameter: patrol_core::vicinity::MIN_DIAMETER,
+                    },
+                    Orientation::Fixed,
+                )
+                .unwrap(),
+                ChaosSpec::from_key("sweep").unwrap(),
+            );
+            plan.waypoints_from(plan.state_at(i * samples / 4).unwrap())
+        })
+        .collect();
+    let mut run = RunConfig::new(EndCondition::Laps(6));
+    run.surveillance = Some(patrol_core::robot::SurveillanceConfig {
+        sensor_range: 1.0,
+        spacing: None,
+    });
+    let robot = RobotParams::try_from(RobotConfig {
+        stall_timeout,
+        ..RobotConfig::default()
+    })
+    .unwrap();
+    FleetSimulation::new(planners, &circle, robot, run, None)
+        .unwrap()
+        .with_dropouts(&[Dropout { robot: 2, time: at }], respread)
+        .unwrap()
+        .run_to_end()
+        .unwrap()
+}
+
+#[test]
+fn a_robot_drops_out_and_the_others_spread_again_to_the_closed_form() {
+    let perimeter = std::f64::consts::TAU * 10.0;
+    let r = 1.0;
+    let stall_timeout = 30.0;
+    let kept = sweepers_with_a_dropout(true, 100.0, stall_timeout);
+    let [dropout] = kept.dropouts.as_slice() else {
+        panic!("{:?}", kept.dropouts)
+    };
+    assert_eq!((dropout.robot, dropout.time), (2, 100.0));
+    assert_eq!(
+        kept.robots[2].time, 100.0,
+        "robot 2 stops where it drops out"
+    );
+    let holders: Vec<usize> = dropout.holds.iter().map(|&(i, _)| i).collect();
+    assert_eq!(holders, [0, 1, 3]);
+    // Robots a quarter lap apart with one gone: one waits none, the
+    // others L/12 and L/6 of travel, longer than their stall timeout.
+    let mut holds: Vec<f64> = dropout.holds.iter().map(|&(_, h)| h).collect();
+    holds.sort_by(f64::total_cmp);
+    assert_eq!(holds[0], 0.0);
+    assert!((holds[2] / holds[1] - 2.0).abs() < 0.01, "{holds:?}");
+    assert!(holds[2] > stall_timeout);
+    let settled = dropout.settled_at.unwrap();
+    assert!((settled - (100.0 + holds[2])).abs() < 1e-9, "{settled}");
+
+    let [before, respreading, after, ..] = kept.phases.as_slice() else {
+        panic!("{:?}", kept.phases)
+    };
+    assert_eq!(before.robots, [0, 1, 2, 3]);
+    assert!((before.spread_at_start - 1.0).abs() < 1e-3);
+    assert!(respreading.respreading && !after.respreading);
+    assert_eq!((respreading.start, respreading.end), (100.0, settled));
+    assert!((respreading.spread_at_start - 1.5).abs() < 0.01);
+    assert!(respreading.spread_at_end < 1.01, "{respreading:?}");
+    assert_eq!(after.robots, [0, 1, 3]);
+    // Evenly spread again: three sweepers' worst idleness (L − 2rk)/(k·v).
+    let team = after.surveillance.unwrap();
+    let closed = (perimeter - 2.0 * r * 3.0) / (3.0 * team.mean_speed);
+    assert_eq!(team.ideal_worst_idleness, closed);
+    let error = team.report.worst_idleness / closed - 1.0;
+    assert!(error.abs() < 0.01, "{team:?} against {closed} s");
+    // Later phases: robots ending their six laps one after the other.
+    assert!(kept.phases[3..].iter().all(|p| p.robots.len() < 3));
+
+    // Not re-spread, the three keep the dropped robot's gap of L/2.
+    let left = sweepers_with_a_dropout(false, 100.0, stall_timeout);
+    assert!(left.dropouts[0].holds.is_empty() && left.dropouts[0].settled_at.is_none());
+    let after = &left.phases[1];
+    assert!(!after.respreading);
+    assert!((after.spread_at_start - 1.5).abs() < 0.01);
+    let team = after.surveillance.unwrap();
+    let gap = (0.5 * perimeter - 2.0 * r) / team.mean_speed;
+    let error = team.report.worst_idleness / gap - 1.0;
+    assert!(error.abs() < 0.01, "{team:?} against {gap} s");
+    // The runs are one until the drop-out.
+    assert_eq!(left.phases[0], kept.phases[0]);
 }

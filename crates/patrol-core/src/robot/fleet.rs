@@ -40,6 +40,25 @@
 //! that waits longer than its stall timeout then fails the run, and its
 //! error says how long the keeper held it.
 //!
+//! # Drop-outs
+//!
+//! A robot may be scheduled to drop out ([`Dropout`]): at the first step
+//! at or after its time it stops where it is and leaves the boundary, as
+//! a robot that has ended. With re-spreading on, the robots still on duty
+//! then spread evenly again without leaving their plans: robot i's
+//! along-track position `a_i` (sorted along the contour) is set against an
+//! even spread `c + i·L/m` of the m robots, and each robot holds still for
+//! `(e_i − min e) / v` seconds, where `e_i = a_i − i·L/m` and `v` is its
+//! mean along-track speed so far. Only delays are needed (the robot with
+//! the least `e` does not wait), no robot overtakes another, and every
+//! robot goes on through its own waypoints bit for bit: the plan is the
+//! allies' to reproduce, only its timing changes. A robot holding for the
+//! team is an obstacle to the keeper like a held one, and its hold does
+//! not count toward its stall timeout. The run is reported in
+//! [`TeamPhase`]s: before a drop-out, while re-spreading, and after it,
+//! each with the team's surveillance beside the ideal for the robots then
+//! on duty, and how evenly they were spread at its start and end.
+//!
 //! Without a keeper every robot's samples, laps and report are those of
 //! [`Simulation::following`] with its planner alone, bit for bit. The step
 //! budget `max_steps` is shared: each of k robots may take
@@ -162,6 +181,64 @@ pub struct TeamSurveillance {
     pub ideal_worst_idleness: f64,
 }
 
+/// A robot scheduled to drop out of the fleet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dropout {
+    /// The robot, by its position in the fleet.
+    pub robot: usize,
+    /// When, seconds, positive: it leaves at the first step at or after it.
+    pub time: f64,
+}
+
+/// A drop-out that happened, and the team's re-spread.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DropoutReport {
+    /// The robot that dropped out.
+    pub robot: usize,
+    /// When it left, seconds (a step time).
+    pub time: f64,
+    /// How long each robot still on duty was to hold to spread the team
+    /// again, seconds, in fleet order (empty without re-spreading).
+    pub holds: Vec<(usize, f64)>,
+    /// When the last of those holds ended; none while one is under way,
+    /// when the run ended first, or when a later drop-out replaced them.
+    pub settled_at: Option<f64>,
+}
+
+/// A stretch of the run with the same robots on duty: phases end where a
+/// robot drops out or ends, and where a re-spread begins or ends.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TeamPhase {
+    /// Its start, seconds.
+    pub start: f64,
+    /// Its end, seconds.
+    pub end: f64,
+    /// The robots on duty at its start, in fleet order.
+    pub robots: Vec<usize>,
+    /// Whether robots were holding to re-spread during it.
+    pub respreading: bool,
+    /// The largest along-track gap between two consecutive robots on duty,
+    /// over L/m (1 when evenly spread), at its start.
+    pub spread_at_start: f64,
+    /// The same at its end.
+    pub spread_at_end: f64,
+    /// The team's watch of the boundary during it (from its start: every
+    /// point counts as watched then), with a sensor.
+    pub surveillance: Option<TeamSurveillance>,
+}
+
+/// The phase under way.
+#[derive(Debug, Clone)]
+struct OpenPhase {
+    start: f64,
+    robots: Vec<usize>,
+    respreading: bool,
+    spread_at_start: f64,
+    monitor: Option<SurveillanceMonitor>,
+    /// The on-duty robots' path lengths at its start.
+    lengths: Vec<f64>,
+}
+
 /// Why a fleet simulation was refused or stopped.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum FleetSimulationError {
@@ -199,6 +276,33 @@ pub enum FleetSimulationError {
     /// The team's sensor settings are refused (range or spacing).
     #[error("{0}")]
     Surveillance(SimulationError),
+    /// A drop-out names a robot the fleet does not have.
+    #[error("dropouts[{index}]: the fleet has no robot {robot}")]
+    DropoutRobot {
+        /// The drop-out, by its position in the list.
+        index: usize,
+        /// The robot it names.
+        robot: usize,
+    },
+    /// A robot drops out more than once.
+    #[error("dropouts[{index}]: robot {robot} already drops out")]
+    DropoutTwice {
+        /// The drop-out, by its position in the list.
+        index: usize,
+        /// The robot.
+        robot: usize,
+    },
+    /// A drop-out's time is not a positive number of seconds.
+    #[error("dropouts[{index}].at = {time} is not allowed: expected a positive number of seconds")]
+    DropoutTime {
+        /// The drop-out, by its position in the list.
+        index: usize,
+        /// Its time.
+        time: f64,
+    },
+    /// Every robot would drop out.
+    #[error("all {0} robots drop out: at least one stays on duty")]
+    EveryRobotDropsOut(usize),
     /// The caller's [`Progress`] asked the run to stop.
     #[error(transparent)]
     Stopped(#[from] crate::progress::Stopped),
@@ -248,6 +352,15 @@ pub struct FleetSimulation {
     scratch: Scratch,
     done: bool,
     failure: Option<FleetSimulationError>,
+    /// Drop-outs still to come, by step, the earliest first.
+    dropouts: VecDeque<(u64, usize)>,
+    respread: bool,
+    /// Per robot: steps it is still to hold for the team's re-spread.
+    holds: Vec<u64>,
+    dropped: Vec<DropoutReport>,
+    /// The phases that have ended, and the one under way (with drop-outs).
+    phases: Vec<TeamPhase>,
+    phase: Option<OpenPhase>,
 }
 
 impl FleetSimulation {
@@ -324,6 +437,12 @@ impl FleetSimulation {
             scratch: Scratch::default(),
             done: false,
             failure: None,
+            dropouts: VecDeque::new(),
+            respread: false,
+            holds: vec![0; k],
+            dropped: Vec::new(),
+            phases: Vec::new(),
+            phase: None,
             robots,
         };
         if let Some(s) = separation.filter(|s| s.keep)
@@ -337,6 +456,58 @@ impl FleetSimulation {
         }
         fleet.measure();
         Ok(fleet)
+    }
+
+    /// Schedules robots to drop out, before the run starts; with
+    /// `respread`, the robots still on duty spread evenly again after each
+    /// (see the module documentation). A robot that has ended by then does
+    /// not drop out, and one scheduled after the run's end never does.
+    ///
+    /// # Errors
+    /// [`FleetSimulationError::DropoutRobot`],
+    /// [`FleetSimulationError::DropoutTwice`],
+    /// [`FleetSimulationError::DropoutTime`] and
+    /// [`FleetSimulationError::EveryRobotDropsOut`].
+    pub fn with_dropouts(
+        mut self,
+        dropouts: &[Dropout],
+        respread: bool,
+    ) -> Result<Self, FleetSimulationError> {
+        debug_assert_eq!(self.step, 0, "drop-outs are scheduled before the run");
+        let k = self.robots.len();
+        let mut seen = vec![false; k];
+        let mut scheduled = Vec::with_capacity(dropouts.len());
+        for (index, d) in dropouts.iter().enumerate() {
+            if d.robot >= k {
+                return Err(FleetSimulationError::DropoutRobot {
+                    index,
+                    robot: d.robot,
+                });
+            }
+            if std::mem::replace(&mut seen[d.robot], true) {
+                return Err(FleetSimulationError::DropoutTwice {
+                    index,
+                    robot: d.robot,
+                });
+            }
+            if !(d.time.is_finite() && d.time > 0.0) {
+                return Err(FleetSimulationError::DropoutTime {
+                    index,
+                    time: d.time,
+                });
+            }
+            scheduled.push(((d.time / self.dt).ceil().max(1.0) as u64, d.robot));
+        }
+        if !dropouts.is_empty() && seen.iter().all(|&s| s) {
+            return Err(FleetSimulationError::EveryRobotDropsOut(k));
+        }
+        scheduled.sort_by_key(|&(step, _)| step);
+        self.dropouts = scheduled.into();
+        self.respread = respread;
+        if !dropouts.is_empty() {
+            self.phase = Some(self.open_phase(false));
+        }
+        Ok(self)
     }
 
     /// The robots' simulations, in fleet order.
@@ -416,18 +587,29 @@ impl FleetSimulation {
     pub fn surveillance(&self) -> Option<TeamSurveillance> {
         let monitor = self.monitor.as_ref()?;
         let time = self.time();
-        let report = monitor.report(time);
-        let k = self.robots.len() as f64;
         let length: f64 = self.robots.iter().map(Simulation::path_length).sum();
-        let mean_speed = if time > 0.0 { length / (k * time) } else { 0.0 };
-        let ideal_period = self.perimeter / (k * mean_speed);
-        let uncovered = (self.perimeter - 2.0 * report.sensor_range * k).max(0.0);
-        Some(TeamSurveillance {
-            report,
-            mean_speed,
-            ideal_period,
-            ideal_worst_idleness: uncovered / (k * mean_speed),
-        })
+        Some(team_figures(
+            self.perimeter,
+            monitor.report(time),
+            self.robots.len(),
+            length,
+            time,
+        ))
+    }
+
+    /// The drop-outs so far, in the order they happened.
+    pub fn dropouts(&self) -> &[DropoutReport] {
+        &self.dropped
+    }
+
+    /// The run's phases so far, the one under way ending now; empty
+    /// without drop-outs (O(M) with a sensor).
+    pub fn phases(&self) -> Vec<TeamPhase> {
+        let mut phases = self.phases.clone();
+        if let Some(open) = self.phase.as_ref().filter(|p| p.start < self.time()) {
+            phases.push(self.close_phase(open));
+        }
+        phases
     }
 
     /// Each boundary point's idleness under the team so far, along the
@@ -514,6 +696,8 @@ impl FleetSimulation {
             closest: self.closest,
             separation: self.separation(),
             surveillance: self.surveillance(),
+            dropouts: self.dropped.clone(),
+            phases: self.phases(),
         }
     }
 
@@ -526,7 +710,9 @@ impl FleetSimulation {
     /// One fleet step: arrive, keep apart, sample, integrate, measure.
     fn advance(&mut self) -> Result<(), FleetSimulationError> {
         debug_assert!(!self.done);
+        self.drop_out_due();
         let mut running = false;
+        let mut ended = false;
         for (i, sim) in self.robots.iter_mut().enumerate() {
             if sim.is_done() {
                 continue;
@@ -549,8 +735,14 @@ impl FleetSimulation {
                         });
                     }
                     running |= !finished;
+                    ended |= finished;
                 }
             }
+        }
+        if ended && self.phase.is_some() {
+            // Fewer robots on duty: a new phase.
+            let respreading = self.phase.as_ref().is_some_and(|p| p.respreading);
+            self.begin_phase(respreading);
         }
         if !running {
             self.done = true;
@@ -562,17 +754,20 @@ impl FleetSimulation {
                 if sim.is_done() {
                     continue;
                 }
+                let holding = self.holds[i] > 0;
+                if holding {
+                    sim.apply_in_fleet(Command::STOP);
+                }
                 if sim.is_output_step() {
                     self.pending.push_back(FleetSample {
                         robot: i,
                         sample: sim.sample_now(),
                     });
                 }
-                let step = sim.propose();
+                let step = if holding { sim.hold() } else { sim.propose() };
                 sim.take_in_fleet(step);
             }
-            self.step += 1;
-            self.measure();
+            self.end_step();
             return Ok(());
         }
         self.choose_steps();
@@ -592,17 +787,211 @@ impl FleetSimulation {
                 sim.take_in_fleet(step);
             }
         }
+        self.end_step();
+        Ok(())
+    }
+
+    /// After the robots' steps: the clock, the holds for the team, the
+    /// measures, and the end of a re-spread.
+    fn end_step(&mut self) {
+        for (sim, hold) in self.robots.iter_mut().zip(&mut self.holds) {
+            if *hold > 0 {
+                if sim.is_done() {
+                    *hold = 0;
+                } else {
+                    sim.excuse_step();
+                    *hold -= 1;
+                }
+            }
+        }
         self.step += 1;
         self.measure();
-        Ok(())
+        if self.phase.as_ref().is_some_and(|p| p.respreading) && self.holds.iter().all(|&h| h == 0)
+        {
+            let now = self.time();
+            if let Some(last) = self.dropped.last_mut() {
+                last.settled_at = Some(now);
+            }
+            self.begin_phase(false);
+        }
+    }
+
+    /// Takes out the robots due to drop out at this step, and plans the
+    /// re-spread of the others.
+    fn drop_out_due(&mut self) {
+        while let Some(&(step, robot)) = self.dropouts.front() {
+            if step > self.step {
+                break;
+            }
+            self.dropouts.pop_front();
+            let sim = &mut self.robots[robot];
+            if sim.is_done() {
+                continue;
+            }
+            sim.leave_in_fleet();
+            self.pending.push_back(FleetSample {
+                robot,
+                sample: sim.sample_now(),
+            });
+            self.holds.fill(0);
+            let holds = if self.respread {
+                self.respread_holds()
+            } else {
+                Vec::new()
+            };
+            for &(i, steps) in &holds {
+                self.holds[i] = steps;
+            }
+            let respreading = holds.iter().any(|&(_, steps)| steps > 0);
+            self.dropped.push(DropoutReport {
+                robot,
+                time: self.time(),
+                holds: holds
+                    .iter()
+                    .map(|&(i, steps)| (i, steps as f64 * self.dt))
+                    .collect(),
+                settled_at: (self.respread && !respreading).then(|| self.time()),
+            });
+            self.begin_phase(respreading);
+        }
+    }
+
+    /// Each on-duty robot's hold, in steps, that spreads the team evenly
+    /// again (the module documentation's `(e_i − min e) / v`), in fleet
+    /// order.
+    fn respread_holds(&self) -> Vec<(usize, u64)> {
+        let mut on_duty: Vec<(f64, usize)> = self
+            .robots
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| !r.is_done())
+            .map(|(i, r)| (r.along_track(), i))
+            .collect();
+        let m = on_duty.len();
+        if m < 2 {
+            return Vec::new();
+        }
+        on_duty.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let slot = self.perimeter / m as f64;
+        let excess: Vec<f64> = on_duty
+            .iter()
+            .enumerate()
+            .map(|(n, &(a, _))| a - n as f64 * slot)
+            .collect();
+        let least = excess.iter().copied().fold(f64::INFINITY, f64::min);
+        let mut holds: Vec<(usize, u64)> = on_duty
+            .iter()
+            .zip(&excess)
+            .map(|(&(_, i), &e)| {
+                let speed = self.robots[i].along_track_speed();
+                let seconds = if speed > 0.0 {
+                    (e - least) / speed
+                } else {
+                    0.0
+                };
+                (i, (seconds / self.dt).round() as u64)
+            })
+            .collect();
+        holds.sort_by_key(|&(i, _)| i);
+        holds
+    }
+
+    /// The largest along-track gap between consecutive robots of `robots`,
+    /// over L/m: 1 when evenly spread (1 for one robot, 0 for none).
+    fn spread(&self, robots: &[usize]) -> f64 {
+        let mut along: Vec<f64> = robots
+            .iter()
+            .map(|&i| self.robots[i].along_track())
+            .collect();
+        let m = along.len();
+        if m == 0 {
+            return 0.0;
+        }
+        along.sort_by(f64::total_cmp);
+        let wrap = along[0] + self.perimeter - along[m - 1];
+        let largest = along.windows(2).map(|w| w[1] - w[0]).fold(wrap, f64::max);
+        largest * m as f64 / self.perimeter
+    }
+
+    /// A phase that starts now with the robots on duty.
+    fn open_phase(&self, respreading: bool) -> OpenPhase {
+        let now = self.time();
+        let robots: Vec<usize> = (0..self.robots.len())
+            .filter(|&i| !self.robots[i].is_done())
+            .collect();
+        OpenPhase {
+            start: now,
+            lengths: robots
+                .iter()
+                .map(|&i| self.robots[i].path_length())
+                .collect(),
+            spread_at_start: self.spread(&robots),
+            robots,
+            respreading,
+            monitor: self.monitor.as_ref().map(|m| {
+                let mut fresh = m.restarted(now);
+                for sim in self.robots.iter().filter(|r| !r.is_done()) {
+                    fresh.observe(now, sim.position());
+                }
+                fresh
+            }),
+        }
+    }
+
+    /// `open`'s figures, ending now.
+    fn close_phase(&self, open: &OpenPhase) -> TeamPhase {
+        let now = self.time();
+        let length: f64 = open
+            .robots
+            .iter()
+            .zip(&open.lengths)
+            .map(|(&i, &start)| self.robots[i].path_length() - start)
+            .sum();
+        TeamPhase {
+            start: open.start,
+            end: now,
+            robots: open.robots.clone(),
+            respreading: open.respreading,
+            spread_at_start: open.spread_at_start,
+            spread_at_end: self.spread(&open.robots),
+            surveillance: open.monitor.as_ref().map(|m| {
+                team_figures(
+                    self.perimeter,
+                    m.report(now),
+                    open.robots.len(),
+                    length,
+                    now - open.start,
+                )
+            }),
+        }
+    }
+
+    /// Ends the phase under way now (kept if it lasted) and starts the next,
+    /// if any robot is still on duty.
+    fn begin_phase(&mut self, respreading: bool) {
+        if let Some(open) = self.phase.take()
+            && open.start < self.time()
+        {
+            let closed = self.close_phase(&open);
+            self.phases.push(closed);
+        }
+        if self.robots.iter().any(|r| !r.is_done()) {
+            self.phase = Some(self.open_phase(respreading));
+        }
     }
 
     /// Fills `self.chosen` with each running robot's step, keeping the
     /// separation: its full command, or slowed as the module documentation
     /// says.
     fn choose_steps(&mut self) {
-        for (sim, chosen) in self.robots.iter().zip(&mut self.chosen) {
-            *chosen = (!sim.is_done()).then(|| (sim.command(), sim.propose()));
+        for ((sim, chosen), &hold) in self.robots.iter().zip(&mut self.chosen).zip(&self.holds) {
+            *chosen = (!sim.is_done()).then(|| {
+                if hold > 0 {
+                    (Command::STOP, sim.hold())
+                } else {
+                    (sim.command(), sim.propose())
+                }
+            });
         }
         let Some(min) = self.separation.filter(|s| s.keep).map(|s| s.min_separation) else {
             return;
@@ -636,7 +1025,7 @@ impl FleetSimulation {
             next[slow] = self.next_position(slow);
         }
         for (i, &l) in level.iter().enumerate() {
-            if self.robots[i].is_done() {
+            if self.robots[i].is_done() || self.holds[i] > 0 {
                 continue;
             }
             match l {
@@ -692,6 +1081,11 @@ impl FleetSimulation {
     fn measure(&mut self) {
         let t = self.time();
         if let Some(m) = &mut self.monitor {
+            for sim in self.robots.iter().filter(|r| !r.is_done()) {
+                m.observe(t, sim.position());
+            }
+        }
+        if let Some(m) = self.phase.as_mut().and_then(|p| p.monitor.as_mut()) {
             for sim in self.robots.iter().filter(|r| !r.is_done()) {
                 m.observe(t, sim.position());
             }
@@ -806,8 +1200,12 @@ impl Scratch {
     fn fill(&mut self, fleet: &FleetSimulation) {
         let robots = &fleet.robots;
         self.level.clear();
-        self.level
-            .extend(robots.iter().map(|r| if r.is_done() { HELD } else { 0 }));
+        self.level.extend(
+            robots
+                .iter()
+                .zip(&fleet.holds)
+                .map(|(r, &hold)| if r.is_done() || hold > 0 { HELD } else { 0 }),
+        );
         self.now.clear();
         self.now
             .extend(robots.iter().map(|r| (!r.is_done()).then(|| r.position())));
@@ -830,8 +1228,40 @@ pub struct FleetReport {
     pub closest: Option<Approach>,
     /// The separation figures, when one is given.
     pub separation: Option<SeparationReport>,
-    /// The team's watch of the boundary, with a sensor.
+    /// The team's watch of the boundary, with a sensor (over the whole run:
+    /// its mean speed and ideal count every robot for all of it, dropped
+    /// out or not; see `phases`).
     pub surveillance: Option<TeamSurveillance>,
+    /// The drop-outs that happened, in order.
+    pub dropouts: Vec<DropoutReport>,
+    /// The run in phases of the same robots on duty; empty without
+    /// drop-outs.
+    pub phases: Vec<TeamPhase>,
+}
+
+/// The team's figures from a monitor's `report` for `k` robots that went
+/// `length` metres in all over `duration` seconds.
+fn team_figures(
+    perimeter: f64,
+    report: SurveillanceReport,
+    k: usize,
+    length: f64,
+    duration: f64,
+) -> TeamSurveillance {
+    let k = k as f64;
+    let mean_speed = if duration > 0.0 {
+        length / (k * duration)
+    } else {
+        0.0
+    };
+    let ideal_period = perimeter / (k * mean_speed);
+    let uncovered = (perimeter - 2.0 * report.sensor_range * k).max(0.0);
+    TeamSurveillance {
+        report,
+        mean_speed,
+        ideal_period,
+        ideal_worst_idleness: uncovered / (k * mean_speed),
+    }
 }
 
 impl Iterator for FleetSimulation {
@@ -1031,6 +1461,93 @@ mod tests {
             FleetSimulation::new(planners(&c, 40, &[0], 0.0), &c, posed, run, None).err(),
             Some(FleetSimulationError::InitialPose)
         );
+        let two = || FleetSimulation::new(planners(&c, 40, &[0, 20], 0.0), &c, robot, run, None);
+        let at = |robot, time| Dropout { robot, time };
+        for (dropouts, expected) in [
+            (
+                vec![at(2, 1.0)],
+                FleetSimulationError::DropoutRobot { index: 0, robot: 2 },
+            ),
+            (
+                vec![at(0, 1.0), at(0, 2.0)],
+                FleetSimulationError::DropoutTwice { index: 1, robot: 0 },
+            ),
+            (
+                vec![at(1, 0.0)],
+                FleetSimulationError::DropoutTime {
+                    index: 0,
+                    time: 0.0,
+                },
+            ),
+            (
+                vec![at(1, 1.0), at(0, 5.0)],
+                FleetSimulationError::EveryRobotDropsOut(2),
+            ),
+        ] {
+            assert_eq!(
+                two().unwrap().with_dropouts(&dropouts, true).err(),
+                Some(expected)
+            );
+        }
+        assert!(matches!(
+            two().unwrap().with_dropouts(&[at(1, f64::NAN)], true),
+            Err(FleetSimulationError::DropoutTime { index: 0, .. })
+        ));
+    }
+
+    #[test]
+    fn a_drop_out_changes_nothing_before_it_and_after_the_end_never_happens() {
+        let c = circle(5.0);
+        let run = RunConfig::new(EndCondition::Laps(2));
+        let fleet = || {
+            FleetSimulation::new(
+                planners(&c, 40, &[0, 13, 27], 1.2),
+                &c,
+                RobotParams::default(),
+                run,
+                None,
+            )
+            .unwrap()
+        };
+        let states =
+            |fleet: FleetSimulation| -> Vec<FleetSample> { fleet.map(Result::unwrap).collect() };
+        let alone = states(fleet());
+        let end = alone.last().unwrap().sample.t;
+        let late = fleet()
+            .with_dropouts(
+                &[Dropout {
+                    robot: 1,
+                    time: 2.0 * end,
+                }],
+                true,
+            )
+            .unwrap();
+        let mut late_run = late.clone();
+        assert_eq!(states(late), alone);
+        let report = late_run.run_to_end().unwrap();
+        assert!(report.dropouts.is_empty());
+        // Phases split where each robot ends its laps.
+        assert_eq!(report.phases[0].robots, [0, 1, 2]);
+        assert!(report.phases.windows(2).all(|w| w[0].end == w[1].start));
+        let early = states(
+            fleet()
+                .with_dropouts(
+                    &[Dropout {
+                        robot: 1,
+                        time: 10.0,
+                    }],
+                    true,
+                )
+                .unwrap(),
+        );
+        let before = |s: &&FleetSample| s.sample.t < 10.0;
+        assert_eq!(
+            early.iter().filter(before).collect::<Vec<_>>(),
+            alone.iter().filter(before).collect::<Vec<_>>()
+        );
+        // Robot 1's last state is where it dropped out.
+        let last = early.iter().rfind(|s| s.robot == 1).unwrap();
+        assert_eq!(last.sample.t, 10.0);
     }
 
     #[test]

@@ -65,8 +65,9 @@ pub mod wheels;
 pub use control::{Command, LeeGains, TrackingError, wrap_angle};
 pub use error::{SimulationError, SimulationField, SweepError, SweepField};
 pub use fleet::{
-    Approach, FleetReport, FleetSample, FleetSimulation, FleetSimulationError, SeparationConfig,
-    SeparationReport, TeamSurveillance, Violation, Yielding,
+    Approach, Dropout, DropoutReport, FleetReport, FleetSample, FleetSimulation,
+    FleetSimulationError, SeparationConfig, SeparationReport, TeamPhase, TeamSurveillance,
+    Violation, Yielding,
 };
 pub use laps::{LapMetrics, LapSummary, MAX_LAP_RECORDS};
 pub use limits::Limits;

@@ -702,6 +702,34 @@ impl Simulation {
         (sample.arc_position - behind).rem_euclid(contour.perimeter())
     }
 
+    /// Ends the run here, at the start of a step: the robot drops out of
+    /// its fleet. Its report stands as it is now.
+    pub(super) fn leave_in_fleet(&mut self) {
+        debug_assert_eq!(self.phase, Phase::Arrive);
+        self.phase = Phase::Done;
+    }
+
+    /// Excuses the step just taken from the stall timeout: the robot was
+    /// told to hold, not failing to reach its target.
+    pub(super) fn excuse_step(&mut self) {
+        self.target_since = (self.target_since + 1).min(self.step);
+    }
+
+    /// Mean arc length the robot advances along the contour per second so
+    /// far, from the waypoints it has reached (each one sample, L/p on
+    /// average), or its path length when it has reached none; 0 at t = 0.
+    pub(super) fn along_track_speed(&self) -> f64 {
+        let time = self.time();
+        if time <= 0.0 {
+            return 0.0;
+        }
+        let contour = self.planner.plan().contour();
+        match self.waypoints_reached() {
+            0 => self.path_length / time,
+            n => n as f64 * contour.perimeter() / contour.len() as f64 / time,
+        }
+    }
+
     /// The command in effect at the current step.
     pub(super) fn command(&self) -> Command {
         self.velocity

@@ -108,6 +108,8 @@ pub struct SurveillanceMonitor {
     ever_watched: u64,
     worst_gap: f64,
     sum_gap2: f64,
+    /// When the watch began, seconds: every point counts as watched then.
+    start: f64,
 }
 
 impl SurveillanceMonitor {
@@ -229,6 +231,27 @@ impl SurveillanceMonitor {
             ever_watched: 0,
             worst_gap: 0.0,
             sum_gap2: 0.0,
+            start: 0.0,
+        }
+    }
+
+    /// A monitor of the same boundary and sensor whose watch begins at
+    /// `start` (seconds): every point counts as watched then, and its
+    /// figures cover `start` to the time they are asked for.
+    pub fn restarted(&self, start: f64) -> Self {
+        let m = self.xs.len();
+        Self {
+            last: vec![start; m],
+            point_worst: vec![0.0; m],
+            point_sum2: vec![0.0; m],
+            stamp: vec![0; m],
+            lap_stamp: 1,
+            lap_watched: 0,
+            ever_watched: 0,
+            worst_gap: 0.0,
+            sum_gap2: 0.0,
+            start,
+            ..self.clone()
         }
     }
 
@@ -303,8 +326,9 @@ impl SurveillanceMonitor {
         coverage
     }
 
-    /// The figures up to `time` (seconds, not before the last observation),
-    /// in O(M).
+    /// The figures from the watch's start (0 unless
+    /// [`SurveillanceMonitor::restarted`]) up to `time` (seconds, not
+    /// before the last observation), in O(M).
     pub fn report(&self, time: f64) -> SurveillanceReport {
         let mut worst = self.worst_gap;
         let mut sum = self.sum_gap2;
@@ -320,8 +344,8 @@ impl SurveillanceMonitor {
             time,
             watched_fraction: self.ever_watched as f64 / m,
             worst_idleness: worst,
-            mean_idleness: if time > 0.0 {
-                sum / (2.0 * m * time)
+            mean_idleness: if time > self.start {
+                sum / (2.0 * m * (time - self.start))
             } else {
                 0.0
             },
@@ -343,8 +367,8 @@ impl SurveillanceMonitor {
                     arc_position: self.arc[j],
                     point: Point2::new(self.xs[j], self.ys[j]),
                     worst: self.point_worst[j].max(open),
-                    mean: if time > 0.0 {
-                        (self.point_sum2[j] + open * open) / (2.0 * time)
+                    mean: if time > self.start {
+                        (self.point_sum2[j] + open * open) / (2.0 * (time - self.start))
                     } else {
                         0.0
                     },
