@@ -69,6 +69,9 @@ SEMANTIC = [
     # are to keep, and a robot's run named by its id.
     (r"/min_separation", r"robots \".*\" and \".*\" start \S+ m apart, closer than min_separation"),
     (r"/robot", r"robot \".*\": the robot did not reach waypoint"),
+    # Drop-outs name the fleet's robots, each once, and leave one on duty.
+    (r"/dropouts/\d+/id", r"(the fleet has no robot \".*\"|robot \".*\" already drops out)"),
+    (r"/dropouts", r"all \d+ robots drop out"),
     # Detection estimates: each trial's generator validated as any seed, and
     # trials × boundary points within a bound.
     (r"/trials", r"trials × (boundary points|robots|the robots' start indices) = \d+ × \d+"),

@@ -3,7 +3,8 @@
 //! seed or secret and start index, bit for bit), a robot starting on sample
 //! 0 is `POST /v1/simulations` of its seed, the stream is the response in
 //! time order, the separation keeper keeps what it is asked to, the team
-//! watches the boundary together, and bad fleets are refused at the field.
+//! watches the boundary together and spreads again when a robot drops
+//! out, and bad fleets are refused at the field.
 
 mod common;
 
@@ -284,6 +285,23 @@ async fn bad_fleet_simulations_are_refused_with_the_field_named() {
             with(json!({"surveillance": {"sensor_range": 1.0, "spacing": 1e-9}})),
             vec!["/surveillance/spacing"],
         ),
+        (
+            with(json!({"dropouts": [
+                {"id": "zulu", "at": 10},
+                {"id": "bravo", "at": 0},
+                {"id": "bravo", "at": 20},
+            ]})),
+            vec!["/dropouts/0/id", "/dropouts/1/at", "/dropouts/2/id"],
+        ),
+        (
+            with(json!({"dropouts": [
+                {"id": "alpha", "at": 10},
+                {"id": "bravo", "at": 10},
+                {"id": "charlie", "at": 10},
+            ]})),
+            vec!["/dropouts"],
+        ),
+        (with(json!({"respread": false})), vec!["/respread"]),
     ];
     for path in ["/v1/fleet/simulations", "/v1/fleet/simulations/stream"] {
         for (body, expected) in &cases {
@@ -304,6 +322,135 @@ async fn bad_fleet_simulations_are_refused_with_the_field_named() {
             .contains(r#"robots \"a\" and \"b\" start"#),
         "{problem}"
     );
+}
+
+/// Four robots spread evenly on the paper's polygon, watching it; bravo
+/// drops out after 60 s.
+fn four_with_a_dropout(respread: bool) -> Value {
+    let mut body = paper_fleet();
+    body["robots"] = json!([{"id": "alpha"}, {"id": "bravo"}, {"id": "charlie"}, {"id": "delta"}]);
+    body["surveillance"] = json!({"sensor_range": 1.0});
+    body["end"] = json!({"laps": 2});
+    body["dropouts"] = json!([{"id": "bravo", "at": 60}]);
+    body["respread"] = json!(respread);
+    body
+}
+
+#[tokio::test]
+async fn a_robot_drops_out_and_the_others_spread_again_along_their_own_plans() {
+    let app = TestApp::spawn().await;
+    let request = four_with_a_dropout(true);
+    let fleet = post_json(&app, "/v1/fleet/simulations", &request).await;
+    let robots = fleet["robots"].as_array().unwrap();
+    let bravo = &robots[1];
+    assert_eq!(bravo["dropped_out_at"], 60.0);
+    assert_eq!(bravo["report"]["time"], 60.0);
+    assert_eq!(
+        bravo["samples"].as_array().unwrap().last().unwrap()["t"],
+        60.0
+    );
+    assert!(
+        robots
+            .iter()
+            .filter(|r| r["id"] != "bravo")
+            .all(|r| r.get("dropped_out_at").is_none())
+    );
+
+    let dropouts = fleet["dropouts"].as_array().unwrap();
+    assert_eq!(dropouts.len(), 1, "{dropouts:?}");
+    let dropout = &dropouts[0];
+    assert_eq!(
+        (dropout["robot"].as_str(), dropout["at"].as_f64()),
+        (Some("bravo"), Some(60.0))
+    );
+    let holds = dropout["holds"].as_array().unwrap();
+    let holders: Vec<&str> = holds.iter().map(|h| h["robot"].as_str().unwrap()).collect();
+    assert_eq!(holders, ["alpha", "charlie", "delta"]);
+    let times: Vec<f64> = holds.iter().map(|h| h["time"].as_f64().unwrap()).collect();
+    assert!(
+        times.contains(&0.0) && times.iter().any(|&t| t > 0.0),
+        "{times:?}"
+    );
+    let settled = dropout["settled_at"].as_f64().unwrap();
+    let longest = times.iter().copied().fold(0.0, f64::max);
+    assert!((settled - 60.0 - longest).abs() < 1e-6, "{dropout}");
+
+    let phases = fleet["phases"].as_array().unwrap();
+    let (before, respreading, after) = (&phases[0], &phases[1], &phases[2]);
+    assert_eq!(
+        before["robots"],
+        json!(["alpha", "bravo", "charlie", "delta"])
+    );
+    assert_eq!(
+        (before["start"].as_f64(), before["end"].as_f64()),
+        (Some(0.0), Some(60.0))
+    );
+    assert_eq!(respreading["respreading"], true);
+    assert_eq!(respreading["end"].as_f64(), Some(settled));
+    assert_eq!(after["robots"], json!(["alpha", "charlie", "delta"]));
+    assert_eq!(after["respreading"], false);
+    let spread = |p: &Value, at: &str| p[at].as_f64().unwrap();
+    assert!(
+        spread(respreading, "spread_at_start") > 1.3,
+        "{respreading}"
+    );
+    assert!(spread(after, "spread_at_start") < spread(respreading, "spread_at_start"));
+    for p in [before, respreading, after] {
+        let s = &p["surveillance"];
+        assert!(s["worst_idleness"].as_f64().unwrap() > 0.0, "{p}");
+        assert!(s["ideal_worst_idleness"].as_f64().unwrap() > 0.0, "{p}");
+    }
+    assert!(phases.windows(2).all(|w| w[0]["end"] == w[1]["start"]));
+
+    // A robot that held still goes on through its own plan, bit for bit.
+    let holder = holds
+        .iter()
+        .find(|h| h["time"].as_f64() > Some(0.0))
+        .unwrap();
+    let robot = robots.iter().find(|r| r["id"] == holder["robot"]).unwrap();
+    let waypoints = robot["waypoints"].as_array().unwrap();
+    let mut plan = request.clone();
+    for member in [
+        "robots",
+        "robot",
+        "end",
+        "surveillance",
+        "dropouts",
+        "respread",
+    ] {
+        plan.as_object_mut().unwrap().remove(member);
+    }
+    plan["chaos"] = robot_chaos(robot);
+    plan["start_index"] = robot["start_index"].clone();
+    plan["count"] = json!(waypoints.len());
+    let alone = post_json(&app, "/v1/plans", &plan).await;
+    assert_eq!(&alone["waypoints"], &robot["waypoints"]);
+
+    // The stream ends with the same figures.
+    let lines = ndjson(&app, "/v1/fleet/simulations/stream", &request).await;
+    let end = lines.last().unwrap();
+    for member in ["dropouts", "phases", "time", "steps"] {
+        assert_eq!(end[member], fleet[member], "{member}");
+    }
+    assert_eq!(end["robots"][1]["dropped_out_at"], 60.0);
+
+    // Left as they are, the three keep bravo's gap.
+    let left = post_json(&app, "/v1/fleet/simulations", &four_with_a_dropout(false)).await;
+    let dropout = &left["dropouts"][0];
+    assert_eq!(dropout["holds"], json!([]));
+    assert!(dropout["settled_at"].is_null());
+    let after_left = &left["phases"][1];
+    assert_eq!(after_left["respreading"], false);
+    assert!(spread(after_left, "spread_at_start") > 1.3, "{after_left}");
+    let worst = |p: &Value| p["surveillance"]["worst_idleness"].as_f64().unwrap();
+    assert!(
+        worst(after) < worst(after_left),
+        "{after} against {after_left}"
+    );
+
+    // Without drop-outs, no phases.
+    let plain = post_json(&app, "/v1/fleet/simulations", &paper_fleet()).await;
+    assert!(plain.get("phases").is_none() && plain.get("dropouts").is_none());
 }
 
 fn detection(tau: f64, trials: u64) -> Value {

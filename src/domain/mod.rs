@@ -134,6 +134,10 @@ impl Problems {
         self.0.is_empty()
     }
 
+    pub(crate) fn len(&self) -> usize {
+        self.0.len()
+    }
+
     /// `Ok(value)` if nothing was recorded.
     pub(crate) fn finish<T>(self, value: Option<T>) -> Result<T, ServiceError> {
         match value {

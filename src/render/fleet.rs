@@ -3,7 +3,7 @@
 //! robot's run, and the fleet's figures).
 
 use patrol_core::robot::detection::PointDetection;
-use patrol_core::robot::{FleetReport, FleetSimulation};
+use patrol_core::robot::{FleetReport, FleetSimulation, TeamSurveillance};
 
 use super::plan::{containment_wire, contour_wire, projection, waypoint_wires};
 use super::simulation::run_report;
@@ -14,10 +14,10 @@ use crate::domain::simulation::{DetectionOutput, FleetSimulationOutput, FleetSim
 use crate::error::ServiceError;
 use crate::wire::StateWire;
 use crate::wire::fleet::{
-    ApproachWire, ChaoticDetectionWire, FleetDetectionResponse, FleetFiguresWire,
-    FleetPlanResponse, FleetSimulationEndWire, FleetSimulationResponse, PointDetectionWire,
-    RobotPlanWire, RobotRunEndWire, RobotRunWire, SeparationWire, SweepDetectionWire,
-    TeamSurveillanceWire, ViolationWire, YieldingWire,
+    ApproachWire, ChaoticDetectionWire, DropoutReportWire, FleetDetectionResponse,
+    FleetFiguresWire, FleetPlanResponse, FleetSimulationEndWire, FleetSimulationResponse, HoldWire,
+    PointDetectionWire, RobotPlanWire, RobotRunEndWire, RobotRunWire, SeparationWire,
+    SweepDetectionWire, TeamPhaseWire, TeamSurveillanceWire, ViolationWire, YieldingWire,
 };
 use crate::wire::plan::{NextWire, WaypointWire};
 use crate::wire::simulation::{LapSummaryWire, LapWire, RobotSampleWire, SurveillanceReportWire};
@@ -109,13 +109,60 @@ pub fn fleet_figures(spec: &FleetSimulationSpec, report: &FleetReport) -> FleetF
                 })
                 .collect(),
         }),
-        surveillance: report.surveillance.as_ref().map(|t| TeamSurveillanceWire {
-            report: SurveillanceReportWire::from(&t.report),
-            mean_speed: t.mean_speed,
-            ideal_period: t.ideal_period,
-            ideal_worst_idleness: t.ideal_worst_idleness,
+        surveillance: report.surveillance.as_ref().map(team_surveillance),
+        dropouts: spec.has_dropouts().then(|| {
+            report
+                .dropouts
+                .iter()
+                .map(|d| DropoutReportWire {
+                    robot: ids[d.robot].to_owned(),
+                    at: d.time,
+                    holds: d
+                        .holds
+                        .iter()
+                        .map(|&(i, time)| HoldWire {
+                            robot: ids[i].to_owned(),
+                            time,
+                        })
+                        .collect(),
+                    settled_at: d.settled_at,
+                })
+                .collect()
+        }),
+        phases: spec.has_dropouts().then(|| {
+            report
+                .phases
+                .iter()
+                .map(|p| TeamPhaseWire {
+                    start: p.start,
+                    end: p.end,
+                    robots: p.robots.iter().map(|&i| ids[i].to_owned()).collect(),
+                    respreading: p.respreading,
+                    spread_at_start: p.spread_at_start,
+                    spread_at_end: p.spread_at_end,
+                    surveillance: p.surveillance.as_ref().map(team_surveillance),
+                })
+                .collect()
         }),
     }
+}
+
+fn team_surveillance(t: &TeamSurveillance) -> TeamSurveillanceWire {
+    TeamSurveillanceWire {
+        report: SurveillanceReportWire::from(&t.report),
+        mean_speed: t.mean_speed,
+        ideal_period: t.ideal_period,
+        ideal_worst_idleness: t.ideal_worst_idleness,
+    }
+}
+
+/// When robot `i` dropped out, if it did.
+fn dropped_out_at(report: &FleetReport, i: usize) -> Option<f64> {
+    report
+        .dropouts
+        .iter()
+        .find(|d| d.robot == i)
+        .map(|d| d.time)
 }
 
 /// The wire response of a simulated fleet.
@@ -140,6 +187,7 @@ pub fn simulation_response(
                 summary: out.summaries[i].as_ref().map(LapSummaryWire::from),
                 report: run_report(&out.report.robots[i], out.output_interval),
                 waypoints: out.waypoints[i].iter().map(WaypointWire::from).collect(),
+                dropped_out_at: dropped_out_at(&out.report, i),
             })
             .collect(),
         fleet: fleet_figures(spec, &out.report),
@@ -163,6 +211,7 @@ pub fn simulation_stream_end(
                 laps: sim.laps(i).iter().map(LapWire::from).collect(),
                 summary: sim.lap_summary(i).as_ref().map(LapSummaryWire::from),
                 report: run_report(&report.robots[i], interval),
+                dropped_out_at: dropped_out_at(&report, i),
             })
             .collect(),
         fleet: fleet_figures(spec, &report),

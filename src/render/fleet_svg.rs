@@ -18,7 +18,8 @@ const ROBOT_COLOURS: [&str; 8] = [
     palette::INK,
 ];
 
-/// The fleet on the map: contour, vicinity, each robot's path and start.
+/// The fleet on the map: contour, vicinity, each robot's path and start,
+/// and where a robot dropped out.
 pub fn simulation_svg(spec: &FleetSimulationSpec, out: &FleetSimulationOutput) -> String {
     let shared = &spec.fleet.shared;
     let curve: Vec<[f64; 2]> = shared.curve.polyline().iter().map(|p| [p.x, p.y]).collect();
@@ -61,6 +62,24 @@ pub fn simulation_svg(spec: &FleetSimulationSpec, out: &FleetSimulationOutput) -
             100.0 * t.report.watched_fraction
         ));
     }
+    for d in &out.report.dropouts {
+        let mut note = format!(
+            "{} out at t = {:.1} s",
+            spec.fleet.robots[d.robot].id, d.time
+        );
+        if let Some(settled) = d.settled_at {
+            note.push_str(&format!(", spread again by {settled:.1} s"));
+        }
+        let from = d.settled_at.unwrap_or(d.time);
+        let after = out.report.phases.iter().find(|p| p.start == from);
+        if let Some(t) = after.and_then(|p| p.surveillance.as_ref()) {
+            note.push_str(&format!(
+                "; then worst idleness {:.2} s (ideal {:.2} s)",
+                t.report.worst_idleness, t.ideal_worst_idleness
+            ));
+        }
+        plot.note(note);
+    }
     if let Some(d) = shared.plan.vicinity().diameter() {
         plot.band(
             curve.clone(),
@@ -76,14 +95,21 @@ pub fn simulation_svg(spec: &FleetSimulationSpec, out: &FleetSimulationOutput) -
         Stroke::solid(palette::GRID, 1.2),
         Some("contour C"),
     );
+    let mut dropped_legend = false;
     for (i, (robot, path)) in spec.fleet.robots.iter().zip(paths).enumerate() {
         let colour = ROBOT_COLOURS[i % ROBOT_COLOURS.len()];
         let start = path.first().copied();
+        let last = path.last().copied();
         // The legend names the first robots; past them, colours repeat.
         let label = (i < 2 * ROBOT_COLOURS.len()).then(|| format!("robot {}", robot.id));
         plot.line(path, false, Stroke::solid(colour, 1.0), label.as_deref());
         if let Some(start) = start {
             plot.markers(vec![start], colour, 4.0, false, None);
+        }
+        if let Some(last) = last.filter(|_| out.report.dropouts.iter().any(|d| d.robot == i)) {
+            let legend = (!dropped_legend).then_some("where a robot dropped out");
+            dropped_legend = true;
+            plot.markers(vec![last], colour, 7.0, true, legend);
         }
     }
     plot.render()

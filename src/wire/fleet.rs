@@ -168,7 +168,8 @@ pub struct FleetWaypointWire {
     "robot": {"output_interval": 1.0},
     "end": {"laps": 1},
     "surveillance": {"sensor_range": 1.0},
-    "min_separation": 1.0
+    "min_separation": 1.0,
+    "dropouts": [{"id": "bravo", "at": 20.0}]
 }))]
 pub struct FleetSimulationRequest {
     /// The closed contour the fleet patrols.
@@ -201,10 +202,33 @@ pub struct FleetSimulationRequest {
     /// command, then holding it for a step). Default true; false only
     /// reports the violations. Needs `min_separation`.
     pub keep_separation: Option<bool>,
+    /// Robots that drop out during the run, each at most once; at least
+    /// one robot stays on duty. A robot that has ended by then does not
+    /// drop out, and one due after the run's end never does.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dropouts: Option<Vec<DropoutWire>>,
+    /// After each drop-out, spread the robots still on duty evenly again:
+    /// each holds still for the delay that puts it L/m behind the robot
+    /// ahead (the plans are unchanged, only their timing). Default true;
+    /// needs `dropouts`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub respread: Option<bool>,
     /// `[lon, lat]` of the local frame's (0, 0), as for plans.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<[f64; 2]>, min_items = 2, max_items = 2, example = json!([2.2945, 48.8584]))]
     pub origin: Option<PointWire>,
+}
+
+/// A robot that drops out of the fleet.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({"id": "bravo", "at": 120.0}))]
+pub struct DropoutWire {
+    /// The robot's id, one of `robots[].id`.
+    pub id: String,
+    /// When it drops out, seconds, positive: it stops where it is at the
+    /// first step at or after this time and leaves the boundary.
+    pub at: f64,
 }
 
 impl FleetSimulationRequest {
@@ -249,7 +273,65 @@ pub struct FleetFiguresWire {
     /// With `min_separation`: its violations and what keeping it cost.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub separation: Option<SeparationWire>,
-    /// With a sensor: the team's watch of the boundary beside the ideal.
+    /// With a sensor: the team's watch of the boundary beside the ideal
+    /// (over the whole run, every robot counted for all of it: with
+    /// drop-outs, see `phases`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub surveillance: Option<TeamSurveillanceWire>,
+    /// With `dropouts`: those that happened, and the team's re-spread.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dropouts: Option<Vec<DropoutReportWire>>,
+    /// With `dropouts`: the run in phases of the same robots on duty,
+    /// split where a robot drops out or ends and where a re-spread begins
+    /// or ends: the team before and after.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub phases: Option<Vec<TeamPhaseWire>>,
+}
+
+/// A drop-out that happened.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[schema(example = json!({"robot": "bravo", "at": 120.0, "holds": [{"robot": "alpha", "time": 31.45}, {"robot": "charlie", "time": 0.0}], "settled_at": 151.45}))]
+pub struct DropoutReportWire {
+    /// The robot's id.
+    pub robot: String,
+    /// When it left, seconds.
+    pub at: f64,
+    /// How long each robot still on duty was to hold to spread the team
+    /// evenly again, in fleet order (empty with `respread: false`).
+    pub holds: Vec<HoldWire>,
+    /// When the last hold ended; null while one was under way at the end
+    /// of the run, when a later drop-out replaced them, or without
+    /// re-spreading.
+    pub settled_at: Option<f64>,
+}
+
+/// One robot's hold for the team's re-spread.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct HoldWire {
+    /// The robot's id.
+    pub robot: String,
+    /// Seconds it was to hold still (not counted toward its stall timeout).
+    pub time: f64,
+}
+
+/// A stretch of the run with the same robots on duty.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct TeamPhaseWire {
+    /// Its start, seconds.
+    pub start: f64,
+    /// Its end, seconds.
+    pub end: f64,
+    /// The robots on duty at its start, in fleet order.
+    pub robots: Vec<String>,
+    /// Whether robots held to re-spread during it.
+    pub respreading: bool,
+    /// The largest along-track gap between two consecutive robots of
+    /// `robots`, over L/m (1 when evenly spread), at its start.
+    pub spread_at_start: f64,
+    /// The same at its end.
+    pub spread_at_end: f64,
+    /// With a sensor: the team's watch during it (every point counted as
+    /// watched at its start) beside the ideal for its robots.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub surveillance: Option<TeamSurveillanceWire>,
 }
@@ -276,6 +358,9 @@ pub struct RobotRunWire {
     pub report: RunReportWire,
     /// The waypoints it reached, in order (from `start_index`).
     pub waypoints: Vec<WaypointWire>,
+    /// When it dropped out, seconds, if it did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dropped_out_at: Option<f64>,
 }
 
 /// Two robots at their closest.
@@ -382,6 +467,9 @@ pub struct RobotRunEndWire {
     pub summary: Option<LapSummaryWire>,
     /// Where its run ended.
     pub report: RunReportWire,
+    /// When it dropped out, seconds, if it did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dropped_out_at: Option<f64>,
 }
 
 /// One line of a fleet simulation stream: states in time order (robots in
@@ -472,6 +560,8 @@ impl FleetDetectionRequest {
             surveillance: Some(self.surveillance),
             min_separation: self.min_separation,
             keep_separation: self.keep_separation,
+            dropouts: None,
+            respread: None,
             origin: self.origin,
         }
     }

@@ -40,7 +40,8 @@ use patrol_core::{HenonParams, chaos::MAX_SEED_KEY_BYTES};
 
 use super::analysis::{BifurcationRequest, LyapunovRequest, ObserverWire, PredictabilityRequest};
 use super::fleet::{
-    FleetDetectionRequest, FleetPlanBody, FleetPlanRequest, FleetRobotWire, FleetSimulationRequest,
+    DropoutWire, FleetDetectionRequest, FleetPlanBody, FleetPlanRequest, FleetRobotWire,
+    FleetSimulationRequest,
 };
 use super::plan::ExportWire;
 use super::plan::{ContinueRequest, PlanBody, PlanRequest, ResumeWire};
@@ -328,6 +329,8 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
                 "origin": nullable_geo_position(),
                 "robot": robot_without_initial_pose(),
                 "min_separation": {"exclusiveMinimum": 0, "maximum": MAX_COORDINATE},
+                // One robot at least stays on duty.
+                "dropouts": {"maxItems": MAX_ROBOTS - 1},
             }),
         );
         all_of(
@@ -339,7 +342,21 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
                     {"type": "object", "properties": {"keep_separation": {"type": "null"}}},
                     required("min_separation", "number"),
                 ]}),
+                // `respread` needs `dropouts`.
+                json!({"anyOf": [
+                    {"type": "object", "properties": {"respread": {"type": "null"}}},
+                    required("dropouts", "array"),
+                ]}),
             ],
+        );
+    }));
+    out.push(patched::<DropoutWire>(|s| {
+        members(
+            s,
+            json!({
+                "id": {"minLength": 1, "maxLength": MAX_ROBOT_ID_BYTES},
+                "at": {"exclusiveMinimum": 0},
+            }),
         );
     }));
     out.push(patched::<FleetDetectionRequest>(|s| {

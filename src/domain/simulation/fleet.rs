@@ -4,8 +4,8 @@
 
 use patrol_core::contour::{Contour, MAX_COORDINATE};
 use patrol_core::robot::{
-    FleetReport, FleetSimulation, FleetSimulationError, LapMetrics, LapSummary, RobotParams,
-    RobotSample, RunConfig, SeparationConfig, SimulationError,
+    Dropout, FleetReport, FleetSimulation, FleetSimulationError, LapMetrics, LapSummary,
+    RobotParams, RobotSample, RunConfig, SeparationConfig, SimulationError,
 };
 use patrol_core::{NoProgress, Progress, Waypoint};
 
@@ -33,6 +33,8 @@ pub struct FleetSimulationSpec {
     pub run: RunConfig,
     /// The separation kept or watched.
     pub separation: Option<SeparationConfig>,
+    /// The robots scheduled to drop out, in the request's order.
+    pub dropouts: Vec<Dropout>,
     /// Pointer of the end condition.
     pub(super) end_pointer: &'static str,
     /// Most states and waypoints in a response, over all robots.
@@ -89,8 +91,11 @@ impl FleetSimulationSpec {
         let robot = robot_params(req.robot.as_ref(), true, &mut problems);
         let end = end_condition(req.end.as_ref(), &mut problems);
         let separation = separation(req, &mut problems);
-        let (Some(fleet), Some(robot), Some((end, end_pointer)), Some(separation)) =
-            (fleet, robot, end, separation)
+        let dropouts = fleet
+            .as_ref()
+            .and_then(|fleet| dropouts(req, &fleet.robots, &mut problems));
+        let (Some(fleet), Some(robot), Some((end, end_pointer)), Some(separation), Some(dropouts)) =
+            (fleet, robot, end, separation, dropouts)
         else {
             return problems.finish(None);
         };
@@ -104,15 +109,24 @@ impl FleetSimulationSpec {
             .map(|r| r.plan.waypoints_from(r.start))
             .collect();
         let simulation =
-            FleetSimulation::new(planners, &fleet.shared.curve, robot, run, separation).map_err(
-                |e| ServiceError::Invalid(vec![fleet_error(&e, &fleet.robots, end_pointer)]),
-            )?;
+            FleetSimulation::new(planners, &fleet.shared.curve, robot, run, separation)
+                .and_then(|sim| {
+                    if dropouts.is_empty() {
+                        Ok(sim)
+                    } else {
+                        sim.with_dropouts(&dropouts, req.respread.unwrap_or(true))
+                    }
+                })
+                .map_err(|e| {
+                    ServiceError::Invalid(vec![fleet_error(&e, &fleet.robots, end_pointer)])
+                })?;
         let spec = Self {
             fleet,
             simulation,
             robot,
             run,
             separation,
+            dropouts,
             end_pointer,
             max_samples: limits.max_samples_out,
             max_waypoints: limits.max_count,
@@ -265,6 +279,12 @@ impl FleetSimulationSpec {
         })
     }
 
+    /// Whether the request scheduled drop-outs (then its figures come in
+    /// phases).
+    pub fn has_dropouts(&self) -> bool {
+        !self.dropouts.is_empty()
+    }
+
     /// The robots' ids, in fleet order.
     pub fn ids(&self) -> impl Iterator<Item = &str> {
         self.fleet.robots.iter().map(|r| r.id.as_str())
@@ -307,6 +327,71 @@ fn separation(
             }
         }
     }
+}
+
+/// The drop-outs, checked against the fleet's robots: each names one of
+/// them at most once, at a positive time, and one robot at least stays.
+fn dropouts(
+    req: &FleetSimulationRequest,
+    robots: &[FleetRobot],
+    problems: &mut Problems,
+) -> Option<Vec<Dropout>> {
+    let Some(wanted) = &req.dropouts else {
+        if req.respread.is_some() {
+            problems.push(
+                "/respread",
+                "respread needs dropouts: name the robots that drop out",
+            );
+            return None;
+        }
+        return Some(Vec::new());
+    };
+    let before = problems.len();
+    let mut first_at: Vec<Option<usize>> = vec![None; robots.len()];
+    let mut dropouts = Vec::with_capacity(wanted.len());
+    for (n, d) in wanted.iter().enumerate() {
+        match robots.iter().position(|r| r.id == d.id) {
+            None => problems.push(
+                format!("/dropouts/{n}/id"),
+                format!(
+                    "the fleet has no robot {:?}: a drop-out names one of robots[].id",
+                    d.id
+                ),
+            ),
+            Some(i) => match first_at[i] {
+                Some(m) => problems.push(
+                    format!("/dropouts/{n}/id"),
+                    format!("robot {:?} already drops out at dropouts[{m}]", d.id),
+                ),
+                None => {
+                    first_at[i] = Some(n);
+                    dropouts.push(Dropout {
+                        robot: i,
+                        time: d.at,
+                    });
+                }
+            },
+        }
+        if !(d.at.is_finite() && d.at > 0.0) {
+            problems.push(
+                format!("/dropouts/{n}/at"),
+                format!(
+                    "at = {} is not allowed: expected a positive number of seconds",
+                    d.at
+                ),
+            );
+        }
+    }
+    if !wanted.is_empty() && first_at.iter().all(Option::is_some) {
+        problems.push(
+            "/dropouts",
+            format!(
+                "all {} robots drop out: at least one must stay on duty",
+                robots.len()
+            ),
+        );
+    }
+    (problems.len() == before).then_some(dropouts)
 }
 
 /// A fleet's error as the member at fault, naming the robot.
@@ -352,6 +437,14 @@ fn fleet_error(e: &FleetSimulationError, robots: &[FleetRobot], end: &str) -> Fi
             FieldError::new(field.pointer, detail)
         }
         FleetSimulationError::Surveillance(error) => simulation_error(error, end),
+        FleetSimulationError::DropoutRobot { index, .. }
+        | FleetSimulationError::DropoutTwice { index, .. } => {
+            FieldError::new(format!("/dropouts/{index}/id"), e.to_string())
+        }
+        FleetSimulationError::DropoutTime { index, .. } => {
+            FieldError::new(format!("/dropouts/{index}/at"), e.to_string())
+        }
+        FleetSimulationError::EveryRobotDropsOut(_) => FieldError::new("/dropouts", e.to_string()),
         FleetSimulationError::Stopped(_) => FieldError::new("", e.to_string()),
     }
 }
