@@ -72,6 +72,8 @@ SEMANTIC = [
     # Drop-outs name the fleet's robots, each once, and leave one on duty.
     (r"/dropouts/\d+/id", r"(the fleet has no robot \".*\"|robot \".*\" already drops out)"),
     (r"/dropouts", r"all \d+ robots drop out"),
+    # A fleet's one-robot exports name their robot among the fleet's.
+    (r"/export/robot", r"(the fleet has no robot \".*\"|\S+ holds one robot's route)"),
     # Detection estimates: each trial's generator validated as any seed, and
     # trials × boundary points within a bound.
     (r"/trials", r"trials × (boundary points|robots|the robots' start indices) = \d+ × \d+"),

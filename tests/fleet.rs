@@ -1,8 +1,9 @@
 //! Fleets against the real service: every robot's waypoints are the
 //! single-robot plan of its derived seed (or secret) from its start index,
 //! bit for bit, on HTTP, its NDJSON stream, gRPC and the command line; each
-//! robot's cursor continues its own plan; bad fleets are refused at the
-//! field.
+//! robot's cursor continues its own plan; every robot exports as GeoJSON
+//! and one robot as its single-robot plan's robot-stack formats; bad
+//! fleets are refused at the field.
 
 mod common;
 
@@ -202,6 +203,110 @@ async fn headings_and_geography_follow_each_robot() {
     }
 }
 
+#[tokio::test]
+async fn a_fleet_exports_every_robot_as_geojson_and_one_robot_as_its_single_plan() {
+    let app = TestApp::spawn().await;
+    for mut request in [paper_fleet(), keyed_fleet()] {
+        request["origin"] = json!([21.2257, 45.7466]);
+        let fleet = post_json(&app, "/v1/fleet/plans", &request).await;
+
+        // GeoJSON: the contour, then each robot's path and waypoints.
+        let response = app
+            .post_accept("/v1/fleet/plans", &request, "application/geo+json")
+            .await;
+        assert_eq!(response.status(), 200);
+        assert_eq!(response.headers()["content-type"], "application/geo+json");
+        let collection: Value = serde_json::from_str(&response.text().await.unwrap()).unwrap();
+        let features = collection["features"].as_array().unwrap();
+        assert_eq!(features[0]["id"], "contour");
+        assert_eq!(features[1]["id"], "area");
+        for robot in fleet["robots"].as_array().unwrap() {
+            let id = robot["id"].as_str().unwrap();
+            let path = features
+                .iter()
+                .find(|f| f["id"] == format!("path:{id}"))
+                .unwrap();
+            assert_eq!(path["properties"]["robot"], id);
+            assert_eq!(path["properties"]["first_index"], robot["start_index"]);
+            assert_eq!(path["properties"]["next"], robot["next"]);
+            let points: Vec<&Value> = features
+                .iter()
+                .filter(|f| f["properties"]["role"] == "waypoint" && f["properties"]["robot"] == id)
+                .collect();
+            let waypoints = robot["waypoints"].as_array().unwrap();
+            assert_eq!(points.len(), waypoints.len());
+            for (point, w) in points.iter().zip(waypoints) {
+                assert_eq!(point["properties"]["index"], w["index"]);
+                let at = &point["geometry"]["coordinates"];
+                assert_eq!((&at[0], &at[1]), (&w["lon"], &w["lat"]), "{id}");
+            }
+        }
+
+        // One robot in a robot stack's format: its single-robot plan's
+        // export, byte for byte (keyed too, whose derived secret the
+        // service never hands out).
+        let mut one = request.clone();
+        one["export"] = json!({"robot": "charlie", "map_id": "yard"});
+        let charlie = &fleet["robots"][2];
+        let mut single = single_request(&request, charlie);
+        single["export"] = json!({"map_id": "yard"});
+        for accept in [
+            "application/vnd.nav2.path+yaml",
+            "application/vnd.nav2.follow-gps-waypoints+json",
+            "application/vnd.vda5050.order+json",
+            "application/vnd.qgroundcontrol.plan+json",
+            "application/x-mcap",
+        ] {
+            let response = app.post_accept("/v1/fleet/plans", &one, accept).await;
+            assert_eq!(response.status(), 200, "{accept}");
+            assert_eq!(response.headers()["content-type"], accept);
+            let exported = response.bytes().await.unwrap();
+            let alone = app.post_accept("/v1/plans", &single, accept).await;
+            assert_eq!(alone.status(), 200, "{accept}");
+            assert_eq!(exported, alone.bytes().await.unwrap(), "{accept}");
+        }
+        let order: Value = serde_json::from_slice(
+            &app.post_accept(
+                "/v1/fleet/plans",
+                &one,
+                "application/vnd.vda5050.order+json",
+            )
+            .await
+            .bytes()
+            .await
+            .unwrap(),
+        )
+        .unwrap();
+        assert_eq!(order["serialNumber"], "charlie");
+        assert_eq!(order["nodes"][0]["nodePosition"]["mapId"], "yard");
+    }
+
+    // A one-robot format needs its robot, named among the fleet's.
+    let mut request = paper_fleet();
+    request["origin"] = json!([21.2257, 45.7466]);
+    let (status, unnamed) = problem(
+        app.post_accept(
+            "/v1/fleet/plans",
+            &request,
+            "application/vnd.nav2.path+json",
+        )
+        .await,
+    )
+    .await;
+    assert_eq!(status, 422);
+    assert_eq!(pointers(&unnamed), ["/export/robot"]);
+    assert!(unnamed.to_string().contains("geo+json"), "{unnamed}");
+    request["export"] = json!({"robot": "zulu"});
+    let (status, unknown) = problem(app.post("/v1/fleet/plans", &request).await).await;
+    assert_eq!(status, 422);
+    assert_eq!(pointers(&unknown), ["/export/robot"]);
+    // GeoJSON is WGS 84: a fleet in local metres needs its origin.
+    let response = app
+        .post_accept("/v1/fleet/plans", &paper_fleet(), "application/geo+json")
+        .await;
+    assert_eq!(response.status(), 406);
+}
+
 fn grpc_fleet(chaos: pb::Chaos) -> pb::PlanFleetRequest {
     let vertex = |x: f64, y: f64| pb::Point { x, y };
     pb::PlanFleetRequest {
@@ -337,11 +442,15 @@ async fn bad_fleets_are_refused_with_the_field_named() {
     assert!(body.to_string().contains("speed"), "{body}");
 }
 
-#[test]
-fn the_command_line_gives_the_service_s_fleet() {
-    let request = paper_fleet();
+/// `patrol fleet - [--format format]` with `request` on its input: its
+/// output.
+fn cli_fleet(request: &Value, format: Option<&str>) -> Vec<u8> {
+    let mut args = vec!["fleet", "-"];
+    if let Some(format) = format {
+        args.extend(["--format", format]);
+    }
     let mut child = Command::new(env!("CARGO_BIN_EXE_patrol"))
-        .args(["fleet", "-"])
+        .args(&args)
         .env("PATROL_CURSOR_KEYS", "")
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -360,7 +469,18 @@ fn the_command_line_gives_the_service_s_fleet() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let cli: Value = serde_json::from_slice(&out.stdout).unwrap();
+    out.stdout
+}
+
+#[test]
+fn the_command_line_gives_the_service_s_fleet() {
+    let request = paper_fleet();
+    let cli: Value = serde_json::from_slice(&cli_fleet(&request, None)).unwrap();
+    let mut placed = request.clone();
+    placed["origin"] = json!([21.2257, 45.7466]);
+    placed["export"] = json!({"robot": "delta"});
+    let geojson = cli_fleet(&placed, Some("geojson"));
+    let order = cli_fleet(&placed, Some("vda5050"));
     let runtime = tokio::runtime::Runtime::new().unwrap();
     runtime.block_on(async {
         let app = TestApp::spawn().await;
@@ -373,5 +493,31 @@ fn the_command_line_gives_the_service_s_fleet() {
         {
             assert_eq!(json_bits(&c["waypoints"]), json_bits(&h["waypoints"]));
         }
+        // The same features; only the service seals cursors.
+        let uncursored = |bytes: &[u8]| {
+            let mut collection: Value = serde_json::from_slice(bytes).unwrap();
+            for feature in collection["features"].as_array_mut().unwrap() {
+                if let Some(next) = feature["properties"].get_mut("next") {
+                    next.as_object_mut().unwrap().remove("cursor");
+                }
+            }
+            collection
+        };
+        let http = app
+            .post_accept("/v1/fleet/plans", &placed, "application/geo+json")
+            .await;
+        let http = uncursored(&http.bytes().await.unwrap());
+        assert!(http == uncursored(&geojson), "GeoJSON differs");
+        let http = app
+            .post_accept(
+                "/v1/fleet/plans",
+                &placed,
+                "application/vnd.vda5050.order+json",
+            )
+            .await;
+        assert!(
+            http.bytes().await.unwrap() == order.as_slice(),
+            "the order differs"
+        );
     });
 }

@@ -448,6 +448,47 @@ async fn a_robot_drops_out_and_the_others_spread_again_along_their_own_plans() {
         "{after} against {after_left}"
     );
 
+    // GeoJSON, on the Earth: each robot's path; bravo's ends where it
+    // dropped out.
+    let mut placed = request.clone();
+    placed["origin"] = json!([21.2257, 45.7466]);
+    let response = app
+        .post_accept("/v1/fleet/simulations", &placed, "application/geo+json")
+        .await;
+    assert_eq!(response.status(), 200);
+    let collection: Value = serde_json::from_str(&response.text().await.unwrap()).unwrap();
+    let features = collection["features"].as_array().unwrap();
+    for robot in robots {
+        let id = robot["id"].as_str().unwrap();
+        let path = features
+            .iter()
+            .find(|f| f["id"] == format!("robot_path:{id}"))
+            .unwrap();
+        let samples = robot["samples"].as_array().unwrap();
+        assert_eq!(
+            path["geometry"]["coordinates"].as_array().unwrap().len(),
+            samples.len()
+        );
+        let times: Vec<&Value> = samples.iter().map(|s| &s["t"]).collect();
+        assert_eq!(
+            path["properties"]["times"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .collect::<Vec<_>>(),
+            times
+        );
+        assert_eq!(
+            path["properties"]["dropped_out_at"],
+            robot.get("dropped_out_at").cloned().unwrap_or(Value::Null)
+        );
+        let reached = features
+            .iter()
+            .filter(|f| f["properties"]["role"] == "waypoint" && f["properties"]["robot"] == id)
+            .count();
+        assert_eq!(reached, robot["waypoints"].as_array().unwrap().len());
+    }
+
     // Without drop-outs, no phases.
     let plain = post_json(&app, "/v1/fleet/simulations", &paper_fleet()).await;
     assert!(plain.get("phases").is_none() && plain.get("dropouts").is_none());

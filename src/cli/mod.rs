@@ -124,17 +124,49 @@ pub enum PlanFormat {
     Mcap,
 }
 
-/// Representations of a fleet's plans.
+/// Representations of a fleet's plans: JSON and GeoJSON hold every robot,
+/// the robot stacks' formats the one named by `export.robot`.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum FleetFormat {
     /// The JSON response.
     Json,
+    /// A GeoJSON FeatureCollection of every robot's path and waypoints.
+    Geojson,
+    /// One robot's Nav2 `nav_msgs/Path`, JSON.
+    Nav2Path,
+    /// One robot's Nav2 `nav_msgs/Path`, YAML.
+    Nav2PathYaml,
+    /// One robot's Nav2 `FollowWaypoints` goal, JSON.
+    Nav2Waypoints,
+    /// One robot's Nav2 `FollowWaypoints` goal, YAML.
+    Nav2WaypointsYaml,
+    /// One robot's Nav2 `FollowGPSWaypoints` goal, JSON (geographic plans).
+    Nav2Gps,
+    /// One robot's Nav2 `FollowGPSWaypoints` goal, YAML (geographic plans).
+    Nav2GpsYaml,
+    /// One robot's VDA 5050 2.1 order.
+    Vda5050,
+    /// One robot's QGroundControl mission plan (geographic plans).
+    Qgc,
+    /// One robot's MCAP recording for Foxglove.
+    Mcap,
 }
 
 impl From<FleetFormat> for Format {
     fn from(f: FleetFormat) -> Self {
+        let same = |plan: PlanFormat| Format::from(plan);
         match f {
             FleetFormat::Json => Format::Json,
+            FleetFormat::Geojson => Format::GeoJson,
+            FleetFormat::Nav2Path => same(PlanFormat::Nav2Path),
+            FleetFormat::Nav2PathYaml => same(PlanFormat::Nav2PathYaml),
+            FleetFormat::Nav2Waypoints => same(PlanFormat::Nav2Waypoints),
+            FleetFormat::Nav2WaypointsYaml => same(PlanFormat::Nav2WaypointsYaml),
+            FleetFormat::Nav2Gps => same(PlanFormat::Nav2Gps),
+            FleetFormat::Nav2GpsYaml => same(PlanFormat::Nav2GpsYaml),
+            FleetFormat::Vda5050 => Format::Vda5050Order,
+            FleetFormat::Qgc => Format::QgcPlan,
+            FleetFormat::Mcap => Format::Mcap,
         }
     }
 }

@@ -18,6 +18,7 @@ use patrol_core::{HenonState, Plan, PlanState, Waypoint};
 use super::plan::{Finiteness, Length, PlanOutput, PlanSpec};
 use super::{Limits, Problems, chaos_error};
 use crate::error::ServiceError;
+use crate::render::export::ExportOptions;
 use crate::wire::fleet::FleetPlanRequest;
 use crate::wire::plan::PlanRequest;
 use crate::wire::{ChaosWire, SecretHex, SecretWire, SeedWire, StateWire};
@@ -30,6 +31,9 @@ pub struct FleetSpec {
     pub shared: PlanSpec,
     /// The robots, in the order of the request.
     pub robots: Vec<FleetRobot>,
+    /// The robot a one-robot export is for (`export.robot`), and its
+    /// export names (`serial_number` its id unless one is given).
+    pub export: Option<(usize, ExportOptions)>,
 }
 
 /// One robot of a fleet.
@@ -108,8 +112,34 @@ impl FleetSpec {
         if !problems.is_empty() {
             return problems.finish(None);
         }
+        let export = match req.export.as_ref().and_then(|e| e.robot.as_deref()) {
+            None => None,
+            Some(id) => {
+                let Some(i) = req.robots.iter().position(|r| r.id == id) else {
+                    return Err(ServiceError::invalid(
+                        "/export/robot",
+                        format!(
+                            "the fleet has no robot {id:?}: export.robot names one of robots[].id"
+                        ),
+                    ));
+                };
+                let mut options = shared.export.clone();
+                if req
+                    .export
+                    .as_ref()
+                    .is_some_and(|e| e.serial_number.is_none())
+                {
+                    options.serial_number = id.to_owned();
+                }
+                Some((i, options))
+            }
+        };
         let robots = robots(req, &template, &shared, limits)?;
-        Ok(Self { shared, robots })
+        Ok(Self {
+            shared,
+            robots,
+            export,
+        })
     }
 
     /// Computes every robot's finite plan, stepping the robots' orbits side

@@ -539,6 +539,7 @@ pub fn fleet_request(req: &pb::PlanFleetRequest) -> Result<FleetPlanRequest, Ser
         laps: wire.laps,
         origin: wire.origin,
         headings: wire.headings,
+        export: None,
     })
 }
 

@@ -14,7 +14,7 @@ use utoipa::openapi::{OpenApi, RefOr};
 use crate::domain::Limits;
 use crate::domain::plan::{Finiteness, PlanOutput, PlanSpec};
 use crate::render::vda5050::OrderUpdates;
-use crate::render::{self, Format, Nav2Message, PLAN_FORMATS, SIMULATION_FORMATS};
+use crate::render::{self, FLEET_FORMATS, Format, Nav2Message, PLAN_FORMATS, SIMULATION_FORMATS};
 use crate::wire::plan::PlanRequest;
 
 /// The plan every example is rendered from: four waypoints around a yard,
@@ -176,6 +176,23 @@ fn add_exports(doc: &mut OpenApi) -> Result<(), String> {
         insert(
             doc,
             "/v1/plans",
+            format.media_type(),
+            content(format, body.as_deref()),
+        )?;
+    }
+    // A fleet's robot exports its plan as a single plan does.
+    for &format in FLEET_FORMATS.iter().filter(|&&f| !annotated(f)) {
+        let body = match format {
+            Format::Mcap => None,
+            _ => Some(
+                render::plan::render(format, &spec, &out)
+                    .map_err(|e| e.to_string())?
+                    .body,
+            ),
+        };
+        insert(
+            doc,
+            "/v1/fleet/plans",
             format.media_type(),
             content(format, body.as_deref()),
         )?;

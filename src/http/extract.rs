@@ -77,10 +77,12 @@ pub mod offers {
     pub const SIMULATION: u8 = 3;
     /// Streams of plans: NDJSON, or VDA 5050 order updates.
     pub const PLAN_STREAM: u8 = 4;
-    /// Fleet plans: JSON.
+    /// Fleet plans: JSON, GeoJSON and one robot's robot-stack exports.
     pub const FLEET: u8 = 5;
-    /// Fleet simulations and analyses: JSON, SVG.
+    /// Fleet analyses: JSON, SVG.
     pub const FLEET_ANALYSIS: u8 = 6;
+    /// Fleet simulations: JSON, SVG, GeoJSON.
+    pub const FLEET_SIMULATION: u8 = 7;
 }
 
 impl<S: Send + Sync, const OFFER: u8> FromRequestParts<S> for Accept<OFFER> {
@@ -94,6 +96,7 @@ impl<S: Send + Sync, const OFFER: u8> FromRequestParts<S> for Accept<OFFER> {
             offers::PLAN_STREAM => render::PLAN_STREAM_FORMATS,
             offers::FLEET => render::FLEET_FORMATS,
             offers::FLEET_ANALYSIS => render::FLEET_ANALYSIS_FORMATS,
+            offers::FLEET_SIMULATION => render::FLEET_SIMULATION_FORMATS,
             _ => render::STREAM_FORMATS,
         };
         let accept: Option<String> = {

@@ -37,7 +37,10 @@ use crate::wire::plan::{NextWire, WaypointWire};
     tag = "fleets",
     request_body(content = FleetPlanBody, content_type = "application/json", description = "A fleet request; `count` or `laps` is required"),
     responses(
-        (status = 200, description = "Each robot's plan, in the order of the request", body = FleetPlanResponse, content_type = "application/json"),
+        (status = 200, description = "Each robot's plan, in the order of the request; as GeoJSON every robot's path and waypoints; as a robot stack's format (Nav2, VDA 5050, QGroundControl, MCAP, as for `POST /v1/plans`) the route of the robot named by `export.robot`", content(
+            (FleetPlanResponse = "application/json"),
+            (serde_json::Value = "application/geo+json", example = json!({"type": "FeatureCollection", "features": []})),
+        )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 406, description = "No acceptable representation", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),

@@ -40,8 +40,10 @@ use crate::wire::simulation::RobotSampleWire;
 ///
 /// A response holds at most `max_samples_out` states and `max_count`
 /// waypoints over all robots; the robots share the service's `max_steps`.
-/// The representation follows `Accept`: `application/json` (default) or
-/// `image/svg+xml` (the map: each robot's path in its own colour).
+/// The representation follows `Accept`: `application/json` (default),
+/// `image/svg+xml` (the map: each robot's path in its own colour) or
+/// `application/geo+json` (the contour, and each robot's path and reached
+/// waypoints in WGS 84: for a run on the Earth).
 #[utoipa::path(
     post,
     path = "/v1/fleet/simulations",
@@ -51,6 +53,7 @@ use crate::wire::simulation::RobotSampleWire;
         (status = 200, description = "Every robot's run and the fleet's figures", content(
             (FleetSimulationResponse = "application/json"),
             (String = "image/svg+xml"),
+            (serde_json::Value = "application/geo+json", example = json!({"type": "FeatureCollection", "features": []})),
         )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 406, description = "No acceptable representation", body = Problem, content_type = "application/problem+json"),
@@ -63,7 +66,7 @@ use crate::wire::simulation::RobotSampleWire;
 pub async fn create(
     State(state): State<AppState>,
     Extension(call): Extension<Call>,
-    Accept(format): Accept<{ offers::FLEET_ANALYSIS }>,
+    Accept(format): Accept<{ offers::FLEET_SIMULATION }>,
     ApiJson(request): ApiJson<FleetSimulationRequest>,
 ) -> Result<Response, ServiceError> {
     let rendered = serve(&state, &call, request, fleets::simulate, move |run| {

@@ -5,7 +5,8 @@
 use patrol_core::robot::detection::PointDetection;
 use patrol_core::robot::{FleetReport, FleetSimulation, TeamSurveillance};
 
-use super::plan::{containment_wire, contour_wire, projection, waypoint_wires};
+use super::export::Route;
+use super::plan::{containment_wire, contour_wire, projection, waypoint_wires, yaws};
 use super::simulation::run_report;
 use super::{Format, Rendered};
 use crate::domain::fleet::FleetSpec;
@@ -49,7 +50,8 @@ pub fn response(spec: &FleetSpec, outputs: &[PlanOutput]) -> FleetPlanResponse {
     }
 }
 
-/// Renders a computed fleet: JSON.
+/// Renders a computed fleet: JSON, GeoJSON (every robot), or one robot's
+/// route (`export.robot`) as a plan's export.
 ///
 /// # Errors
 /// [`ServiceError::Internal`] for a format fleets do not offer.
@@ -61,6 +63,36 @@ pub fn render(
     let body = match format {
         Format::Json => serde_json::to_vec(&response(spec, outputs))
             .map_err(|e| ServiceError::Internal(format!("serialising a fleet: {e}")))?,
+        Format::GeoJson => super::geojson::fleet_plan(spec, outputs)?,
+        Format::Nav2(..) | Format::Vda5050Order | Format::QgcPlan | Format::Mcap => {
+            let Some((i, options)) = &spec.export else {
+                return Err(ServiceError::invalid(
+                    "/export/robot",
+                    format!(
+                        "{} holds one robot's route: name the robot in export.robot (one of robots[].id), or ask for application/geo+json, which holds every robot",
+                        format.media_type()
+                    ),
+                ));
+            };
+            let out = &outputs[*i];
+            let yaws = yaws(out);
+            let shared = &spec.shared;
+            let route = Route {
+                waypoints: &out.waypoints,
+                yaws: &yaws,
+                contour: shared.plan.contour(),
+                vicinity_diameter: shared.plan.vicinity().diameter(),
+                frame: shared.frame.as_ref(),
+            };
+            match format {
+                Format::Nav2(message, syntax) => {
+                    super::nav2::render(&route, options, message, syntax)?
+                }
+                Format::Vda5050Order => super::vda5050::order(&route, options)?,
+                Format::QgcPlan => super::qgc::plan(&route, options)?,
+                _ => super::mcap::plan(&route, options)?,
+            }
+        }
         other => {
             return Err(ServiceError::Internal(format!(
                 "fleet plans are not offered as {other:?}"
@@ -218,7 +250,7 @@ pub fn simulation_stream_end(
     }
 }
 
-/// Renders a simulated fleet: JSON, or SVG (the map).
+/// Renders a simulated fleet: JSON, SVG (the map), or GeoJSON.
 ///
 /// # Errors
 /// [`ServiceError::Internal`] for a format fleet simulations do not offer.
@@ -231,6 +263,7 @@ pub fn render_simulation(
         Format::Json => serde_json::to_vec(&simulation_response(spec, out))
             .map_err(|e| ServiceError::Internal(format!("serialising a fleet simulation: {e}")))?,
         Format::Svg => super::fleet_svg::simulation_svg(spec, out).into_bytes(),
+        Format::GeoJson => super::geojson::fleet_simulation(spec, out)?,
         other => {
             return Err(ServiceError::Internal(format!(
                 "fleet simulations are not offered as {other:?}"

@@ -18,8 +18,11 @@ use patrol_core::contour::SampledContour;
 
 use super::export::headings;
 use super::writer::{Writer, exact};
+use crate::domain::fleet::FleetSpec;
 use crate::domain::plan::{PlanOutput, PlanSpec};
-use crate::domain::simulation::{SimulationOutput, SimulationSpec};
+use crate::domain::simulation::{
+    FleetSimulationOutput, FleetSimulationSpec, SimulationOutput, SimulationSpec,
+};
 use crate::error::ServiceError;
 use crate::geo::LocalFrame;
 use crate::geo::ring::twice_signed_area;
@@ -58,7 +61,7 @@ pub fn plan(spec: &PlanSpec, out: &PlanOutput) -> Result<Vec<u8>, ServiceError> 
         w.raw(b"{\"features\":[");
         contour_features(w, &ring, contour, diameter);
         w.raw(b",");
-        line_feature(w, b"path", lon_lat.iter().copied(), |w| {
+        line_feature(w, "path", lon_lat.iter().copied(), |w| {
             w.raw(b"{\"first_index\":");
             match out.waypoints.first() {
                 Some(first) => w.integer(first.index),
@@ -101,7 +104,7 @@ pub fn simulation(spec: &SimulationSpec, out: &SimulationOutput) -> Result<Vec<u
         w.raw(b"{\"features\":[");
         contour_features(w, &ring, contour, diameter);
         w.raw(b",");
-        line_feature(w, b"robot_path", path.iter().copied(), |w| {
+        line_feature(w, "robot_path", path.iter().copied(), |w| {
             w.raw(b"{\"report\":");
             w.serialize(&report);
             w.raw(b",\"role\":\"robot_path\",\"summary\":");
@@ -116,6 +119,137 @@ pub fn simulation(spec: &SimulationSpec, out: &SimulationOutput) -> Result<Vec<u
             w.raw(b"]}");
         });
         waypoint_features(w, &out.waypoints, &lon_lat, &yaws);
+        w.raw(b"],\"type\":\"FeatureCollection\"}");
+    }))
+}
+
+/// A fleet's plans: the shared contour (a closed LineString and a
+/// Polygon), then for each robot in the request's order its path (a
+/// LineString `path:{id}` with `robot`, `first_index` and `next`) and its
+/// waypoints (Points with `robot`, `index` and heading).
+///
+/// # Errors
+/// As [`plan`]'s.
+pub fn fleet_plan(spec: &FleetSpec, outputs: &[PlanOutput]) -> Result<Vec<u8>, ServiceError> {
+    let shared = &spec.shared;
+    let frame = shared
+        .frame
+        .as_ref()
+        .ok_or(ServiceError::NeedsOrigin { format: GEOJSON })?;
+    let contour = shared.plan.contour();
+    let diameter = shared.plan.vicinity().diameter();
+    let ring = ring(frame, contour);
+    let robots = spec
+        .robots
+        .iter()
+        .zip(outputs)
+        .map(|(robot, out)| {
+            let next = value(&NextWire {
+                cursor: out.cursor.clone(),
+                ..NextWire::new(out.next, &robot.plan)
+            })?;
+            let lon_lat = frame.to_geographic_all(out.waypoints.iter().map(|p| [p.x, p.y]));
+            Ok((next, lon_lat, super::plan::yaws(out)))
+        })
+        .collect::<Result<Vec<_>, ServiceError>>()?;
+    Ok(exact(|w| {
+        w.raw(b"{\"features\":[");
+        contour_features(w, &ring, contour, diameter);
+        for ((robot, out), (next, lon_lat, yaws)) in spec.robots.iter().zip(outputs).zip(&robots) {
+            w.raw(b",");
+            line_feature(
+                w,
+                &format!("path:{}", robot.id),
+                lon_lat.iter().copied(),
+                |w| {
+                    w.raw(b"{\"first_index\":");
+                    match out.waypoints.first() {
+                        Some(first) => w.integer(first.index),
+                        None => w.raw(b"null"),
+                    }
+                    w.raw(b",\"next\":");
+                    w.serialize(next);
+                    w.raw(b",\"robot\":");
+                    w.string(&robot.id);
+                    w.raw(b",\"role\":\"path\"}");
+                },
+            );
+            robot_waypoint_features(w, Some(&robot.id), &out.waypoints, lon_lat, yaws);
+        }
+        w.raw(b"],\"type\":\"FeatureCollection\"}");
+    }))
+}
+
+/// A fleet simulation: the shared contour, then for each robot its path (a
+/// LineString `robot_path:{id}` through its sampled positions, with
+/// `robot`, its `times`, `report`, `summary` and, if it dropped out,
+/// `dropped_out_at`) and the waypoints it reached (Points with `robot`,
+/// `index` and heading).
+///
+/// # Errors
+/// As [`simulation`]'s.
+pub fn fleet_simulation(
+    spec: &FleetSimulationSpec,
+    out: &FleetSimulationOutput,
+) -> Result<Vec<u8>, ServiceError> {
+    let shared = &spec.fleet.shared;
+    let frame = shared
+        .frame
+        .as_ref()
+        .ok_or(ServiceError::NeedsOrigin { format: GEOJSON })?;
+    let contour = shared.plan.contour();
+    let diameter = shared.plan.vicinity().diameter();
+    let ring = ring(frame, contour);
+    let robots = (0..spec.fleet.robots.len())
+        .map(|i| {
+            let report = value(&run_report(&out.report.robots[i], out.output_interval))?;
+            let summary = value(&out.summaries[i].as_ref().map(LapSummaryWire::from))?;
+            let path = frame.to_geographic_all(out.samples[i].iter().map(|s| [s.x, s.y]));
+            let waypoints = &out.waypoints[i];
+            let lon_lat = frame.to_geographic_all(waypoints.iter().map(|p| [p.x, p.y]));
+            let dropped = out.report.dropouts.iter().find(|d| d.robot == i);
+            Ok((
+                report,
+                summary,
+                path,
+                lon_lat,
+                headings(waypoints, None),
+                dropped.map(|d| d.time),
+            ))
+        })
+        .collect::<Result<Vec<_>, ServiceError>>()?;
+    Ok(exact(|w| {
+        w.raw(b"{\"features\":[");
+        contour_features(w, &ring, contour, diameter);
+        for (i, (robot, (report, summary, path, lon_lat, yaws, dropped))) in
+            spec.fleet.robots.iter().zip(&robots).enumerate()
+        {
+            w.raw(b",");
+            let id = format!("robot_path:{}", robot.id);
+            line_feature(w, &id, path.iter().copied(), |w| {
+                w.raw(b"{");
+                if let Some(t) = dropped {
+                    w.raw(b"\"dropped_out_at\":");
+                    w.number(*t);
+                    w.raw(b",");
+                }
+                w.raw(b"\"report\":");
+                w.serialize(report);
+                w.raw(b",\"robot\":");
+                w.string(&robot.id);
+                w.raw(b",\"role\":\"robot_path\",\"summary\":");
+                w.serialize(summary);
+                w.raw(b",\"times\":[");
+                for (n, s) in out.samples[i].iter().enumerate() {
+                    if n > 0 {
+                        w.raw(b",");
+                    }
+                    w.number(s.t);
+                }
+                w.raw(b"]}");
+            });
+            robot_waypoint_features(w, Some(&robot.id), &out.waypoints[i], lon_lat, yaws);
+        }
         w.raw(b"],\"type\":\"FeatureCollection\"}");
     }))
 }
@@ -150,7 +284,7 @@ fn contour_features(
     contour: &SampledContour,
     diameter: Option<f64>,
 ) {
-    line_feature(w, b"contour", ring.iter().copied(), |w| {
+    line_feature(w, "contour", ring.iter().copied(), |w| {
         w.raw(b"{\"perimeter\":");
         w.number(contour.perimeter());
         w.raw(b",\"role\":\"contour\",\"samples\":");
@@ -184,7 +318,7 @@ fn contour_features(
 /// A LineString feature named `id`; `properties` writes its object.
 fn line_feature(
     w: &mut Writer<'_>,
-    id: &[u8],
+    id: &str,
     coordinates: impl Iterator<Item = [f64; 2]>,
     properties: impl FnOnce(&mut Writer<'_>),
 ) {
@@ -195,9 +329,9 @@ fn line_feature(
         }
         w.point(point);
     }
-    w.raw(b"],\"type\":\"LineString\"},\"id\":\"");
-    w.raw(id);
-    w.raw(b"\",\"properties\":");
+    w.raw(b"],\"type\":\"LineString\"},\"id\":");
+    w.string(id);
+    w.raw(b",\"properties\":");
     properties(w);
     w.raw(b",\"type\":\"Feature\"}");
 }
@@ -210,11 +344,26 @@ fn waypoint_features(
     lon_lat: &[[f64; 2]],
     yaws: &[f64],
 ) {
+    robot_waypoint_features(w, None, waypoints, lon_lat, yaws);
+}
+
+/// [`waypoint_features`], each naming its `robot` when one is given.
+fn robot_waypoint_features(
+    w: &mut Writer<'_>,
+    robot: Option<&str>,
+    waypoints: &[Waypoint],
+    lon_lat: &[[f64; 2]],
+    yaws: &[f64],
+) {
     for ((p, &point), yaw) in waypoints.iter().zip(lon_lat).zip(yaws) {
         w.raw(b",{\"geometry\":{\"coordinates\":");
         w.point(point);
         w.raw(b",\"type\":\"Point\"},\"properties\":{\"index\":");
         w.integer(p.index);
+        if let Some(robot) = robot {
+            w.raw(b",\"robot\":");
+            w.string(robot);
+        }
         w.raw(b",\"role\":\"waypoint\",\"yaw\":");
         w.number(*yaw);
         w.raw(b"},\"type\":\"Feature\"}");

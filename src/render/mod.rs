@@ -162,10 +162,26 @@ pub const SIMULATION_FORMATS: &[Format] = &[
     Format::Mcap,
 ];
 
-/// Formats offered for fleet plans.
-pub const FLEET_FORMATS: &[Format] = &[Format::Json];
+/// Formats offered for fleet plans: JSON and GeoJSON hold every robot, the
+/// robot stacks' formats one (`export.robot`).
+pub const FLEET_FORMATS: &[Format] = &[
+    Format::Json,
+    Format::GeoJson,
+    Format::Nav2(Nav2Message::Path, Syntax::Json),
+    Format::Nav2(Nav2Message::Path, Syntax::Yaml),
+    Format::Nav2(Nav2Message::FollowWaypoints, Syntax::Json),
+    Format::Nav2(Nav2Message::FollowWaypoints, Syntax::Yaml),
+    Format::Nav2(Nav2Message::FollowGpsWaypoints, Syntax::Json),
+    Format::Nav2(Nav2Message::FollowGpsWaypoints, Syntax::Yaml),
+    Format::Vda5050Order,
+    Format::QgcPlan,
+    Format::Mcap,
+];
 
-/// Formats offered for fleet simulations and fleet analyses.
+/// Formats offered for fleet simulations.
+pub const FLEET_SIMULATION_FORMATS: &[Format] = &[Format::Json, Format::Svg, Format::GeoJson];
+
+/// Formats offered for fleet analyses.
 pub const FLEET_ANALYSIS_FORMATS: &[Format] = &[Format::Json, Format::Svg];
 
 /// Formats offered for analyses, in order of preference.

@@ -5,7 +5,8 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::plan::{
-    ContainmentWire, NextWire, PlanRequest, ProjectionWire, SampledContourWire, WaypointWire,
+    ContainmentWire, ExportWire, NextWire, PlanRequest, ProjectionWire, SampledContourWire,
+    WaypointWire,
 };
 use super::simulation::{
     EndWire, LapSummaryWire, LapWire, RobotSampleWire, RobotWire, RunReportWire,
@@ -54,6 +55,57 @@ pub struct FleetPlanRequest {
     /// Give each waypoint its heading `yaw` toward the robot's next one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub headings: Option<bool>,
+    /// The robot a one-robot export is for (Nav2, VDA 5050, QGroundControl,
+    /// MCAP; GeoJSON holds every robot), and the names exports use.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub export: Option<FleetExportWire>,
+}
+
+/// How a fleet's exports name things, and which robot a one-robot export
+/// (Nav2, VDA 5050, QGroundControl, MCAP) is for: that robot's plan,
+/// exported as `POST /v1/plans` exports its single-robot plan.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({"robot": "bravo", "map_id": "yard"}))]
+pub struct FleetExportWire {
+    /// The robot, one of `robots[].id`: needed by every one-robot export.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<String>,
+    /// ROS `frame_id` of every pose. Default `map`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame_id: Option<String>,
+    /// VDA 5050 `mapId` of every node. Default `map`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub map_id: Option<String>,
+    /// VDA 5050 `orderId`. Default `patrol`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub order_id: Option<String>,
+    /// VDA 5050 `manufacturer`. Default `patrol`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub manufacturer: Option<String>,
+    /// VDA 5050 `serialNumber`. Default: the robot's id.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub serial_number: Option<String>,
+    /// VDA 5050 `timestamp`, ISO 8601 in UTC. Default
+    /// `1970-01-01T00:00:00.000Z`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timestamp: Option<String>,
+}
+
+impl FleetExportWire {
+    /// The names, as a single plan's `export`.
+    pub fn names(&self) -> ExportWire {
+        ExportWire {
+            frame_id: self.frame_id.clone(),
+            map_id: self.map_id.clone(),
+            order_id: self.order_id.clone(),
+            manufacturer: self.manufacturer.clone(),
+            serial_number: self.serial_number.clone(),
+            timestamp: self.timestamp.clone(),
+            window: None,
+            horizon: None,
+        }
+    }
 }
 
 /// The body of `POST /v1/fleet/plans`: a fleet request with `count` or
@@ -93,7 +145,7 @@ impl FleetPlanRequest {
             robot_id: None,
             origin: self.origin,
             headings: self.headings,
-            export: None,
+            export: self.export.as_ref().map(FleetExportWire::names),
         }
     }
 }
@@ -245,6 +297,7 @@ impl FleetSimulationRequest {
             laps: None,
             origin: self.origin,
             headings: None,
+            export: None,
         }
     }
 }

@@ -40,8 +40,8 @@ use patrol_core::{HenonParams, chaos::MAX_SEED_KEY_BYTES};
 
 use super::analysis::{BifurcationRequest, LyapunovRequest, ObserverWire, PredictabilityRequest};
 use super::fleet::{
-    DropoutWire, FleetDetectionRequest, FleetPlanBody, FleetPlanRequest, FleetRobotWire,
-    FleetSimulationRequest,
+    DropoutWire, FleetDetectionRequest, FleetExportWire, FleetPlanBody, FleetPlanRequest,
+    FleetRobotWire, FleetSimulationRequest,
 };
 use super::plan::ExportWire;
 use super::plan::{ContinueRequest, PlanBody, PlanRequest, ResumeWire};
@@ -200,6 +200,18 @@ pub(crate) fn request_schema_values(c: &Config) -> Vec<(String, Value)> {
                 "timestamp": {"pattern": "^[0-9]{4}-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])T([01][0-9]|2[0-3]):[0-5][0-9]:([0-5][0-9]|60)(\\.[0-9]+)?Z$"},
                 "window": {"minimum": 1, "maximum": 1024},
                 "horizon": {"minimum": 0, "maximum": 1024},
+            }),
+        );
+    }));
+    out.push(patched::<FleetExportWire>(|s| {
+        let name = json!({"minLength": 1, "maxLength": 128, "pattern": "^[^\\u0000-\\u001f\\u007f-\\u009f]+$"});
+        members(
+            s,
+            json!({
+                "robot": {"minLength": 1, "maxLength": MAX_ROBOT_ID_BYTES},
+                "frame_id": name, "map_id": name, "order_id": name,
+                "manufacturer": name, "serial_number": name,
+                "timestamp": {"pattern": "^[0-9]{4}-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])T([01][0-9]|2[0-3]):[0-5][0-9]:([0-5][0-9]|60)(\\.[0-9]+)?Z$"},
             }),
         );
     }));
