@@ -55,6 +55,7 @@ pub async fn create(
     Accept(format): Accept<{ offers::FLEET }>,
     ApiJson(request): ApiJson<FleetPlanRequest>,
 ) -> Result<Response, ServiceError> {
+    render::fleet::check_format(format, &request)?;
     let now = SystemTime::now();
     let cost = large_fleet(&request, state.limits());
     let keys_state = state.clone();

@@ -16,12 +16,45 @@ use crate::error::ServiceError;
 use crate::wire::StateWire;
 use crate::wire::fleet::{
     ApproachWire, ChaoticDetectionWire, DropoutReportWire, FleetDetectionResponse,
-    FleetFiguresWire, FleetPlanResponse, FleetSimulationEndWire, FleetSimulationResponse, HoldWire,
-    PointDetectionWire, RobotPlanWire, RobotRunEndWire, RobotRunWire, SeparationWire,
-    SweepDetectionWire, TeamPhaseWire, TeamSurveillanceWire, ViolationWire, YieldingWire,
+    FleetFiguresWire, FleetPlanRequest, FleetPlanResponse, FleetSimulationEndWire,
+    FleetSimulationResponse, HoldWire, PointDetectionWire, RobotPlanWire, RobotRunEndWire,
+    RobotRunWire, SeparationWire, SweepDetectionWire, TeamPhaseWire, TeamSurveillanceWire,
+    ViolationWire, YieldingWire,
 };
 use crate::wire::plan::{NextWire, WaypointWire};
 use crate::wire::simulation::{LapSummaryWire, LapWire, RobotSampleWire, SurveillanceReportWire};
+
+/// Whether `format` holds one robot's route (the robot stacks' formats).
+fn is_one_robot(format: Format) -> bool {
+    matches!(
+        format,
+        Format::Nav2(..) | Format::Vda5050Order | Format::QgcPlan | Format::Mcap
+    )
+}
+
+/// The refusal of a one-robot format without `export.robot`.
+fn robot_needed(format: Format) -> ServiceError {
+    ServiceError::invalid(
+        "/export/robot",
+        format!(
+            "{} holds one robot's route: name the robot in export.robot (one of robots[].id), or ask for application/geo+json, which holds every robot",
+            format.media_type()
+        ),
+    )
+}
+
+/// Refuses, before any planning, a one-robot format asked of a fleet
+/// request that names no robot.
+///
+/// # Errors
+/// [`ServiceError::Invalid`] at `/export/robot`.
+pub fn check_format(format: Format, request: &FleetPlanRequest) -> Result<(), ServiceError> {
+    let named = request.export.as_ref().is_some_and(|e| e.robot.is_some());
+    if is_one_robot(format) && !named {
+        return Err(robot_needed(format));
+    }
+    Ok(())
+}
 
 /// The wire response of a computed fleet; `outputs` in the robots' order.
 pub fn response(spec: &FleetSpec, outputs: &[PlanOutput]) -> FleetPlanResponse {
@@ -66,13 +99,7 @@ pub fn render(
         Format::GeoJson => super::geojson::fleet_plan(spec, outputs)?,
         Format::Nav2(..) | Format::Vda5050Order | Format::QgcPlan | Format::Mcap => {
             let Some((i, options)) = &spec.export else {
-                return Err(ServiceError::invalid(
-                    "/export/robot",
-                    format!(
-                        "{} holds one robot's route: name the robot in export.robot (one of robots[].id), or ask for application/geo+json, which holds every robot",
-                        format.media_type()
-                    ),
-                ));
+                return Err(robot_needed(format));
             };
             let out = &outputs[*i];
             let yaws = yaws(out);
@@ -183,8 +210,8 @@ fn team_surveillance(t: &TeamSurveillance) -> TeamSurveillanceWire {
     TeamSurveillanceWire {
         report: SurveillanceReportWire::from(&t.report),
         mean_speed: t.mean_speed,
-        ideal_period: t.ideal_period,
-        ideal_worst_idleness: t.ideal_worst_idleness,
+        ideal_period: Some(t.ideal_period).filter(|v| v.is_finite()),
+        ideal_worst_idleness: Some(t.ideal_worst_idleness).filter(|v| v.is_finite()),
     }
 }
 

@@ -70,8 +70,13 @@ pub fn simulation_svg(spec: &FleetSimulationSpec, out: &FleetSimulationOutput) -
         if let Some(settled) = d.settled_at {
             note.push_str(&format!(", spread again by {settled:.1} s"));
         }
+        // The first phase after the drop-out that is not re-spreading.
         let from = d.settled_at.unwrap_or(d.time);
-        let after = out.report.phases.iter().find(|p| p.start == from);
+        let after = out
+            .report
+            .phases
+            .iter()
+            .find(|p| p.start >= from && !p.respreading);
         if let Some(t) = after.and_then(|p| p.surveillance.as_ref()) {
             note.push_str(&format!(
                 "; then worst idleness {:.2} s (ideal {:.2} s)",

@@ -481,11 +481,12 @@ pub struct TeamSurveillanceWire {
     /// The team's mean speed: total path length over k·T, m/s.
     pub mean_speed: f64,
     /// How often k robots evenly spaced along the contour at that speed
-    /// would pass each point, L / (k·v), seconds.
-    pub ideal_period: f64,
+    /// would pass each point, L / (k·v), seconds; null when the team did
+    /// not move.
+    pub ideal_period: Option<f64>,
     /// Their worst idleness, (L − 2rk) / (k·v) or 0, seconds: the figure
-    /// to set `worst_idleness` beside.
-    pub ideal_worst_idleness: f64,
+    /// to set `worst_idleness` beside; null when the team did not move.
+    pub ideal_worst_idleness: Option<f64>,
 }
 
 /// One state of a fleet's stream: which robot, and its state.

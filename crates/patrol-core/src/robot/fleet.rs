@@ -47,10 +47,12 @@
 //! a robot that has ended. With re-spreading on, the robots still on duty
 //! then spread evenly again without leaving their plans: robot i's
 //! along-track position `a_i` (sorted along the contour) is set against an
-//! even spread `c + i·L/m` of the m robots, and each robot holds still for
-//! `(e_i − min e) / v` seconds, where `e_i = a_i − i·L/m` and `v` is its
-//! mean along-track speed so far. Only delays are needed (the robot with
-//! the least `e` does not wait), no robot overtakes another, and every
+//! even spread `c + i·L/m` of the m robots: with `e_i = a_i − i·L/m`,
+//! robot i is `e_i − min e` metres ahead of its place relative to the
+//! robot r with the least `e`, so it holds still until r has advanced that
+//! far along the contour (measured, not estimated from a speed: whatever
+//! slows r lengthens the hold with it); r does not wait. Only delays are
+//! needed, no robot overtakes another, and every
 //! robot goes on through its own waypoints bit for bit: the plan is the
 //! allies' to reproduce, only its timing changes. A robot holding for the
 //! team is an obstacle to the keeper like a held one, and its hold does
@@ -200,8 +202,10 @@ pub struct DropoutReport {
     /// How long each robot still on duty was to hold to spread the team
     /// again, seconds, in fleet order (empty without re-spreading).
     pub holds: Vec<(usize, f64)>,
-    /// When the last of those holds ended; none while one is under way,
-    /// when the run ended first, or when a later drop-out replaced them.
+    /// When the last of those holds ended; none without re-spreading,
+    /// while one is under way, when the run (or a holding robot's own run)
+    /// ended first, when a later drop-out replaced them, or when another
+    /// robot leaving at the same step carries the plan.
     pub settled_at: Option<f64>,
 }
 
@@ -237,6 +241,22 @@ struct OpenPhase {
     monitor: Option<SurveillanceMonitor>,
     /// The on-duty robots' path lengths at its start.
     lengths: Vec<f64>,
+}
+
+/// A re-spread under way: the robots that hold, each until the reference
+/// robot (the one that needs no delay) has advanced far enough along the
+/// contour.
+#[derive(Debug, Clone)]
+struct Respread {
+    /// The robot the others wait for.
+    reference: usize,
+    /// Per robot: the reference's along-track advance (metres since t = 0)
+    /// at which its hold ends; none once it moves.
+    until: Vec<Option<f64>>,
+    /// Per robot: steps it has held so far.
+    held: Vec<u64>,
+    /// Its drop-out report, by position in the fleet's list.
+    report: usize,
 }
 
 /// Why a fleet simulation was refused or stopped.
@@ -355,8 +375,10 @@ pub struct FleetSimulation {
     /// Drop-outs still to come, by step, the earliest first.
     dropouts: VecDeque<(u64, usize)>,
     respread: bool,
-    /// Per robot: steps it is still to hold for the team's re-spread.
-    holds: Vec<u64>,
+    /// The re-spread under way, if any.
+    respreading: Option<Respread>,
+    /// Per robot: its along-track position at t = 0.
+    start_along: Vec<f64>,
     dropped: Vec<DropoutReport>,
     /// The phases that have ended, and the one under way (with drop-outs).
     phases: Vec<TeamPhase>,
@@ -439,7 +461,8 @@ impl FleetSimulation {
             failure: None,
             dropouts: VecDeque::new(),
             respread: false,
-            holds: vec![0; k],
+            respreading: None,
+            start_along: Vec::new(),
             dropped: Vec::new(),
             phases: Vec::new(),
             phase: None,
@@ -454,6 +477,7 @@ impl FleetSimulation {
                 min_separation: s.min_separation,
             });
         }
+        fleet.start_along = fleet.robots.iter().map(Simulation::along_track).collect();
         fleet.measure();
         Ok(fleet)
     }
@@ -538,9 +562,10 @@ impl FleetSimulation {
     /// How far the run is, `(done, total)` summed over the robots' own
     /// [`Simulation::progress`].
     pub fn progress(&self) -> (u64, u64) {
+        // A robot that has ended (or dropped out) has done all it will.
         self.robots.iter().fold((0, 0), |(d, t), sim| {
             let (done, total) = sim.progress();
-            (d + done, t + total)
+            (d + done, t + if sim.is_done() { done } else { total })
         })
     }
 
@@ -754,7 +779,10 @@ impl FleetSimulation {
                 if sim.is_done() {
                     continue;
                 }
-                let holding = self.holds[i] > 0;
+                let holding = self
+                    .respreading
+                    .as_ref()
+                    .is_some_and(|r| r.until[i].is_some());
                 if holding {
                     sim.apply_in_fleet(Command::STOP);
                 }
@@ -794,31 +822,51 @@ impl FleetSimulation {
     /// After the robots' steps: the clock, the holds for the team, the
     /// measures, and the end of a re-spread.
     fn end_step(&mut self) {
-        for (sim, hold) in self.robots.iter_mut().zip(&mut self.holds) {
-            if *hold > 0 {
-                if sim.is_done() {
-                    *hold = 0;
-                } else {
-                    sim.excuse_step();
-                    *hold -= 1;
+        self.step += 1;
+        if let Some(mut plan) = self.respreading.take() {
+            let reference_done = self.robots[plan.reference].is_done();
+            let reached = self.along_track_advance(plan.reference);
+            let mut served = false;
+            for (i, until) in plan.until.iter_mut().enumerate() {
+                let Some(target) = *until else { continue };
+                let sim = &mut self.robots[i];
+                if sim.is_done() || reference_done {
+                    // It, or the robot it waits for, ended first: the
+                    // spread it was holding for will not be reached.
+                    *until = None;
+                    continue;
+                }
+                sim.excuse_step();
+                plan.held[i] += 1;
+                if let Some(hold) = self.dropped[plan.report]
+                    .holds
+                    .iter_mut()
+                    .find(|(robot, _)| *robot == i)
+                {
+                    hold.1 = plan.held[i] as f64 * self.dt;
+                }
+                if reached >= target {
+                    *until = None;
+                    served = true;
                 }
             }
-        }
-        self.step += 1;
-        self.measure();
-        if self.phase.as_ref().is_some_and(|p| p.respreading) && self.holds.iter().all(|&h| h == 0)
-        {
-            let now = self.time();
-            if let Some(last) = self.dropped.last_mut() {
-                last.settled_at = Some(now);
+            if plan.until.iter().all(Option::is_none) {
+                self.measure();
+                if served {
+                    self.dropped[plan.report].settled_at = Some(self.time());
+                }
+                self.begin_phase(false);
+                return;
             }
-            self.begin_phase(false);
+            self.respreading = Some(plan);
         }
+        self.measure();
     }
 
-    /// Takes out the robots due to drop out at this step, and plans the
-    /// re-spread of the others.
+    /// Takes out the robots due to drop out at this step, and plans one
+    /// re-spread of the others once they have all left.
     fn drop_out_due(&mut self) {
+        let mut left = Vec::new();
         while let Some(&(step, robot)) = self.dropouts.front() {
             if step > self.step {
                 break;
@@ -833,33 +881,56 @@ impl FleetSimulation {
                 robot,
                 sample: sim.sample_now(),
             });
-            self.holds.fill(0);
-            let holds = if self.respread {
-                self.respread_holds()
-            } else {
-                Vec::new()
+            left.push(robot);
+        }
+        let Some(&last) = left.last() else { return };
+        let now = self.time();
+        let report = self.dropped.len() + left.len() - 1;
+        self.respreading = if self.respread {
+            self.plan_respread(report)
+        } else {
+            None
+        };
+        for robot in left {
+            // The last robot to leave carries the plan.
+            let planned = robot == last;
+            let holds = match (&self.respreading, planned) {
+                (Some(plan), true) => (0..self.robots.len())
+                    .filter(|&i| !self.robots[i].is_done())
+                    .map(|i| (i, 0.0))
+                    .filter(|&(i, _)| i == plan.reference || plan.until[i].is_some())
+                    .collect(),
+                _ => Vec::new(),
             };
-            for &(i, steps) in &holds {
-                self.holds[i] = steps;
-            }
-            let respreading = holds.iter().any(|&(_, steps)| steps > 0);
             self.dropped.push(DropoutReport {
                 robot,
-                time: self.time(),
-                holds: holds
-                    .iter()
-                    .map(|&(i, steps)| (i, steps as f64 * self.dt))
-                    .collect(),
-                settled_at: (self.respread && !respreading).then(|| self.time()),
+                time: now,
+                holds,
+                settled_at: None,
             });
-            self.begin_phase(respreading);
         }
+        if self.respread && self.respreading.is_none() {
+            // Nothing to wait for: already evenly spread, or one robot.
+            self.dropped[report].settled_at = Some(now);
+        }
+        let respreading = self.respreading.is_some();
+        self.begin_phase(respreading);
     }
 
-    /// Each on-duty robot's hold, in steps, that spreads the team evenly
-    /// again (the module documentation's `(e_i − min e) / v`), in fleet
-    /// order.
-    fn respread_holds(&self) -> Vec<(usize, u64)> {
+    /// How far robot `i` has advanced along the contour since t = 0,
+    /// metres: its along-track position's change, with as many laps as
+    /// make it nearest to a sample per waypoint reached.
+    fn along_track_advance(&self, i: usize) -> f64 {
+        let sim = &self.robots[i];
+        let moved = sim.along_track() - self.start_along[i];
+        let counted = sim.along_track_progress();
+        moved + self.perimeter * ((counted - moved) / self.perimeter).round()
+    }
+
+    /// The re-spread of the robots on duty (the module documentation's
+    /// delays `e_i − min e`): each holds until the robot with the least `e`
+    /// has advanced its delay; none when no robot needs to wait.
+    fn plan_respread(&self, report: usize) -> Option<Respread> {
         let mut on_duty: Vec<(f64, usize)> = self
             .robots
             .iter()
@@ -869,31 +940,41 @@ impl FleetSimulation {
             .collect();
         let m = on_duty.len();
         if m < 2 {
-            return Vec::new();
+            return None;
         }
         on_duty.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let slot = self.perimeter / m as f64;
-        let excess: Vec<f64> = on_duty
+        let excess: Vec<(f64, usize)> = on_duty
             .iter()
             .enumerate()
-            .map(|(n, &(a, _))| a - n as f64 * slot)
+            .map(|(n, &(a, i))| (a - n as f64 * slot, i))
             .collect();
-        let least = excess.iter().copied().fold(f64::INFINITY, f64::min);
-        let mut holds: Vec<(usize, u64)> = on_duty
+        let &(least, reference) = excess
             .iter()
-            .zip(&excess)
-            .map(|(&(_, i), &e)| {
-                let speed = self.robots[i].along_track_speed();
-                let seconds = if speed > 0.0 {
-                    (e - least) / speed
-                } else {
-                    0.0
-                };
-                (i, (seconds / self.dt).round() as u64)
-            })
-            .collect();
-        holds.sort_by_key(|&(i, _)| i);
-        holds
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .expect("two robots at least");
+        let base = self.along_track_advance(reference);
+        let mut until = vec![None; self.robots.len()];
+        for &(e, i) in &excess {
+            let delay = e - least;
+            // Below a micrometre the spread is already even.
+            if i != reference && delay > 1e-6 {
+                until[i] = Some(base + delay);
+            }
+        }
+        until.iter().any(Option::is_some).then(|| Respread {
+            reference,
+            held: vec![0; until.len()],
+            until,
+            report,
+        })
+    }
+
+    /// Whether robot `i` is holding for the team's re-spread.
+    fn is_holding(&self, i: usize) -> bool {
+        self.respreading
+            .as_ref()
+            .is_some_and(|r| r.until[i].is_some())
     }
 
     /// The largest along-track gap between consecutive robots of `robots`,
@@ -984,9 +1065,13 @@ impl FleetSimulation {
     /// separation: its full command, or slowed as the module documentation
     /// says.
     fn choose_steps(&mut self) {
-        for ((sim, chosen), &hold) in self.robots.iter().zip(&mut self.chosen).zip(&self.holds) {
+        for (i, (sim, chosen)) in self.robots.iter().zip(&mut self.chosen).enumerate() {
+            let hold = self
+                .respreading
+                .as_ref()
+                .is_some_and(|r| r.until[i].is_some());
             *chosen = (!sim.is_done()).then(|| {
-                if hold > 0 {
+                if hold {
                     (Command::STOP, sim.hold())
                 } else {
                     (sim.command(), sim.propose())
@@ -1025,7 +1110,7 @@ impl FleetSimulation {
             next[slow] = self.next_position(slow);
         }
         for (i, &l) in level.iter().enumerate() {
-            if self.robots[i].is_done() || self.holds[i] > 0 {
+            if self.robots[i].is_done() || self.is_holding(i) {
                 continue;
             }
             match l {
@@ -1200,12 +1285,13 @@ impl Scratch {
     fn fill(&mut self, fleet: &FleetSimulation) {
         let robots = &fleet.robots;
         self.level.clear();
-        self.level.extend(
-            robots
-                .iter()
-                .zip(&fleet.holds)
-                .map(|(r, &hold)| if r.is_done() || hold > 0 { HELD } else { 0 }),
-        );
+        self.level.extend(robots.iter().enumerate().map(|(i, r)| {
+            if r.is_done() || fleet.is_holding(i) {
+                HELD
+            } else {
+                0
+            }
+        }));
         self.now.clear();
         self.now
             .extend(robots.iter().map(|r| (!r.is_done()).then(|| r.position())));
@@ -1545,9 +1631,59 @@ mod tests {
             early.iter().filter(before).collect::<Vec<_>>(),
             alone.iter().filter(before).collect::<Vec<_>>()
         );
-        // Robot 1's last state is where it dropped out.
+        // Robot 1's last state is where it dropped out, at rest.
         let last = early.iter().rfind(|s| s.robot == 1).unwrap();
-        assert_eq!(last.sample.t, 10.0);
+        assert_eq!(
+            (last.sample.t, last.sample.v, last.sample.omega),
+            (10.0, 0.0, 0.0)
+        );
+    }
+
+    #[test]
+    fn robots_leaving_at_one_step_share_one_re_spread() {
+        let c = circle(5.0);
+        let run = RunConfig::new(EndCondition::Laps(2));
+        let report = FleetSimulation::new(
+            planners(&c, 40, &[0, 10, 20, 30], 0.0),
+            &c,
+            RobotParams::default(),
+            run,
+            None,
+        )
+        .unwrap()
+        .with_dropouts(
+            &[
+                Dropout {
+                    robot: 2,
+                    time: 10.0,
+                },
+                Dropout {
+                    robot: 1,
+                    time: 10.0,
+                },
+            ],
+            true,
+        )
+        .unwrap()
+        .run_to_end()
+        .unwrap();
+        let [first, second] = report.dropouts.as_slice() else {
+            panic!("{:?}", report.dropouts)
+        };
+        assert_eq!((first.robot, second.robot), (2, 1));
+        assert!(first.holds.is_empty() && first.settled_at.is_none());
+        // Robots 0 and 3, three quarters of a lap apart, hold to be half a
+        // lap apart: one of them a quarter lap's worth, the other none.
+        let holders: Vec<usize> = second.holds.iter().map(|&(i, _)| i).collect();
+        assert_eq!(holders, [0, 3]);
+        assert!(second.settled_at.is_some());
+        let after = report
+            .phases
+            .iter()
+            .find(|p| Some(p.start) == second.settled_at)
+            .unwrap();
+        assert_eq!(after.robots, [0, 3]);
+        assert!(after.spread_at_start < 1.05, "{after:?}");
     }
 
     #[test]

@@ -703,9 +703,11 @@ impl Simulation {
     }
 
     /// Ends the run here, at the start of a step: the robot drops out of
-    /// its fleet. Its report stands as it is now.
+    /// its fleet and stops where it is (its last sample shows it at rest).
+    /// Its report stands as it is now.
     pub(super) fn leave_in_fleet(&mut self) {
         debug_assert_eq!(self.phase, Phase::Arrive);
+        self.velocity = Command::STOP;
         self.phase = Phase::Done;
     }
 
@@ -715,19 +717,11 @@ impl Simulation {
         self.target_since = (self.target_since + 1).min(self.step);
     }
 
-    /// Mean arc length the robot advances along the contour per second so
-    /// far, from the waypoints it has reached (each one sample, L/p on
-    /// average), or its path length when it has reached none; 0 at t = 0.
-    pub(super) fn along_track_speed(&self) -> f64 {
-        let time = self.time();
-        if time <= 0.0 {
-            return 0.0;
-        }
+    /// How far the robot has advanced along the contour, metres: one
+    /// sample per waypoint reached, L/p each on average.
+    pub(super) fn along_track_progress(&self) -> f64 {
         let contour = self.planner.plan().contour();
-        match self.waypoints_reached() {
-            0 => self.path_length / time,
-            n => n as f64 * contour.perimeter() / contour.len() as f64 / time,
-        }
+        self.waypoints_reached() as f64 * contour.perimeter() / contour.len() as f64
     }
 
     /// The command in effect at the current step.
