@@ -179,23 +179,15 @@ fn add_exports(doc: &mut OpenApi) -> Result<(), String> {
             format.media_type(),
             content(format, body.as_deref()),
         )?;
-    }
-    // A fleet's robot exports its plan as a single plan does.
-    for &format in FLEET_FORMATS.iter().filter(|&&f| !annotated(f)) {
-        let body = match format {
-            Format::Mcap => None,
-            _ => Some(
-                render::plan::render(format, &spec, &out)
-                    .map_err(|e| e.to_string())?
-                    .body,
-            ),
-        };
-        insert(
-            doc,
-            "/v1/fleet/plans",
-            format.media_type(),
-            content(format, body.as_deref()),
-        )?;
+        // A fleet's robot exports its plan as a single plan does.
+        if FLEET_FORMATS.contains(&format) {
+            insert(
+                doc,
+                "/v1/fleet/plans",
+                format.media_type(),
+                content(format, body.as_deref()),
+            )?;
+        }
     }
     for &format in SIMULATION_FORMATS.iter().filter(|&&f| !annotated(f)) {
         insert(

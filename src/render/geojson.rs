@@ -15,6 +15,7 @@
 
 use patrol_core::Waypoint;
 use patrol_core::contour::SampledContour;
+use patrol_core::robot::RobotSample;
 
 use super::export::headings;
 use super::writer::{Writer, exact};
@@ -60,18 +61,8 @@ pub fn plan(spec: &PlanSpec, out: &PlanOutput) -> Result<Vec<u8>, ServiceError> 
     Ok(exact(|w| {
         w.raw(b"{\"features\":[");
         contour_features(w, &ring, contour, diameter);
-        w.raw(b",");
-        line_feature(w, "path", lon_lat.iter().copied(), |w| {
-            w.raw(b"{\"first_index\":");
-            match out.waypoints.first() {
-                Some(first) => w.integer(first.index),
-                None => w.raw(b"null"),
-            }
-            w.raw(b",\"next\":");
-            w.serialize(&next);
-            w.raw(b",\"role\":\"path\"}");
-        });
-        waypoint_features(w, &out.waypoints, &lon_lat, &yaws);
+        path_feature(w, "path", None, &out.waypoints, &lon_lat, &next);
+        robot_waypoint_features(w, None, &out.waypoints, &lon_lat, &yaws);
         w.raw(b"],\"type\":\"FeatureCollection\"}");
     }))
 }
@@ -103,22 +94,17 @@ pub fn simulation(spec: &SimulationSpec, out: &SimulationOutput) -> Result<Vec<u
     Ok(exact(|w| {
         w.raw(b"{\"features\":[");
         contour_features(w, &ring, contour, diameter);
-        w.raw(b",");
-        line_feature(w, "robot_path", path.iter().copied(), |w| {
-            w.raw(b"{\"report\":");
-            w.serialize(&report);
-            w.raw(b",\"role\":\"robot_path\",\"summary\":");
-            w.serialize(&summary);
-            w.raw(b",\"times\":[");
-            for (i, s) in out.samples.iter().enumerate() {
-                if i > 0 {
-                    w.raw(b",");
-                }
-                w.number(s.t);
-            }
-            w.raw(b"]}");
-        });
-        waypoint_features(w, &out.waypoints, &lon_lat, &yaws);
+        let run = RunPath {
+            id: "robot_path",
+            robot: None,
+            path: &path,
+            samples: &out.samples,
+            report: &report,
+            summary: &summary,
+            dropped_out_at: None,
+        };
+        run_path_feature(w, &run);
+        robot_waypoint_features(w, None, &out.waypoints, &lon_lat, &yaws);
         w.raw(b"],\"type\":\"FeatureCollection\"}");
     }))
 }
@@ -156,24 +142,8 @@ pub fn fleet_plan(spec: &FleetSpec, outputs: &[PlanOutput]) -> Result<Vec<u8>, S
         w.raw(b"{\"features\":[");
         contour_features(w, &ring, contour, diameter);
         for ((robot, out), (next, lon_lat, yaws)) in spec.robots.iter().zip(outputs).zip(&robots) {
-            w.raw(b",");
-            line_feature(
-                w,
-                &format!("path:{}", robot.id),
-                lon_lat.iter().copied(),
-                |w| {
-                    w.raw(b"{\"first_index\":");
-                    match out.waypoints.first() {
-                        Some(first) => w.integer(first.index),
-                        None => w.raw(b"null"),
-                    }
-                    w.raw(b",\"next\":");
-                    w.serialize(next);
-                    w.raw(b",\"robot\":");
-                    w.string(&robot.id);
-                    w.raw(b",\"role\":\"path\"}");
-                },
-            );
+            let id = format!("path:{}", robot.id);
+            path_feature(w, &id, Some(&robot.id), &out.waypoints, lon_lat, next);
             robot_waypoint_features(w, Some(&robot.id), &out.waypoints, lon_lat, yaws);
         }
         w.raw(b"],\"type\":\"FeatureCollection\"}");
@@ -224,30 +194,17 @@ pub fn fleet_simulation(
         for (i, (robot, (report, summary, path, lon_lat, yaws, dropped))) in
             spec.fleet.robots.iter().zip(&robots).enumerate()
         {
-            w.raw(b",");
             let id = format!("robot_path:{}", robot.id);
-            line_feature(w, &id, path.iter().copied(), |w| {
-                w.raw(b"{");
-                if let Some(t) = dropped {
-                    w.raw(b"\"dropped_out_at\":");
-                    w.number(*t);
-                    w.raw(b",");
-                }
-                w.raw(b"\"report\":");
-                w.serialize(report);
-                w.raw(b",\"robot\":");
-                w.string(&robot.id);
-                w.raw(b",\"role\":\"robot_path\",\"summary\":");
-                w.serialize(summary);
-                w.raw(b",\"times\":[");
-                for (n, s) in out.samples[i].iter().enumerate() {
-                    if n > 0 {
-                        w.raw(b",");
-                    }
-                    w.number(s.t);
-                }
-                w.raw(b"]}");
-            });
+            let run = RunPath {
+                id: &id,
+                robot: Some(&robot.id),
+                path,
+                samples: &out.samples[i],
+                report,
+                summary,
+                dropped_out_at: *dropped,
+            };
+            run_path_feature(w, &run);
             robot_waypoint_features(w, Some(&robot.id), &out.waypoints[i], lon_lat, yaws);
         }
         w.raw(b"],\"type\":\"FeatureCollection\"}");
@@ -336,18 +293,81 @@ fn line_feature(
     w.raw(b",\"type\":\"Feature\"}");
 }
 
-/// A Point feature per waypoint at its `lon_lat`, each after a comma, with
-/// its index and heading (REP 103, radians).
-fn waypoint_features(
+/// A plan's path, after a comma: a LineString `id` through the waypoints'
+/// `lon_lat`, with its `first_index`, where it continues (`next`) and, in
+/// a fleet, its `robot`.
+fn path_feature(
     w: &mut Writer<'_>,
+    id: &str,
+    robot: Option<&str>,
     waypoints: &[Waypoint],
     lon_lat: &[[f64; 2]],
-    yaws: &[f64],
+    next: &serde_json::Value,
 ) {
-    robot_waypoint_features(w, None, waypoints, lon_lat, yaws);
+    w.raw(b",");
+    line_feature(w, id, lon_lat.iter().copied(), |w| {
+        w.raw(b"{\"first_index\":");
+        match waypoints.first() {
+            Some(first) => w.integer(first.index),
+            None => w.raw(b"null"),
+        }
+        w.raw(b",\"next\":");
+        w.serialize(next);
+        if let Some(robot) = robot {
+            w.raw(b",\"robot\":");
+            w.string(robot);
+        }
+        w.raw(b",\"role\":\"path\"}");
+    });
 }
 
-/// [`waypoint_features`], each naming its `robot` when one is given.
+/// A simulated robot's path, as [`run_path_feature`] writes it.
+struct RunPath<'a> {
+    id: &'a str,
+    /// Its id, in a fleet.
+    robot: Option<&'a str>,
+    /// Its sampled positions in lon/lat.
+    path: &'a [[f64; 2]],
+    samples: &'a [RobotSample],
+    report: &'a serde_json::Value,
+    summary: &'a serde_json::Value,
+    dropped_out_at: Option<f64>,
+}
+
+/// A simulated robot's path, after a comma: a LineString through its
+/// sampled positions with their `times`, its `report` and `summary`, and,
+/// in a fleet, its `robot` and when it dropped out.
+fn run_path_feature(w: &mut Writer<'_>, run: &RunPath<'_>) {
+    w.raw(b",");
+    line_feature(w, run.id, run.path.iter().copied(), |w| {
+        w.raw(b"{");
+        if let Some(t) = run.dropped_out_at {
+            w.raw(b"\"dropped_out_at\":");
+            w.number(t);
+            w.raw(b",");
+        }
+        w.raw(b"\"report\":");
+        w.serialize(run.report);
+        if let Some(robot) = run.robot {
+            w.raw(b",\"robot\":");
+            w.string(robot);
+        }
+        w.raw(b",\"role\":\"robot_path\",\"summary\":");
+        w.serialize(run.summary);
+        w.raw(b",\"times\":[");
+        for (n, s) in run.samples.iter().enumerate() {
+            if n > 0 {
+                w.raw(b",");
+            }
+            w.number(s.t);
+        }
+        w.raw(b"]}");
+    });
+}
+
+/// A Point feature per waypoint at its `lon_lat`, each after a comma, with
+/// its index and heading (REP 103, radians).
+/// Each naming its `robot` when one is given (a fleet's).
 fn robot_waypoint_features(
     w: &mut Writer<'_>,
     robot: Option<&str>,

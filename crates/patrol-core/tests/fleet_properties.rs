@@ -180,39 +180,49 @@ proptest! {
 /// apart, the robots cutting inside the circle between waypoints and their
 /// speed varying along each sample interval, together well under 1 %
 /// here (0.03 % for one robot, 0.4 % for eight).
-#[test]
-fn evenly_spaced_sweepers_on_a_circle_meet_the_closed_form_idleness() {
-    let radius = 10.0;
-    let circle = Contour::Circle(
+/// A circle of R = 10 m about the origin, for the sweepers.
+fn sweepers_circle() -> Contour {
+    Contour::Circle(
         Circle::new(
             Point2::new(0.0, 0.0),
-            radius,
+            10.0,
             0.0,
             Direction::CounterClockwise,
         )
         .unwrap(),
-    );
-    let samples = 400;
+    )
+}
+
+/// `k` robots sweeping `circle` (sampled `samples` times) from samples
+/// `samples / k` apart: a vicinity of a micrometre puts every waypoint on
+/// the contour.
+fn sweepers(circle: &Contour, samples: u64, k: u64) -> Vec<Planner> {
     let sampled = Arc::new(circle.sample(Sampling::Count(samples)).unwrap());
+    let vicinity = Vicinity::new(
+        Adaptation::Fit {
+            diameter: patrol_core::vicinity::MIN_DIAMETER,
+        },
+        Orientation::Fixed,
+    )
+    .unwrap();
+    (0..k)
+        .map(|i| {
+            let plan = Plan::new(
+                Arc::clone(&sampled),
+                vicinity,
+                ChaosSpec::from_key("sweep").unwrap(),
+            );
+            plan.waypoints_from(plan.state_at(i * samples / k).unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn evenly_spaced_sweepers_on_a_circle_meet_the_closed_form_idleness() {
+    let circle = sweepers_circle();
     let perimeter = circle.perimeter();
     for (k, r) in [(1usize, 1.0), (2, 1.0), (4, 0.5), (4, 2.0), (8, 1.0)] {
-        let planners = (0..k)
-            .map(|i| {
-                // A vicinity of a micrometre: waypoints on the contour.
-                let plan = Plan::new(
-                    Arc::clone(&sampled),
-                    Vicinity::new(
-                        Adaptation::Fit {
-                            diameter: patrol_core::vicinity::MIN_DIAMETER,
-                        },
-                        Orientation::Fixed,
-                    )
-                    .unwrap(),
-                    ChaosSpec::from_key("sweep").unwrap(),
-                );
-                plan.waypoints_from(plan.state_at(i as u64 * samples / k as u64).unwrap())
-            })
-            .collect();
+        let planners = sweepers(&circle, 400, k as u64);
         let mut run = RunConfig::new(EndCondition::Laps(3));
         run.surveillance = Some(patrol_core::robot::SurveillanceConfig {
             sensor_range: r,
@@ -362,33 +372,8 @@ fn sweepers_with_a_dropout(
     at: f64,
     stall_timeout: f64,
 ) -> patrol_core::robot::FleetReport {
-    let circle = Contour::Circle(
-        Circle::new(
-            Point2::new(0.0, 0.0),
-            10.0,
-            0.0,
-            Direction::CounterClockwise,
-        )
-        .unwrap(),
-    );
-    let samples = 400;
-    let sampled = Arc::new(circle.sample(Sampling::Count(samples)).unwrap());
-    let planners = (0..4)
-        .map(|i| {
-            let plan = Plan::new(
-                Arc::clone(&sampled),
-                Vicinity::new(
-                    Adaptation::Fit {
-                        diameter: patrol_core::vicinity::MIN_DIAMETER,
-                    },
-                    Orientation::Fixed,
-                )
-                .unwrap(),
-                ChaosSpec::from_key("sweep").unwrap(),
-            );
-            plan.waypoints_from(plan.state_at(i * samples / 4).unwrap())
-        })
-        .collect();
+    let circle = sweepers_circle();
+    let planners = sweepers(&circle, 400, 4);
     let mut run = RunConfig::new(EndCondition::Laps(6));
     run.surveillance = Some(patrol_core::robot::SurveillanceConfig {
         sensor_range: 1.0,

@@ -529,7 +529,7 @@ impl FleetSimulation {
         self.dropouts = scheduled.into();
         self.respread = respread;
         if !dropouts.is_empty() {
-            self.phase = Some(self.open_phase(false));
+            self.phase = Some(self.open_phase());
         }
         Ok(self)
     }
@@ -766,8 +766,7 @@ impl FleetSimulation {
         }
         if ended && self.phase.is_some() {
             // Fewer robots on duty: a new phase.
-            let respreading = self.phase.as_ref().is_some_and(|p| p.respreading);
-            self.begin_phase(respreading);
+            self.begin_phase();
         }
         if !running {
             self.done = true;
@@ -779,10 +778,7 @@ impl FleetSimulation {
                 if sim.is_done() {
                     continue;
                 }
-                let holding = self
-                    .respreading
-                    .as_ref()
-                    .is_some_and(|r| r.until[i].is_some());
+                let holding = holds(self.respreading.as_ref(), i);
                 if holding {
                     sim.apply_in_fleet(Command::STOP);
                 }
@@ -855,7 +851,7 @@ impl FleetSimulation {
                 if served {
                     self.dropped[plan.report].settled_at = Some(self.time());
                 }
-                self.begin_phase(false);
+                self.begin_phase();
                 return;
             }
             self.respreading = Some(plan);
@@ -913,8 +909,7 @@ impl FleetSimulation {
             // Nothing to wait for: already evenly spread, or one robot.
             self.dropped[report].settled_at = Some(now);
         }
-        let respreading = self.respreading.is_some();
-        self.begin_phase(respreading);
+        self.begin_phase();
     }
 
     /// How far robot `i` has advanced along the contour since t = 0,
@@ -972,9 +967,7 @@ impl FleetSimulation {
 
     /// Whether robot `i` is holding for the team's re-spread.
     fn is_holding(&self, i: usize) -> bool {
-        self.respreading
-            .as_ref()
-            .is_some_and(|r| r.until[i].is_some())
+        holds(self.respreading.as_ref(), i)
     }
 
     /// The largest along-track gap between consecutive robots of `robots`,
@@ -994,8 +987,9 @@ impl FleetSimulation {
         largest * m as f64 / self.perimeter
     }
 
-    /// A phase that starts now with the robots on duty.
-    fn open_phase(&self, respreading: bool) -> OpenPhase {
+    /// A phase that starts now with the robots on duty, re-spreading while
+    /// a re-spread is under way.
+    fn open_phase(&self) -> OpenPhase {
         let now = self.time();
         let robots: Vec<usize> = (0..self.robots.len())
             .filter(|&i| !self.robots[i].is_done())
@@ -1008,7 +1002,7 @@ impl FleetSimulation {
                 .collect(),
             spread_at_start: self.spread(&robots),
             robots,
-            respreading,
+            respreading: self.respreading.is_some(),
             monitor: self.monitor.as_ref().map(|m| {
                 let mut fresh = m.restarted(now);
                 for sim in self.robots.iter().filter(|r| !r.is_done()) {
@@ -1049,7 +1043,7 @@ impl FleetSimulation {
 
     /// Ends the phase under way now (kept if it lasted) and starts the next,
     /// if any robot is still on duty.
-    fn begin_phase(&mut self, respreading: bool) {
+    fn begin_phase(&mut self) {
         if let Some(open) = self.phase.take()
             && open.start < self.time()
         {
@@ -1057,7 +1051,7 @@ impl FleetSimulation {
             self.phases.push(closed);
         }
         if self.robots.iter().any(|r| !r.is_done()) {
-            self.phase = Some(self.open_phase(respreading));
+            self.phase = Some(self.open_phase());
         }
     }
 
@@ -1066,10 +1060,7 @@ impl FleetSimulation {
     /// says.
     fn choose_steps(&mut self) {
         for (i, (sim, chosen)) in self.robots.iter().zip(&mut self.chosen).enumerate() {
-            let hold = self
-                .respreading
-                .as_ref()
-                .is_some_and(|r| r.until[i].is_some());
+            let hold = holds(self.respreading.as_ref(), i);
             *chosen = (!sim.is_done()).then(|| {
                 if hold {
                     (Command::STOP, sim.hold())
@@ -1323,6 +1314,11 @@ pub struct FleetReport {
     /// The run in phases of the same robots on duty; empty without
     /// drop-outs.
     pub phases: Vec<TeamPhase>,
+}
+
+/// Whether robot `i` holds for the re-spread `plan` (none: no one holds).
+fn holds(plan: Option<&Respread>, i: usize) -> bool {
+    plan.is_some_and(|r| r.until[i].is_some())
 }
 
 /// The team's figures from a monitor's `report` for `k` robots that went
