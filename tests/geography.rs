@@ -557,6 +557,7 @@ async fn grpc_and_the_ndjson_stream_carry_the_http_plans_lon_lat_and_headings_bi
             .stream_waypoints(pb::StreamWaypointsRequest {
                 plan: Some(proto),
                 batch_size: Some(7),
+                cursor_every: None,
             })
             .await
             .unwrap()

@@ -130,6 +130,7 @@ async fn streamed_batches_equal_the_http_plan() {
             .stream_waypoints(pb::StreamWaypointsRequest {
                 plan: Some(circle_proto(Some(1000))),
                 batch_size: Some(batch_size),
+                cursor_every: None,
             })
             .await
             .unwrap()
@@ -422,6 +423,7 @@ async fn invalid_requests_name_the_field() {
         .stream_waypoints(pb::StreamWaypointsRequest {
             plan: Some(circle_proto(None)),
             batch_size: Some(0),
+            cursor_every: None,
         })
         .await
         .unwrap_err();
@@ -500,6 +502,173 @@ async fn analyses_match_their_http_resources() {
     assert_eq!(values.len(), 21, "the paper's 21 branches");
 }
 
+/// Every message of a `StreamWaypoints` call, and the status it ended with.
+async fn stream_all(
+    grpc: &mut PatrolPlannerClient<Channel>,
+    plan: pb::PlanRequest,
+    batch_size: u32,
+    cursor_every: Option<u32>,
+) -> Vec<pb::StreamWaypointsResponse> {
+    let mut stream = grpc
+        .stream_waypoints(pb::StreamWaypointsRequest {
+            plan: Some(plan),
+            batch_size: Some(batch_size),
+            cursor_every,
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let mut messages = Vec::new();
+    while let Some(message) = stream.next().await {
+        messages.push(message.unwrap());
+    }
+    messages
+}
+
+/// A plan that resumes from `cursor`, with what the cursor had left.
+fn from_cursor(cursor: &str) -> pb::PlanRequest {
+    pb::PlanRequest {
+        resume: Some(pb::Resume {
+            from: Some(pb::resume::From::Cursor(cursor.into())),
+        }),
+        ..Default::default()
+    }
+}
+
+/// Whatever the batch size and the cursors' cadence (on the producer
+/// thread above 512 waypoints a batch, on the transport's task below),
+/// a cursor comes once `cursor_every` waypoints have gone out since the
+/// last one and with the last batch, and a stream resumed from any cursor
+/// it sent gives the rest of the plan bit for bit.
+#[tokio::test]
+async fn a_stream_resumed_from_any_cursor_it_sent_continues_bit_identically() {
+    let app = app().await;
+    let mut grpc = client(&app).await;
+    for (count, batch_size, cursor_every) in [
+        (300, 7, None),
+        (300, 1, Some(25)),
+        (300, 7, Some(20)),
+        (300, 64, Some(1_000_000)),
+        (2500, 1024, None),
+        (2500, 600, Some(1500)),
+    ] {
+        let case = format!("count {count}, batch {batch_size}, cursor_every {cursor_every:?}");
+        let want = http_waypoints(&app, count).await;
+        let messages = stream_all(
+            &mut grpc,
+            circle_proto(Some(count)),
+            batch_size,
+            cursor_every,
+        )
+        .await;
+        let mut got = Vec::new();
+        let mut uncovered = 0;
+        let mut cursors = Vec::new();
+        for (i, message) in messages.iter().enumerate() {
+            let batch = message.batch.as_ref().unwrap();
+            assert!(!batch.x.is_empty(), "{case}: an empty batch");
+            got.extend(batch_bits(batch));
+            uncovered += batch.x.len() as u32;
+            let due = uncovered >= cursor_every.unwrap_or(1) || i == messages.len() - 1;
+            assert_eq!(!message.cursor.is_empty(), due, "{case}: message {i}");
+            if due {
+                uncovered = 0;
+                cursors.push((got.len(), message.cursor.clone()));
+            }
+        }
+        assert_eq!(got, want, "{case}");
+        for (after, cursor) in cursors {
+            if after == want.len() {
+                // The plan has ended: nothing to resume.
+                continue;
+            }
+            let rest: Vec<_> = stream_all(&mut grpc, from_cursor(&cursor), 5, None)
+                .await
+                .iter()
+                .flat_map(|m| batch_bits(m.batch.as_ref().unwrap()))
+                .collect();
+            assert_eq!(rest, want[after..], "{case}: resumed after {after}");
+        }
+    }
+    let refused = grpc
+        .stream_waypoints(pb::StreamWaypointsRequest {
+            plan: Some(circle_proto(None)),
+            batch_size: Some(1),
+            cursor_every: Some(0),
+        })
+        .await
+        .unwrap_err();
+    assert_eq!(refused.code(), Code::InvalidArgument);
+    assert!(refused.message().contains("/cursor_every"), "{refused:?}");
+}
+
+/// A stream closing between two cursors sends one for where it stopped, in
+/// a message without waypoints, before UNAVAILABLE; another instance
+/// resumes from it bit for bit.
+#[tokio::test]
+async fn a_closing_stream_between_cursors_tells_where_to_resume() {
+    let keys = |c: &mut patrol::Config| c.cursor_keys = KEYS.parse().unwrap();
+    let mut app = TestApp::spawn_with(keys).await;
+    let second = TestApp::spawn_with(keys).await;
+    let mut stream = client(&app)
+        .await
+        .stream_waypoints(pb::StreamWaypointsRequest {
+            plan: Some(circle_proto(None)),
+            batch_size: Some(3),
+            cursor_every: Some(u32::MAX),
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let mut got = Vec::new();
+    for _ in 0..10 {
+        got.extend(batch_bits(
+            &stream.next().await.unwrap().unwrap().batch.unwrap(),
+        ));
+    }
+    let _server = app.begin_shutdown();
+    let mut last = None;
+    let status = loop {
+        match stream.next().await.expect("an end status") {
+            Ok(message) => {
+                let batch = message.batch.unwrap();
+                got.extend(batch_bits(&batch));
+                last = Some((batch, message.cursor));
+            }
+            Err(status) => break status,
+        }
+    };
+    assert_eq!(status.code(), Code::Unavailable, "{status:?}");
+    let (batch, cursor) = last.expect("a message after the shutdown began");
+    assert!(batch.x.is_empty(), "the cursor comes alone");
+    assert_eq!(batch.first_index, got.len() as u64);
+    let mut resumed = client(&second)
+        .await
+        .stream_waypoints(pb::StreamWaypointsRequest {
+            plan: Some(from_cursor(&cursor)),
+            batch_size: Some(100),
+            cursor_every: None,
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let rest = batch_bits(&resumed.next().await.unwrap().unwrap().batch.unwrap());
+    assert!(got.iter().enumerate().all(|(i, w)| w.0 == i as u64));
+    let mut after = circle_json(Some(100));
+    after["start_index"] = json!(got.len());
+    let want: Value = second.post("/v1/plans", &after).await.json().await.unwrap();
+    let want: Vec<_> = want["waypoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| {
+            let bits = |k: &str| w[k].as_f64().unwrap().to_bits();
+            (w["index"].as_u64().unwrap(), bits("x"), bits("y"))
+        })
+        .collect();
+    assert_eq!(rest, want);
+}
+
 #[tokio::test]
 async fn a_cancelled_stream_stops_its_producer() {
     let app = app().await;
@@ -508,6 +677,7 @@ async fn a_cancelled_stream_stops_its_producer() {
         .stream_waypoints(pb::StreamWaypointsRequest {
             plan: Some(circle_proto(None)),
             batch_size: Some(64),
+            cursor_every: None,
         })
         .await
         .unwrap()

@@ -41,6 +41,7 @@ fn grpc_endless() -> pb::StreamWaypointsRequest {
             ..Default::default()
         }),
         batch_size: Some(1024),
+        cursor_every: None,
     }
 }
 

@@ -195,6 +195,7 @@ async fn a_keyed_plan_is_the_same_bytes_on_every_transport_and_instance() {
         .stream_waypoints(pb::StreamWaypointsRequest {
             plan: Some(keyed_proto(Some(TOTAL))),
             batch_size: Some(7),
+            cursor_every: None,
         })
         .await
         .unwrap()

@@ -330,6 +330,7 @@ async fn grpc_calls_appear_in_the_metrics_by_method_and_code() {
                 ..common::grpc_plan()
             }),
             batch_size: Some(10),
+            cursor_every: None,
         })
         .await
         .unwrap()

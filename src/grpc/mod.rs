@@ -18,6 +18,7 @@ pub mod patrol;
 pub mod pb;
 pub mod service;
 pub mod simulate;
+pub mod waypoint_stream;
 
 use std::sync::Arc;
 use std::time::Duration;

@@ -9,11 +9,11 @@ use tokio::sync::mpsc;
 use tokio_stream::Stream;
 use tokio_stream::wrappers::ReceiverStream;
 use tonic::{Request, Response, Status, Streaming};
-use tracing::Span;
 
 use super::convert;
 use super::patrol;
 use super::pb;
+use super::waypoint_stream::{self, Batching};
 use crate::domain::plan::{Finiteness, PlanSpec, is_light};
 use crate::error::ServiceError;
 use crate::render;
@@ -21,16 +21,10 @@ use crate::service::AppState;
 use crate::service::analyses;
 use crate::service::cost::{large_fleet, large_plan};
 use crate::service::exec::{self, parse_plan, serve};
-use crate::service::stream::{Ending, Gone, Outbox, PlanSource, Sink, drive};
+use crate::service::stream::Outbox;
 use crate::service::{Call, fleets, plans};
 use crate::session::{self, DEFAULT_ROBOT_ID};
 use crate::wire::plan::PlanRequest;
-use patrol_core::Waypoint;
-
-/// Default waypoints per streamed batch.
-pub const DEFAULT_BATCH: u32 = 1024;
-/// Most waypoints per streamed batch.
-pub const MAX_BATCH: u32 = 65_536;
 
 /// A boxed response stream.
 pub type BoxStream<T> = Pin<Box<dyn Stream<Item = Result<T, Status>> + Send + 'static>>;
@@ -218,7 +212,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         Ok(Response::new(response))
     }
 
-    type StreamWaypointsStream = ReceiverStream<Result<pb::StreamWaypointsResponse, Status>>;
+    type StreamWaypointsStream = BoxStream<pb::StreamWaypointsResponse>;
 
     #[tracing::instrument(name = "grpc.StreamWaypoints", skip_all)]
     async fn stream_waypoints(
@@ -227,13 +221,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
     ) -> Result<Response<Self::StreamWaypointsStream>, Status> {
         let call = call_of(&request)?;
         let req = request.into_inner();
-        let batch_size = req.batch_size.unwrap_or(DEFAULT_BATCH);
-        if !(1..=MAX_BATCH).contains(&batch_size) {
-            return Err(Status::from(ServiceError::invalid(
-                "/batch_size",
-                format!("batch_size = {batch_size} is out of range: expected 1 to {MAX_BATCH}"),
-            )));
-        }
+        let batching = Batching::of(&req).map_err(Status::from)?;
         let plan = req.plan.unwrap_or_default();
         let resolved = resolve_plan(
             &self.state,
@@ -245,17 +233,12 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         .await
         .map_err(Status::from)?;
         let permit = self.state.admit_stream(&call).map_err(Status::from)?;
-        let (tx, rx) = mpsc::channel(self.state.config().stream_buffer);
-        let out = outbox(&self.state, tx);
-        let state = self.state.clone();
-        let span = Span::current();
-        tokio::task::spawn_blocking(move || {
-            let _entered = span.enter();
-            let _permit = permit;
-            let _open = state.metrics().open_stream();
-            produce_batches(&state, resolved, batch_size as usize, &out);
-        });
-        Ok(Response::new(ReceiverStream::new(rx)))
+        Ok(Response::new(waypoint_stream::open(
+            &self.state,
+            resolved,
+            batching,
+            permit,
+        )))
     }
 
     type SimulateStream = BoxStream<pb::SimulateResponse>;
@@ -349,85 +332,4 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         let call = call_of(&request)?;
         super::simulate::surveillance(&self.state, &call, request.into_inner()).await
     }
-}
-
-/// Turns waypoint batches into `StreamWaypointsResponse`s, each with a
-/// cursor sealed for its robot at the position after it.
-struct WaypointBatches<'a> {
-    state: &'a AppState,
-    plan_bytes: Vec<u8>,
-    robot_id: String,
-    placement: convert::Placement,
-    out: &'a Outbox<Result<pb::StreamWaypointsResponse, Status>>,
-}
-
-impl Sink<PlanSource> for WaypointBatches<'_> {
-    fn batch(
-        &mut self,
-        source: &PlanSource,
-        waypoints: &[Waypoint],
-        ending: Option<&Ending>,
-    ) -> Result<(), Gone> {
-        if !waypoints.is_empty() {
-            let cursor = match session::seal_plan_cursor(
-                self.state.keys(),
-                &self.robot_id,
-                &self.plan_bytes,
-                source.planner().state(),
-                source.remaining(),
-                SystemTime::now(),
-            ) {
-                Ok(c) => c,
-                Err(e) => {
-                    let _ = self.out.send(Err(Status::from(e)));
-                    return Err(Gone::Left);
-                }
-            };
-            self.state.metrics().add_waypoints(waypoints.len() as u64);
-            let message = pb::StreamWaypointsResponse {
-                batch: Some(self.placement.batch(waypoints, || source.following())),
-                cursor,
-            };
-            self.out.send(Ok(message))?;
-        }
-        if let Some(Ending::Failed(e)) = ending {
-            let _ = self.out.send(Err(e.to_grpc_status()));
-        }
-        Ok(())
-    }
-
-    fn closing(&mut self, _: &PlanSource) {
-        // The last batch's cursor resumes the stream elsewhere.
-        let _ = self.out.send(Err(Status::from(ServiceError::ShuttingDown)));
-    }
-}
-
-/// The producer of a waypoint stream: batches into `out` until the plan
-/// ends, the client goes away or stops reading (the send fails) or the
-/// service closes (the stream then ends with UNAVAILABLE, after a batch
-/// whose cursor resumes it).
-fn produce_batches(
-    state: &AppState,
-    resolved: ResolvedPlan,
-    batch_size: usize,
-    out: &Outbox<Result<pb::StreamWaypointsResponse, Status>>,
-) {
-    let ResolvedPlan {
-        spec,
-        plan_bytes,
-        robot_id,
-    } = resolved;
-    let mut sink = WaypointBatches {
-        state,
-        plan_bytes,
-        robot_id,
-        placement: convert::Placement::of(&spec),
-        out,
-    };
-    drive(
-        &mut PlanSource::new(&spec),
-        &mut sink,
-        batch_size,
-        &state.closing_flag(),
-    );
 }

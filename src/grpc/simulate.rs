@@ -10,7 +10,8 @@ use tracing::Span;
 
 use super::convert;
 use super::pb;
-use super::service::{BoxStream, MAX_BATCH, outbox};
+use super::service::{BoxStream, outbox};
+use super::waypoint_stream::MAX_BATCH;
 use crate::domain::simulation::SimulationSpec;
 use crate::error::ServiceError;
 use crate::render;

@@ -4,19 +4,28 @@
 //!
 //! A [`BatchSource`] fills batches (waypoints from a planner, states from a
 //! simulation) and says when it has ended; a [`Sink`] turns each batch into
-//! the transport's bytes or messages and sends them through an [`Outbox`].
-//! [`drive`] runs the loop on a blocking thread: before each batch it
-//! checks the service's closing flag (the stream then ends with the sink's
-//! resume point), and it stops as soon as a send fails: the client went
+//! the transport's bytes or messages and sends them through an [`Outlet`].
+//! One [`turn`] of the engine makes one batch: before it, the service's
+//! closing flag is checked (the stream then ends with the sink's resume
+//! point), and the stream stops as soon as a send fails: the client went
 //! away, or took nothing for `write_timeout_ms` (a client that stops
 //! reading would otherwise hold its stream slot for as long as it keeps the
-//! connection open). It returns why the stream ended. The transports differ
-//! only in their sinks.
+//! connection open).
+//!
+//! The turns run in one of two places. [`drive`] loops over them on a
+//! blocking thread, sending into an [`Outbox`] (a bounded channel the
+//! transport drains): for heavy batches, produced while the transport
+//! encodes the previous ones. [`Inline`] takes one turn each time the
+//! transport asks for a message, on the transport's own task, with a
+//! [`ReadWatch`] in place of the channel's write timeout: for light batches,
+//! where handing each one to another thread would cost more than making it.
+//! The transports differ only in their sinks.
 
+use std::collections::VecDeque;
 use std::future::Future;
-use std::pin::pin;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::pin::{Pin, pin};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::task::{Context, Poll, Wake, Waker};
 use std::time::{Duration, Instant};
 
@@ -114,6 +123,31 @@ impl<T> Outbox<T> {
     }
 }
 
+/// Where a sink's messages go.
+pub trait Outlet<T> {
+    /// Sends `item` on its way to the client.
+    ///
+    /// # Errors
+    /// [`Gone`] when the client has gone away or stopped reading.
+    fn send(&mut self, item: T) -> Result<(), Gone>;
+}
+
+/// A producer on the blocking pool sends into the transport's channel.
+impl<T> Outlet<T> for &Outbox<T> {
+    fn send(&mut self, item: T) -> Result<(), Gone> {
+        Outbox::send(self, item)
+    }
+}
+
+/// A stream produced on the transport's task queues its messages for the
+/// transport to take ([`Inline`]).
+impl<T> Outlet<T> for VecDeque<T> {
+    fn send(&mut self, item: T) -> Result<(), Gone> {
+        self.push_back(item);
+        Ok(())
+    }
+}
+
 /// Polls `future` on this thread until it is ready, or `None` once
 /// `timeout` has passed; the thread sleeps between wake-ups.
 fn block_on_within<F: Future>(future: F, timeout: Duration) -> Option<F::Output> {
@@ -165,9 +199,41 @@ pub trait Sink<S: BatchSource> {
     fn closing(&mut self, source: &S);
 }
 
-/// Runs a stream to its end: batches of up to `batch_size` items from
-/// `source` into `sink`, until the source ends, a send fails (the client
-/// left or stalled), or `closing` is set.
+/// One turn of the engine: checks the closing flag, then fills one batch
+/// of up to `batch_size` items (into `items`, cleared first) from `source`
+/// and hands it to `sink`. `Some` when the stream has ended, and why.
+pub fn turn<S: BatchSource, K: Sink<S>>(
+    source: &mut S,
+    sink: &mut K,
+    items: &mut Vec<S::Item>,
+    batch_size: usize,
+    closing: &AtomicBool,
+) -> Option<EndReason> {
+    if closing.load(Ordering::Relaxed) {
+        sink.closing(source);
+        return Some(EndReason::Closing);
+    }
+    items.clear();
+    let ending = source.fill(items, batch_size);
+    if items.is_empty() && ending.is_none() {
+        // A source with nothing to give has ended.
+        return Some(EndReason::Finished);
+    }
+    match sink.batch(source, items, ending.as_ref()) {
+        Ok(()) => {}
+        Err(Gone::Left) => return Some(EndReason::ClientGone),
+        Err(Gone::Stalled) => return Some(EndReason::Stalled),
+    }
+    match ending {
+        None => None,
+        Some(Ending::Finished) => Some(EndReason::Finished),
+        Some(Ending::Failed(_)) => Some(EndReason::Failed),
+    }
+}
+
+/// Runs a stream to its end on this thread: [`turn`] after turn, until the
+/// source ends, a send fails (the client left or stalled), or `closing` is
+/// set.
 pub fn drive<S: BatchSource, K: Sink<S>>(
     source: &mut S,
     sink: &mut K,
@@ -176,26 +242,207 @@ pub fn drive<S: BatchSource, K: Sink<S>>(
 ) -> EndReason {
     let mut items = Vec::with_capacity(batch_size);
     loop {
-        if closing.load(Ordering::Relaxed) {
-            sink.closing(source);
-            return EndReason::Closing;
+        if let Some(end) = turn(source, sink, &mut items, batch_size, closing) {
+            return end;
         }
-        items.clear();
-        let ending = source.fill(&mut items, batch_size);
-        if items.is_empty() && ending.is_none() {
-            // A source with nothing to give has ended.
-            return EndReason::Finished;
+    }
+}
+
+/// A sink whose messages wait in a queue for the transport to take them
+/// (its [`Outlet`] is a [`VecDeque`]).
+pub trait Queued {
+    /// What the transport takes.
+    type Message;
+
+    /// The oldest message not yet taken.
+    fn take(&mut self) -> Option<Self::Message>;
+
+    /// The stream was given up (its client took nothing for the write
+    /// timeout): queues what the client should read if it ever reads again.
+    fn abandoned(&mut self) {}
+}
+
+/// A stream produced on the transport's task, one [`turn`] each time the
+/// transport asks for a message and none is queued. Nothing waits in a
+/// channel and no thread is woken: for batches cheap enough to make
+/// between two of the transport's own messages.
+///
+/// The transport asks only while its client makes room for more, so a
+/// client that stops reading stops the stream without a send failing; the
+/// [`ReadWatch`] the stream holds frees its slot then.
+pub struct Inline<S: BatchSource, K> {
+    source: S,
+    sink: K,
+    items: Vec<S::Item>,
+    batch_size: usize,
+    closing: Arc<AtomicBool>,
+    watch: ReadWatch,
+    ended: bool,
+}
+
+impl<S: BatchSource, K> Inline<S, K> {
+    /// Batches of up to `batch_size` items from `source` into `sink`,
+    /// watched by `watch`, until the source ends or `closing` is set.
+    pub fn new(
+        source: S,
+        sink: K,
+        batch_size: usize,
+        closing: Arc<AtomicBool>,
+        watch: ReadWatch,
+    ) -> Self {
+        Self {
+            source,
+            sink,
+            items: Vec::with_capacity(batch_size),
+            batch_size,
+            closing,
+            watch,
+            ended: false,
         }
-        match sink.batch(source, &items, ending.as_ref()) {
-            Ok(()) => {}
-            Err(Gone::Left) => return EndReason::ClientGone,
-            Err(Gone::Stalled) => return EndReason::Stalled,
+    }
+}
+
+impl<S, K> tokio_stream::Stream for Inline<S, K>
+where
+    S: BatchSource + Unpin,
+    S::Item: Unpin,
+    K: Sink<S> + Queued + Unpin,
+{
+    type Item = K::Message;
+
+    fn poll_next(self: Pin<&mut Self>, _: &mut Context<'_>) -> Poll<Option<K::Message>> {
+        let this = self.get_mut();
+        this.watch.read();
+        loop {
+            if let Some(message) = this.sink.take() {
+                return Poll::Ready(Some(message));
+            }
+            if this.ended {
+                this.watch.release();
+                return Poll::Ready(None);
+            }
+            if this.watch.given_up() {
+                // The client reads again after all: it learns why the
+                // stream ended.
+                this.ended = true;
+                this.sink.abandoned();
+                continue;
+            }
+            let end = turn(
+                &mut this.source,
+                &mut this.sink,
+                &mut this.items,
+                this.batch_size,
+                &this.closing,
+            );
+            this.ended = end.is_some();
         }
-        match ending {
-            None => {}
-            Some(Ending::Finished) => return EndReason::Finished,
-            Some(Ending::Failed(_)) => return EndReason::Failed,
+    }
+}
+
+/// The write timeout of a stream produced on the transport's task: the
+/// stream counts each time the transport asks it for a message, and a
+/// watchdog task frees what the stream holds (its slot, its gauge) once the
+/// count has not moved for the write timeout, as a producer's send would
+/// have failed. The stream then ends at the transport's next request, if
+/// the client ever reads again. Dropping the watch stops the watchdog.
+#[derive(Debug)]
+pub struct ReadWatch {
+    shared: Arc<WatchShared>,
+    _stop: tokio::sync::oneshot::Sender<()>,
+}
+
+#[derive(Debug)]
+struct WatchShared {
+    reads: AtomicU64,
+    given_up: AtomicBool,
+    held: Mutex<Option<Box<dyn std::any::Any + Send>>>,
+}
+
+/// Checks of a [`ReadWatch`] per write timeout.
+const WATCH_CHECKS: u32 = 4;
+
+impl ReadWatch {
+    /// Watches a stream holding `held` (dropped when the stream ends or is
+    /// given up), with the client's `write_timeout`; a give-up is logged
+    /// and counted in `metrics`. Spawns the watchdog on the current Tokio
+    /// runtime.
+    pub fn start(
+        held: impl std::any::Any + Send,
+        write_timeout: Duration,
+        metrics: Arc<Metrics>,
+    ) -> Self {
+        let shared = Arc::new(WatchShared {
+            reads: AtomicU64::new(0),
+            given_up: AtomicBool::new(false),
+            held: Mutex::new(Some(Box::new(held))),
+        });
+        let (stop, mut stopped) = tokio::sync::oneshot::channel::<()>();
+        let watched = Arc::clone(&shared);
+        tokio::spawn(async move {
+            let period = write_timeout / WATCH_CHECKS;
+            let mut ticks = tokio::time::interval_at(tokio::time::Instant::now() + period, period);
+            ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+            let (mut seen, mut still) = (watched.reads.load(Ordering::Relaxed), 0);
+            loop {
+                tokio::select! {
+                    _ = &mut stopped => return,
+                    _ = ticks.tick() => {}
+                }
+                let reads = watched.reads.load(Ordering::Relaxed);
+                if reads != seen {
+                    (seen, still) = (reads, 0);
+                    continue;
+                }
+                still += 1;
+                if still == WATCH_CHECKS {
+                    watched.given_up.store(true, Ordering::Relaxed);
+                    watched.take_held();
+                    metrics.add_write_timeout(Stalled::Stream);
+                    tracing::info!(
+                        write_timeout_ms = write_timeout.as_millis() as u64,
+                        "stream ended: the client took nothing for write_timeout_ms"
+                    );
+                    return;
+                }
+            }
+        });
+        Self {
+            shared,
+            _stop: stop,
         }
+    }
+
+    /// The transport asked for a message: the client is reading.
+    fn read(&self) {
+        self.shared.reads.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Whether the watchdog gave the stream up.
+    fn given_up(&self) -> bool {
+        self.shared.given_up.load(Ordering::Relaxed)
+    }
+
+    /// The stream has ended: what it held goes now.
+    fn release(&self) {
+        self.shared.take_held();
+    }
+}
+
+impl Drop for ReadWatch {
+    fn drop(&mut self) {
+        self.shared.take_held();
+    }
+}
+
+impl WatchShared {
+    fn take_held(&self) {
+        let held = self
+            .held
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .take();
+        drop(held);
     }
 }
 

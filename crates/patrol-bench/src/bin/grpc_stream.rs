@@ -4,8 +4,10 @@
 //! Starts the real service ([`Application::build`] on 127.0.0.1:0, a fixed
 //! cursor key) and a minimal tonic server implementing the same
 //! `PatrolPlanner` trait whose `StreamWaypoints` sends, as fast as tonic
-//! takes them, clones of one pre-built response: the service's own first
-//! batch of the requested size, so the same number of waypoints and a cursor
+//! takes them, clones of pre-built responses: the service's own first
+//! batch of the requested size, and its first batch with a cursor, where
+//! the service sends one (on every batch by default, or every
+//! `cursor_every` waypoints), so the same number of waypoints and cursors
 //! of the same length (the framework's ceiling). A second such server sends
 //! the same clones the way the service sends its batches, from a producer on
 //! the blocking pool through a channel of `stream_buffer` messages, which
@@ -56,6 +58,10 @@ struct Args {
     /// Waypoints streamed per measurement at each batch size, in order.
     #[arg(long, value_delimiter = ',', default_values_t = [2_000_000, 10_000_000, 10_000_000])]
     waypoints: Vec<u64>,
+    /// The requests' `cursor_every`s, each measured at every batch size: 1
+    /// (the default, a cursor on every batch) and a gateway's sparser one.
+    #[arg(long, value_delimiter = ',', default_values_t = [1, 4096])]
+    cursor_every: Vec<u32>,
 }
 
 /// The plan every stream follows: the integration tests' circle, `fit`,
@@ -92,19 +98,45 @@ fn plan() -> pb::PlanRequest {
     }
 }
 
-fn request(batch_size: u32) -> pb::StreamWaypointsRequest {
+fn request(batch_size: u32, cursor_every: u32) -> pb::StreamWaypointsRequest {
     pb::StreamWaypointsRequest {
         plan: Some(plan()),
         batch_size: Some(batch_size),
+        cursor_every: Some(cursor_every),
     }
 }
 
-/// The framework's ceiling: `StreamWaypoints` answers with clones of a
-/// pre-built response per batch size, endlessly; with `stream_buffer`, from
+/// The service's first batch of a size, and its first batch with a cursor.
+#[derive(Clone)]
+struct Template {
+    plain: pb::StreamWaypointsResponse,
+    sealed: pb::StreamWaypointsResponse,
+}
+
+impl Template {
+    /// Endless clones, with a cursor where the service puts one: once
+    /// `cursor_every` waypoints have gone out since the last.
+    fn messages(self, cursor_every: u64) -> impl Iterator<Item = pb::StreamWaypointsResponse> {
+        let size = self.plain.batch.as_ref().map_or(0, |b| b.x.len() as u64);
+        let mut uncovered = 0;
+        std::iter::from_fn(move || {
+            uncovered += size;
+            Some(if uncovered >= cursor_every {
+                uncovered = 0;
+                self.sealed.clone()
+            } else {
+                self.plain.clone()
+            })
+        })
+    }
+}
+
+/// The framework's ceiling: `StreamWaypoints` answers with clones of
+/// pre-built responses per batch size, endlessly; with `stream_buffer`, from
 /// a producer on the blocking pool through a channel of that many messages,
 /// as the service does. Nothing else is served.
 struct Ceiling {
-    templates: Arc<BTreeMap<u32, pb::StreamWaypointsResponse>>,
+    templates: Arc<BTreeMap<(u32, u32), Template>>,
     stream_buffer: Option<usize>,
 }
 
@@ -133,20 +165,25 @@ impl PatrolPlanner for Ceiling {
         request: Request<pb::StreamWaypointsRequest>,
     ) -> Result<Response<Self::StreamWaypointsStream>, Status> {
         let size = request.get_ref().batch_size.unwrap_or(1024);
+        let cursor_every = request.get_ref().cursor_every.unwrap_or(1);
         let template = self
             .templates
-            .get(&size)
+            .get(&(size, cursor_every))
             .ok_or_else(|| Status::invalid_argument("no template of this batch size"))?
             .clone();
         let Some(buffer) = self.stream_buffer else {
             return Ok(Response::new(Box::pin(tokio_stream::iter(
-                std::iter::repeat(Ok(template)),
+                template.messages(cursor_every.into()).map(Ok),
             ))));
         };
         let (tx, rx) = mpsc::channel(buffer);
         tokio::task::spawn_blocking(move || {
             // Until the client goes away.
-            while tx.blocking_send(Ok(template.clone())).is_ok() {}
+            for message in template.messages(cursor_every.into()) {
+                if tx.blocking_send(Ok(message)).is_err() {
+                    return;
+                }
+            }
         });
         Ok(Response::new(Box::pin(ReceiverStream::new(rx))))
     }
@@ -208,7 +245,7 @@ impl PatrolPlanner for Ceiling {
 /// Serves [`Ceiling`] with the service's own transport settings.
 async fn start_ceiling(
     config: &Config,
-    templates: Arc<BTreeMap<u32, pb::StreamWaypointsResponse>>,
+    templates: Arc<BTreeMap<(u32, u32), Template>>,
     stream_buffer: Option<usize>,
 ) -> anyhow::Result<std::net::SocketAddr> {
     let listener = TcpListener::bind("127.0.0.1:0").await?;
@@ -236,20 +273,22 @@ async fn start_ceiling(
 }
 
 /// Streams `waypoints` waypoints in batches of `batch_size` and returns the
-/// rate, in waypoints per second, from the call to the last batch. With
-/// `check_indices`, the batches must follow each other without a gap.
+/// rate, in waypoints per second, from the call to the last batch. Every
+/// batch must be full, with a cursor where `cursor_every` puts one;
+/// with `check_indices`, the batches must follow each other without a gap.
 async fn measure(
     client: &mut PatrolPlannerClient<Channel>,
     batch_size: u32,
+    cursor_every: u32,
     waypoints: u64,
     check_indices: bool,
 ) -> anyhow::Result<f64> {
     let started = Instant::now();
     let mut stream = client
-        .stream_waypoints(request(batch_size))
+        .stream_waypoints(request(batch_size, cursor_every))
         .await?
         .into_inner();
-    let mut received = 0u64;
+    let (mut received, mut uncovered) = (0u64, 0u64);
     while received < waypoints {
         let message = stream.message().await?.context("the stream ended early")?;
         let batch = message.batch.context("a response without a batch")?;
@@ -259,10 +298,17 @@ async fn measure(
                 batch.first_index
             );
         }
-        if batch.x.len() != batch_size as usize || message.cursor.is_empty() {
+        if batch.x.len() != batch_size as usize {
             bail!("a batch of {} waypoints", batch.x.len());
         }
         received += batch.x.len() as u64;
+        uncovered += batch.x.len() as u64;
+        if message.cursor.is_empty() == (uncovered >= u64::from(cursor_every)) {
+            bail!("a cursor where none was due, or none where one was, at {received}");
+        }
+        if !message.cursor.is_empty() {
+            uncovered = 0;
+        }
     }
     let elapsed = started.elapsed();
     drop(stream);
@@ -396,12 +442,22 @@ async fn main() -> anyhow::Result<()> {
     }));
     let mut service = PatrolPlannerClient::connect(format!("http://{service_addr}")).await?;
 
-    // The ceiling sends the service's own first batch of each size.
+    // The ceiling sends the service's own first batch of each size, and
+    // its first with a cursor.
     let mut templates = BTreeMap::new();
     for &size in &args.sizes {
-        let mut stream = service.stream_waypoints(request(size)).await?.into_inner();
-        let first = stream.message().await?.context("a first batch")?;
-        templates.insert(size, first);
+        for &every in &args.cursor_every {
+            let mut stream = service
+                .stream_waypoints(request(size, every))
+                .await?
+                .into_inner();
+            let plain = stream.message().await?.context("a first batch")?;
+            let mut sealed = plain.clone();
+            while sealed.cursor.is_empty() {
+                sealed = stream.message().await?.context("a batch with a cursor")?;
+            }
+            templates.insert((size, every), Template { plain, sealed });
+        }
     }
     let templates = Arc::new(templates);
     let ceiling_addr = start_ceiling(&config, Arc::clone(&templates), None).await?;
@@ -413,32 +469,34 @@ async fn main() -> anyhow::Result<()> {
     println!("load average before: {}", loadavg());
     println!();
     println!(
-        "| batch size | cursor bytes | waypoints per run | service (M waypoints/s) | ceiling (M waypoints/s) | ceiling through a thread and channel (M waypoints/s) | service / ceiling | per round |"
+        "| batch size | cursor_every | cursor bytes | waypoints per run | service (M waypoints/s) | ceiling (M waypoints/s) | ceiling through a thread and channel (M waypoints/s) | service / ceiling | per round |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---|");
     for (&size, &waypoints) in args.sizes.iter().zip(&args.waypoints) {
         let waypoints = waypoints.div_ceil(u64::from(size)) * u64::from(size);
-        let (mut ours, mut theirs, mut handed, mut ratios) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        for _ in 0..args.rounds {
-            let a = measure(&mut service, size, waypoints, true).await?;
-            let b = measure(&mut ceiling, size, waypoints, false).await?;
-            let c = measure(&mut channel, size, waypoints, false).await?;
-            ours.push(a);
-            theirs.push(b);
-            handed.push(c);
-            ratios.push(format!("{:.2}", a / b));
+        for &every in &args.cursor_every {
+            let (mut ours, mut theirs, mut handed, mut ratios) =
+                (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            for _ in 0..args.rounds {
+                let a = measure(&mut service, size, every, waypoints, true).await?;
+                let b = measure(&mut ceiling, size, every, waypoints, false).await?;
+                let c = measure(&mut channel, size, every, waypoints, false).await?;
+                ours.push(a);
+                theirs.push(b);
+                handed.push(c);
+                ratios.push(format!("{:.2}", a / b));
+            }
+            let (a, b, c) = (median(&mut ours), median(&mut theirs), median(&mut handed));
+            println!(
+                "| {size} | {every} | {} | {waypoints} | {:.3} | {:.3} | {:.3} | {:.2} | {} |",
+                templates[&(size, every)].sealed.cursor.len(),
+                a / 1e6,
+                b / 1e6,
+                c / 1e6,
+                a / b,
+                ratios.join(", ")
+            );
         }
-        let (a, b, c) = (median(&mut ours), median(&mut theirs), median(&mut handed));
-        println!(
-            "| {size} | {} | {waypoints} | {:.3} | {:.3} | {:.3} | {:.2} | {} |",
-            templates[&size].cursor.len(),
-            a / 1e6,
-            b / 1e6,
-            c / 1e6,
-            a / b,
-            ratios.join(", ")
-        );
     }
     println!();
     println!("load average after the streams: {}", loadavg());
