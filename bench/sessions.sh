@@ -13,7 +13,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 source bench/lib.sh
 
-cargo build --release --bin patrol -p patrol-bench --bin grpc_sessions
+cargo build --release -p patrol --bin patrol
+cargo build --release -p patrol-bench --bin grpc_sessions
 client="$target_dir/release/grpc_sessions"
 # Ten connections need few descriptors; raise the limit in case more
 # channels are asked for.

@@ -15,13 +15,18 @@ use tracing::Instrument as _;
 
 use super::convert;
 use super::pb;
-use super::service::plan_wire;
+use super::service::{BoxStream, plan_wire};
 use crate::error::ServiceError;
 use crate::service::sessions::{self, OpenSession, Opening, RobotMessage, SessionBatch};
 use crate::service::{AppState, Call};
 
 /// Messages buffered towards a robot.
 const OUTBOUND_BUFFER: usize = 4;
+
+/// One message towards a robot, boxed in the channel: the channel's first
+/// block holds 32 slots whatever its capacity, 6 KiB of messages but a
+/// quarter of a KiB of boxes, for every idle session.
+type Outbound = Box<Result<pb::PatrolResponse, Status>>;
 
 /// Opens a session from its first message.
 async fn open_session(
@@ -72,7 +77,7 @@ pub async fn start(
     state: &AppState,
     call: &Call,
     mut inbound: Streaming<pb::PatrolRequest>,
-) -> Result<Response<ReceiverStream<Result<pb::PatrolResponse, Status>>>, Status> {
+) -> Result<Response<BoxStream<pb::PatrolResponse>>, Status> {
     let permit = sessions::admit(state).map_err(Status::from)?;
     let first = inbound.message().await?.ok_or_else(|| {
         Status::from(ServiceError::SessionProtocol(
@@ -86,24 +91,24 @@ pub async fn start(
         frame: open.frame(),
         headings: open.headings(),
     };
-    let (tx, rx) = mpsc::channel(OUTBOUND_BUFFER);
+    let (tx, rx) = mpsc::channel::<Outbound>(OUTBOUND_BUFFER);
     let state = state.clone();
     let span = tracing::info_span!("patrol.session", robot_id = %open.robot_id());
     tokio::spawn(
         async move {
             let inbound = inbound.map(robot_message);
             let response = |batch: SessionBatch<'_>| {
-                Ok(pb::PatrolResponse {
+                Box::new(Ok(pb::PatrolResponse {
                     batch: Some(placement.batch(batch.waypoints, || batch.following)),
                     cursor: batch.cursor,
                     vda5050_order_updates: batch.order_updates,
-                })
+                }))
             };
             if let Err(e) = sessions::run(&state, open, inbound, &tx, response).await {
-                let _ = tx.send(Err(Status::from(e))).await;
+                let _ = tx.send(Box::new(Err(Status::from(e)))).await;
             }
         }
         .instrument(span),
     );
-    Ok(Response::new(ReceiverStream::new(rx)))
+    Ok(Response::new(Box::pin(ReceiverStream::new(rx).map(|m| *m))))
 }

@@ -7,7 +7,6 @@ use std::time::SystemTime;
 
 use tokio::sync::mpsc;
 use tokio_stream::Stream;
-use tokio_stream::wrappers::ReceiverStream;
 use tonic::{Request, Response, Status, Streaming};
 
 use super::convert;
@@ -251,7 +250,7 @@ impl pb::patrol_planner_server::PatrolPlanner for PlannerService {
         super::simulate::simulate(&self.state, &call, request.into_inner()).await
     }
 
-    type PatrolStream = ReceiverStream<Result<pb::PatrolResponse, Status>>;
+    type PatrolStream = BoxStream<pb::PatrolResponse>;
 
     #[tracing::instrument(name = "grpc.Patrol", skip_all)]
     async fn patrol(

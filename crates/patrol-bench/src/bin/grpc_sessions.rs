@@ -80,8 +80,9 @@ struct ClientArgs {
     /// Window of each session, in waypoints (the size of its first batch).
     #[arg(long, default_value_t = 16)]
     window: u32,
-    /// Sessions being opened at once.
-    #[arg(long, default_value_t = 256)]
+    /// Sessions being opened at once: under the service's default
+    /// `concurrency_limit` of 64, which opening calls count against.
+    #[arg(long, default_value_t = 48)]
     opening: usize,
     /// Time the sessions are held idle before the measurement, in seconds.
     #[arg(long, default_value_t = 2)]
