@@ -379,6 +379,44 @@ async fn stuck_grpc_readers_free_their_stream_slots_at_their_write_timeout() {
     drop(stuck);
 }
 
+/// Batches small enough to be made on the transport's task have no channel
+/// whose send could time out: the stream's read watch frees the slot of a
+/// reader that takes nothing.
+#[tokio::test]
+async fn stuck_grpc_readers_of_small_batches_free_their_slots_too() {
+    let app = TestApp::spawn_with(|c| {
+        c.max_streams = 1;
+        c.write_timeout_ms = 1_000;
+    })
+    .await;
+    let small = || pb::StreamWaypointsRequest {
+        batch_size: Some(8),
+        ..grpc_endless()
+    };
+    let mut client = grpc(&app).await;
+    let stuck = client
+        .stream_waypoints(small())
+        .await
+        .expect("a stream while the slot is free")
+        .into_inner();
+    let refused = grpc(&app)
+        .await
+        .stream_waypoints(small())
+        .await
+        .unwrap_err();
+    assert_eq!(refused.code(), Code::ResourceExhausted, "{refused:?}");
+    eventually("the stuck stream is given up", 600, async || {
+        app.metric("patrol_write_timeouts_total{kind=\"stream\"}")
+            .await
+            == 1.0
+    })
+    .await;
+    let served = grpc(&app).await.stream_waypoints(small()).await.unwrap();
+    let first = served.into_inner().message().await.unwrap().unwrap();
+    assert_eq!(first.batch.unwrap().x.len(), 8);
+    drop((client, stuck));
+}
+
 #[tokio::test]
 async fn one_client_holds_at_most_its_share_of_streams_on_both_transports() {
     let app = TestApp::spawn_with(|c| {
