@@ -5,7 +5,9 @@
 # serde_json on every request, as a minimal axum handler would) and POST
 # /bench/precomputed (the same bytes computed once at start): requests/s, p50,
 # p99 and their ratios. Then the NDJSON stream's throughput
-# (POST /v1/plans/stream, endless, read by curl for a fixed number of lines).
+# (POST /v1/plans/stream, endless, read by curl for a fixed number of lines),
+# beside POST /bench/stream (the same lines, pre-formatted, through the same
+# stream machinery).
 # See BENCHMARKS.md.
 #
 #   [CONNECTIONS=16] [DURATION=10] [ROUNDS=3] [STREAM_WAYPOINTS=5000000] bench/http.sh
@@ -123,30 +125,47 @@ ratio precomputed "$pre_rps" "$pre_p50" "$pre_p99"
 echo
 echo "(latency ratios are baseline / plans, so that 1 is parity and lower is worse for every column)"
 
-# NDJSON: an endless stream read for a fixed number of lines.
-echo
-echo "NDJSON: POST /v1/plans/stream (endless), $stream_waypoints lines read by curl, $rounds rounds"
-echo
-echo "| round | waypoints | seconds | waypoints/s | MB/s |"
-echo "|---:|---:|---:|---:|---:|"
-rates=()
-for round in $(seq "$rounds"); do
+# NDJSON: an endless stream read for a fixed number of lines, then the same
+# lines pre-formatted (POST /bench/stream: the stream's own chunks, made
+# once) through the same stream machinery; the rounds alternate.
+ndjson_round() {
+  local path=$1 started ended counted lines bytes rate
   started=$(date +%s%N)
   counted=$( { curl -sN -H 'content-type: application/json' --data-binary "$plan}" \
-    "$base/v1/plans/stream" || true; } | head -n "$stream_waypoints" | wc -lc)
+    "$base$path" || true; } | head -n "$stream_waypoints" | wc -lc)
   ended=$(date +%s%N)
   read -r lines bytes <<<"$counted"
   if [ "$lines" -ne "$stream_waypoints" ]; then
-    echo "the stream gave $lines lines, not $stream_waypoints" >&2
+    echo "$path gave $lines lines, not $stream_waypoints" >&2
     exit 1
   fi
   rate=$(awk -v n="$lines" -v b="$bytes" -v t="$((ended - started))" \
     'BEGIN { printf "%.0f %.3f %.1f", n / (t / 1e9), t / 1e9, b / (t / 1e9) / 1e6 }')
   read -r wps seconds mbps <<<"$rate"
-  rates+=("$wps")
-  echo "| $round | $lines | $seconds | $wps | $mbps |"
-done
+  echo "| $round | \`$path\` | $lines | $seconds | $wps | $mbps |"
+}
+# The baseline formats its lines on its first request; and they must be the
+# stream's bytes.
+cmp <(curl -sN -H 'content-type: application/json' --data-binary "$plan}" "$base/v1/plans/stream" \
+  | head -n 100000) \
+  <(curl -sN -H 'content-type: application/json' --data-binary "$plan}" "$base/bench/stream" \
+  | head -n 100000)
 echo
-echo "median: $(printf '%s\n' "${rates[@]}" | median) waypoints/s"
+echo "NDJSON: POST /v1/plans/stream (endless) and POST /bench/stream, $stream_waypoints lines read by curl, $rounds rounds"
+echo
+echo "| round | route | waypoints | seconds | waypoints/s | MB/s |"
+echo "|---:|---|---:|---:|---:|---:|"
+rates=()
+baseline_rates=()
+for round in $(seq "$rounds"); do
+  ndjson_round /v1/plans/stream
+  rates+=("$wps")
+  ndjson_round /bench/stream
+  baseline_rates+=("$wps")
+done
+stream_median=$(printf '%s\n' "${rates[@]}" | median)
+baseline_median=$(printf '%s\n' "${baseline_rates[@]}" | median)
+echo
+echo "median: $stream_median waypoints/s planned, $baseline_median pre-formatted; ratio $(awk -v a="$stream_median" -v b="$baseline_median" 'BEGIN { printf "%.2f", a / b }')"
 echo "load average at the end: $(loadavg)"
 stop_server

@@ -8,25 +8,39 @@
 //! - `POST /bench/naive` answers with the same plan's response, planned once
 //!   and serialised by `serde_json` on every request, as a minimal axum
 //!   handler returning `Json(response)` would.
+//! - `POST /bench/stream` streams the first [`STREAM_BASELINE_WAYPOINTS`]
+//!   lines `POST /v1/plans/stream` gives for [`PLAN_REQUEST`] without its
+//!   count, in the service's own chunks, formatted once on the first
+//!   request: the same bytes through the same stream machinery (permit,
+//!   channel, blocking producer), without planning or formatting them.
 //!
 //! The benchmark loads the three routes in the same run, so their ratios are
 //! what planning costs over the framework and over the handler a user would
 //! write. Mounted only when `bench_routes` is set; not part of the API and
 //! not in the OpenAPI document.
 
-use std::sync::Arc;
-use std::time::SystemTime;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
+use std::time::{Duration, SystemTime};
 
-use axum::Router;
 use axum::body::Bytes;
+use axum::extract::State;
 use axum::http::header;
 use axum::response::IntoResponse;
 use axum::routing::post;
+use axum::{Extension, Router};
 
-use super::AppState;
+use super::{AppState, Call};
+use crate::domain::plan::{Finiteness, PlanSpec};
 use crate::error::ServiceError;
+use crate::metrics::Metrics;
 use crate::render::{self, Format};
-use crate::wire::plan::PlanResponse;
+use crate::service::stream::Outbox;
+use crate::wire::plan::{PlanRequest, PlanResponse};
+
+/// Waypoints of the NDJSON stream's baseline: what `bench/http.sh` reads of
+/// each stream (`STREAM_WAYPOINTS`), 64 lines a chunk.
+pub const STREAM_BASELINE_WAYPOINTS: usize = 5_000_000;
 
 /// The benchmark's plan: a circle, `fit` vicinity, 1,000 waypoints.
 /// `bench/http.sh` posts the same body to `POST /v1/plans` and checks that
@@ -63,6 +77,66 @@ impl Baselines {
     }
 }
 
+/// The chunks of `POST /v1/plans/stream` for [`PLAN_REQUEST`] without its
+/// count, up to [`STREAM_BASELINE_WAYPOINTS`] lines, made by the stream's
+/// own producer once.
+fn stream_chunks(state: &AppState) -> Result<Arc<Vec<Bytes>>, ServiceError> {
+    static CHUNKS: OnceLock<Arc<Vec<Bytes>>> = OnceLock::new();
+    if let Some(chunks) = CHUNKS.get() {
+        return Ok(Arc::clone(chunks));
+    }
+    let mut request: PlanRequest = serde_json::from_str(PLAN_REQUEST)
+        .map_err(|e| ServiceError::Internal(format!("the benchmark's plan request: {e}")))?;
+    request.count = None;
+    let spec = PlanSpec::parse(&request, state.limits(), Finiteness::MayBeEndless)?;
+    let metrics = Arc::new(Metrics::default());
+    let (tx, mut rx) = tokio::sync::mpsc::channel(64);
+    let out = Outbox::new(tx, Duration::from_secs(60), Arc::clone(&metrics));
+    let chunks = std::thread::scope(|scope| {
+        scope.spawn(|| {
+            super::stream::produce(
+                &spec,
+                Format::Ndjson,
+                &out,
+                &AtomicBool::new(false),
+                &metrics,
+            )
+        });
+        let (mut chunks, mut lines) = (Vec::new(), 0);
+        while lines < STREAM_BASELINE_WAYPOINTS {
+            let Some(chunk) = rx.blocking_recv() else {
+                break;
+            };
+            lines += chunk.iter().filter(|&&b| b == b'\n').count();
+            chunks.push(chunk);
+        }
+        // The producer stops at its next send.
+        drop(rx);
+        chunks
+    });
+    Ok(Arc::clone(CHUNKS.get_or_init(|| Arc::new(chunks))))
+}
+
+/// `POST /bench/stream`: the stream's chunks, sent as the stream sends its
+/// own.
+async fn stream_baseline(
+    State(state): State<AppState>,
+    Extension(call): Extension<Call>,
+    _request: Bytes,
+) -> Result<axum::response::Response, ServiceError> {
+    let formatting = state.clone();
+    let chunks = tokio::task::spawn_blocking(move || stream_chunks(&formatting))
+        .await
+        .map_err(|e| ServiceError::Internal(format!("the stream baseline: {e}")))??;
+    super::ndjson_stream(&state, &call, Format::Ndjson, move |out, closing, _| {
+        for chunk in chunks.iter() {
+            if closing.load(Ordering::Relaxed) || out.send(chunk.clone()).is_err() {
+                return;
+            }
+        }
+    })
+}
+
 /// The benchmark's routes.
 pub fn routes(baselines: Baselines) -> Router<AppState> {
     let Baselines { body, response } = baselines;
@@ -83,4 +157,5 @@ pub fn routes(baselines: Baselines) -> Router<AppState> {
                 async move { axum::Json(&*response).into_response() }
             }),
         )
+        .route("/bench/stream", post(stream_baseline))
 }

@@ -23,6 +23,7 @@ use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
 use crate::render::Format;
 use crate::render::export::headings;
+use crate::render::plan_json::push_waypoint;
 use crate::render::vda5050::OrderUpdates;
 use crate::service::exec::parse_plan;
 use crate::service::stream::{EndReason, Ending, Gone, Outbox, PlanSource, Sink, drive};
@@ -110,14 +111,8 @@ impl NdjsonWaypoints<'_> {
             .frame
             .as_ref()
             .map(|f| f.to_geographic([w.x, w.y]));
-        let wire = WaypointWire {
-            lon: lon_lat.map(|p| p[0]),
-            lat: lon_lat.map(|p| p[1]),
-            yaw,
-            ..WaypointWire::from(w)
-        };
-        // Writing to a Vec cannot fail; a waypoint always serialises.
-        let _ = serde_json::to_writer(&mut self.chunk, &wire);
+        // The bytes serde_json writes for the waypoint's `WaypointWire`.
+        push_waypoint(&mut self.chunk, w, lon_lat, yaw);
         self.chunk.push(b'\n');
     }
 }
@@ -260,6 +255,43 @@ mod tests {
         assert_eq!(metrics.waypoints(), 130);
         let last: WaypointWire = serde_json::from_str(&lines[129]).unwrap();
         assert_eq!(last.index, 129);
+    }
+
+    /// The lines are written directly; they are the bytes serde_json
+    /// writes for each line's `WaypointWire`, with longitudes, latitudes
+    /// and headings too.
+    #[test]
+    fn lines_are_the_bytes_serde_json_writes() {
+        for json in [
+            r#"{"contour":{"type":"circle","radius":5},"samples":40,"count":300}"#,
+            r#"{"contour":{"type":"circle","radius":5},"samples":40,"count":300,"headings":true,"origin":[2.35,48.85]}"#,
+        ] {
+            let spec = spec(json);
+            assert_eq!(spec.frame.is_some(), json.contains("origin"));
+            let (tx, mut rx) = mpsc::channel(64);
+            let out = outbox(tx);
+            let metrics = Metrics::default();
+            produce(
+                &spec,
+                Format::Ndjson,
+                &out,
+                &AtomicBool::new(false),
+                &metrics,
+            );
+            drop(out);
+            let mut text = Vec::new();
+            while let Ok(chunk) = rx.try_recv() {
+                text.extend_from_slice(&chunk);
+            }
+            let text = String::from_utf8(text).unwrap();
+            assert_eq!(text.lines().count(), 300);
+            for line in text.lines() {
+                let wire: WaypointWire = serde_json::from_str(line).unwrap();
+                assert_eq!(serde_json::to_string(&wire).unwrap(), line, "{json}");
+            }
+            assert_eq!(text.contains("\"lon\""), spec.frame.is_some());
+            assert_eq!(text.contains("\"yaw\""), spec.headings);
+        }
     }
 
     #[test]

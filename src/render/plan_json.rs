@@ -15,6 +15,7 @@
 
 use super::writer::Writer;
 use crate::domain::plan::{PlanOutput, PlanSpec};
+use patrol_core::Waypoint;
 
 /// Bytes reserved per waypoint: the longest `{"index":…,"x":…,"y":…},`, a
 /// 16-digit index (indices stay below 2^53) and two 24-character numbers;
@@ -53,24 +54,12 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
         if i > 0 {
             w.raw(b",");
         }
-        w.raw(b"{\"index\":");
-        w.integer(waypoint.index);
-        w.raw(b",\"x\":");
-        w.number(waypoint.x);
-        w.raw(b",\"y\":");
-        w.number(waypoint.y);
-        if let Some(lon_lat) = &lon_lat {
-            let [lon, lat] = lon_lat[i];
-            w.raw(b",\"lon\":");
-            w.number(lon);
-            w.raw(b",\"lat\":");
-            w.number(lat);
-        }
-        if let Some(yaws) = &yaws {
-            w.raw(b",\"yaw\":");
-            w.number(yaws[i]);
-        }
-        w.raw(b"}");
+        write_waypoint(
+            &mut w,
+            waypoint,
+            lon_lat.as_ref().map(|l| l[i]),
+            yaws.as_ref().map(|y| y[i]),
+        );
     }
     w.raw(b"],\"contour\":{\"samples\":");
     w.integer(contour.len() as u64);
@@ -122,6 +111,45 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
     }
     w.raw(b"}");
     bytes
+}
+
+/// One waypoint's object, `{"index":…,"x":…,"y":…}` with `lon`, `lat` and
+/// `yaw` when given: the bytes serde_json writes for its [`WaypointWire`].
+///
+/// [`WaypointWire`]: crate::wire::plan::WaypointWire
+pub(crate) fn write_waypoint(
+    w: &mut Writer<'_>,
+    waypoint: &Waypoint,
+    lon_lat: Option<[f64; 2]>,
+    yaw: Option<f64>,
+) {
+    w.raw(b"{\"index\":");
+    w.integer(waypoint.index);
+    w.raw(b",\"x\":");
+    w.number(waypoint.x);
+    w.raw(b",\"y\":");
+    w.number(waypoint.y);
+    if let Some([lon, lat]) = lon_lat {
+        w.raw(b",\"lon\":");
+        w.number(lon);
+        w.raw(b",\"lat\":");
+        w.number(lat);
+    }
+    if let Some(yaw) = yaw {
+        w.raw(b",\"yaw\":");
+        w.number(yaw);
+    }
+    w.raw(b"}");
+}
+
+/// [`write_waypoint`] into `out`, for the NDJSON stream's lines.
+pub(crate) fn push_waypoint(
+    out: &mut Vec<u8>,
+    waypoint: &Waypoint,
+    lon_lat: Option<[f64; 2]>,
+    yaw: Option<f64>,
+) {
+    write_waypoint(&mut Writer::new(out), waypoint, lon_lat, yaw);
 }
 
 #[cfg(test)]
