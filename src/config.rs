@@ -401,6 +401,8 @@ settings! {
     stream_buffer: usize = 16, "16", "stream-buffer", "PATROL_STREAM_BUFFER";
     /// On shutdown, time spent reporting not-ready while still serving, in milliseconds, so load balancers stop routing here first.
     drain_delay_ms: u64 = 0, "0", "drain-delay-ms", "PATROL_DRAIN_DELAY_MS";
+    /// Whether to serve the console, a web page at `/` and `/console/` that calls the `/v1` API (with the API key its user types in); the page itself answers without an API key and holds no secret.
+    console: bool = true, "true", "console", "PATROL_CONSOLE";
     /// Whether to serve `POST /bench/precomputed` and `POST /bench/naive`, the baselines of the HTTP benchmark (a plan response computed once at start, sent as bytes or serialised by serde_json on every request); for benchmarks only, never documented in the API.
     bench_routes: bool = false, "false", "bench-routes", "PATROL_BENCH_ROUTES";
 }

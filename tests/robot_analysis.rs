@@ -326,6 +326,35 @@ async fn surveillance_is_the_core_s_figures() {
     ] {
         assert!(svg.contains(label), "missing {label}");
     }
+
+    // Asked for, each boundary point's idleness along the contour: the
+    // core's profile, bit for bit; not asked for, no profile member.
+    assert!(got.get("profile").is_none());
+    let mut with_profile = body.clone();
+    with_profile["profile"] = json!(true);
+    let listed: Value = app
+        .post("/v1/analysis/surveillance", &with_profile)
+        .await
+        .json()
+        .await
+        .unwrap();
+    let profile = listed["profile"].as_array().unwrap();
+    let core = sim.surveillance_profile().unwrap();
+    assert_eq!(profile.len() as u64, watched.boundary_points);
+    assert_eq!(profile.len(), core.len());
+    for (g, w) in profile.iter().zip(&core) {
+        assert_eq!(bits(&g["arc_position"]), w.arc_position.to_bits());
+        assert_eq!(bits(&g["x"]), w.point.x.to_bits());
+        assert_eq!(bits(&g["y"]), w.point.y.to_bits());
+        assert_eq!(bits(&g["worst_idleness"]), w.worst.to_bits());
+        assert_eq!(bits(&g["mean_idleness"]), w.mean.to_bits());
+    }
+    let worst = profile
+        .iter()
+        .map(|p| p["worst_idleness"].as_f64().unwrap())
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(worst.to_bits(), watched.worst_idleness.to_bits());
+    assert_eq!(listed["surveillance"], got["surveillance"]);
 }
 
 #[tokio::test]

@@ -374,6 +374,7 @@ pub async fn surveillance(
         robot: robot(req.robot.as_ref()),
         end: end(req.end.as_ref()),
         surveillance: settings,
+        profile: None,
     };
     let out = serve(state, call, wire, simulations::surveillance, |out| {
         Ok(render::simulation::surveillance_response(out))

@@ -12,6 +12,7 @@
 
 pub mod bench;
 pub mod bifurcation;
+pub mod console;
 mod export_examples;
 pub mod extract;
 pub mod fleet;
@@ -131,10 +132,16 @@ pub fn app(settings: Settings) -> (Router, AppState) {
         .layer(DefaultBodyLimit::max(config.body_limit))
         .layer(middleware::from_fn_with_state(state.clone(), guard));
     let ops = ops.method_not_allowed_fallback(method_not_allowed);
+    let console = if config.console {
+        console::routes().method_not_allowed_fallback(method_not_allowed)
+    } else {
+        Router::new()
+    };
 
     let router = Router::new()
         .merge(v1)
         .merge(ops)
+        .merge(console)
         .fallback(not_found)
         .layer(middleware::from_fn_with_state(state.clone(), authenticate))
         .layer(CatchPanicLayer::custom(|_panic| {
@@ -279,14 +286,17 @@ async fn sanitize_request_id(mut req: Request) -> Request {
 /// Refuses requests without a valid API key (when keys are configured), and
 /// requests on TLS connections without a client certificate (when client
 /// certificates are optional), except the operational routes when
-/// `auth_exempt_health` is set.
+/// `auth_exempt_health` is set; the console's page needs no API key.
 async fn authenticate(
     State(state): State<AppState>,
     req: Request,
     next: Next,
 ) -> Result<Response, ServiceError> {
-    let exempt =
-        state.config().auth_exempt_health && crate::auth::EXEMPT_PATHS.contains(&req.uri().path());
+    let path = req.uri().path();
+    let exempt = state.config().auth_exempt_health && crate::auth::EXEMPT_PATHS.contains(&path);
+    // The console's page holds no secret, and a browser cannot send an API
+    // key when it navigates; its calls to `/v1` carry the key.
+    let page = state.config().console && console::serves(path);
     if !exempt
         && crate::tls::certificate_checked_per_request(state.config())
         && req
@@ -301,7 +311,7 @@ async fn authenticate(
             .headers()
             .get(axum::http::header::AUTHORIZATION)
             .map(|v| v.as_bytes());
-        if !exempt && !keys.accepts_authorization(presented) {
+        if !exempt && !page && !keys.accepts_authorization(presented) {
             return Err(ServiceError::Unauthenticated);
         }
     }

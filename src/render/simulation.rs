@@ -19,9 +19,9 @@ use crate::domain::simulation::{
 use crate::error::ServiceError;
 use crate::wire::plan::{SampledContourWire, WaypointWire};
 use crate::wire::simulation::{
-    LapSummaryWire, LapWire, PoseWire, RecommendationWire, RobotSampleWire, RunReportWire,
-    SimulationEndWire, SimulationResponse, SurveillanceReportWire, SurveillanceResponse,
-    SweepPointWire, VicinitySweepResponse,
+    BoundaryIdlenessWire, LapSummaryWire, LapWire, PoseWire, RecommendationWire, RobotSampleWire,
+    RunReportWire, SimulationEndWire, SimulationResponse, SurveillanceReportWire,
+    SurveillanceResponse, SweepPointWire, VicinitySweepResponse,
 };
 
 impl From<&RobotSample> for RobotSampleWire {
@@ -526,6 +526,18 @@ pub fn surveillance_response(out: &SurveillanceOutput) -> SurveillanceResponse {
         surveillance: SurveillanceReportWire::from(&out.surveillance),
         laps: out.laps.iter().map(LapWire::from).collect(),
         summary: out.summary.as_ref().map(LapSummaryWire::from),
+        profile: out.lists_profile.then(|| {
+            out.profile
+                .iter()
+                .map(|p| BoundaryIdlenessWire {
+                    arc_position: p.arc_position,
+                    x: p.point.x,
+                    y: p.point.y,
+                    worst_idleness: p.worst,
+                    mean_idleness: p.mean,
+                })
+                .collect()
+        }),
     }
 }
 
@@ -768,6 +780,7 @@ mod tests {
             laps,
             summary,
             profile: Vec::new(),
+            lists_profile: false,
             steps: 0,
         }
     }

@@ -556,6 +556,10 @@ pub struct SurveillanceRequest {
     pub end: Option<EndWire>,
     /// The sensor.
     pub surveillance: SurveillanceWire,
+    /// Whether the JSON response lists each boundary point's worst and
+    /// mean idleness along the contour (`profile`). Default false.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<bool>,
 }
 
 /// How well the boundary was watched.
@@ -613,4 +617,24 @@ pub struct SurveillanceResponse {
     pub laps: Vec<LapWire>,
     /// Figures over the completed laps, mean coverage included.
     pub summary: Option<LapSummaryWire>,
+    /// Each boundary point's idleness, in order along the contour, when
+    /// the request's `profile` is true.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile: Option<Vec<BoundaryIdlenessWire>>,
+}
+
+/// The idleness of one boundary point over a run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+#[schema(example = json!({"arc_position": 0.25, "x": 1.98, "y": 0.25, "worst_idleness": 27.5, "mean_idleness": 9.1}))]
+pub struct BoundaryIdlenessWire {
+    /// Arc-length position from the contour's start, metres.
+    pub arc_position: f64,
+    /// Abscissa, metres.
+    pub x: f64,
+    /// Ordinate, metres.
+    pub y: f64,
+    /// Its longest time unseen, seconds (the run's duration if never seen).
+    pub worst_idleness: f64,
+    /// Its idleness averaged over time, Σ gap² / (2T), seconds.
+    pub mean_idleness: f64,
 }

@@ -13,6 +13,7 @@ use crate::wire::simulation::SurveillanceRequest;
 pub struct SurveillanceSpec {
     simulation: Simulation,
     end_pointer: &'static str,
+    lists_profile: bool,
 }
 
 /// The results of a surveillance analysis.
@@ -26,6 +27,8 @@ pub struct SurveillanceOutput {
     pub summary: Option<LapSummary>,
     /// Each boundary point's idleness over the run, along the contour.
     pub profile: Vec<PointIdleness>,
+    /// Whether the JSON response lists `profile` (the request's `profile`).
+    pub lists_profile: bool,
     /// RK4 steps taken.
     pub steps: u64,
 }
@@ -54,6 +57,7 @@ impl SurveillanceSpec {
         Ok(Self {
             simulation,
             end_pointer,
+            lists_profile: req.profile.unwrap_or(false),
         })
     }
 
@@ -88,6 +92,7 @@ impl SurveillanceSpec {
             laps: sim.laps().to_vec(),
             summary: report.laps,
             profile: sim.surveillance_profile().unwrap_or_default(),
+            lists_profile: self.lists_profile,
             steps: report.steps,
         })
     }

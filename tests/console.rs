@@ -1,0 +1,577 @@
+//! The console (`/`, `/console/`): its files over HTTP, and the page itself
+//! in a real headless Chromium (Debian's chromium and chromium-driver,
+//! driven by WebDriver): drawing a boundary, the live plan, a simulation
+//! played back, a problem shown at its field, exports, a phone's screen,
+//! the keyboard and API keys. Screenshots of every step go to
+//! `target/console/screenshots/`.
+//!
+//! The browser tests run where chromium and chromedriver are installed;
+//! elsewhere they say so and pass, unless `PATROL_BROWSER_TESTS=required`
+//! (set by `.ci/run`, which installs both).
+
+mod common;
+#[path = "console/webdriver.rs"]
+mod webdriver;
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+use common::TestApp;
+use serde_json::{Value, json};
+use webdriver::{Browser, Session};
+
+const SECRET: &str = "00112233445566778899aabbccddeeff00112233445566778899aabbccddeeff";
+
+fn target() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"))
+        .join("console")
+}
+
+fn screenshot(test: &str, step: &str) -> PathBuf {
+    target()
+        .join("screenshots")
+        .join(format!("{test}-{step}.png"))
+}
+
+/// A fresh, empty downloads directory for `test`.
+fn downloads(test: &str) -> PathBuf {
+    let dir = target().join("downloads").join(test);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Waits (bounded) for `name` to be complete in `dir`, and reads it.
+async fn downloaded(dir: &Path, name: &str) -> Vec<u8> {
+    let path = dir.join(name);
+    for _ in 0..600 {
+        let partial = std::fs::read_dir(dir).unwrap().any(|e| {
+            e.unwrap()
+                .file_name()
+                .to_string_lossy()
+                .ends_with(".crdownload")
+        });
+        if path.is_file() && !partial {
+            return std::fs::read(&path).unwrap();
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    }
+    let seen: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    panic!("{name} was not downloaded into {}: {seen:?}", dir.display());
+}
+
+#[tokio::test]
+async fn the_page_answers_without_an_api_key_and_holds_no_secret() {
+    let app = TestApp::spawn_with(|c| {
+        c.api_keys = "console-key-1".parse().unwrap();
+        c.chaos_secrets = format!("night:{SECRET}").parse().unwrap();
+    })
+    .await;
+    for (path, content_type) in [
+        ("/", "text/html; charset=utf-8"),
+        ("/console", "text/html; charset=utf-8"),
+        ("/console/", "text/html; charset=utf-8"),
+        ("/console/index.html", "text/html; charset=utf-8"),
+        ("/console/app.js", "text/javascript; charset=utf-8"),
+        ("/console/console.css", "text/css; charset=utf-8"),
+        ("/console/favicon.svg", "image/svg+xml"),
+    ] {
+        let response = app.client.get(app.url(path)).send().await.unwrap();
+        assert_eq!(response.status(), 200, "{path}");
+        let headers = response.headers().clone();
+        assert_eq!(headers["content-type"], content_type, "{path}");
+        let csp = headers["content-security-policy"].to_str().unwrap();
+        assert!(csp.contains("default-src 'none'"), "{path}: {csp}");
+        assert!(csp.contains("connect-src 'self'"), "{path}: {csp}");
+        assert_eq!(headers["x-content-type-options"], "nosniff");
+        let body = response.text().await.unwrap();
+        assert!(!body.contains("console-key-1"), "{path} holds the API key");
+        assert!(!body.contains(SECRET), "{path} holds a chaos secret");
+        // Nothing is fetched from another origin (an SVG's namespace is
+        // a name, not a fetch).
+        let body = body.replace("xmlns=\"http://www.w3.org/2000/svg\"", "");
+        assert!(
+            !body.contains("http://") && !body.contains("https://") && !body.contains("//cdn"),
+            "{path} names another origin"
+        );
+    }
+    // The page's calls still need the key.
+    let plan = json!({"contour": {"type": "circle", "radius": 5}, "samples": 40, "count": 10});
+    let unkeyed = app.post("/v1/plans", &plan).await;
+    assert_eq!(unkeyed.status(), 401);
+    let keyed = app
+        .client
+        .post(app.url("/v1/plans"))
+        .bearer_auth("console-key-1")
+        .json(&plan)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(keyed.status(), 200);
+    // Only the page's own files are exempt.
+    let missing = app
+        .client
+        .get(app.url("/console/missing.js"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(missing.status(), 401);
+
+    let off = TestApp::spawn_with(|c| c.console = false).await;
+    for path in ["/", "/console/", "/console/app.js"] {
+        let response = off.client.get(off.url(path)).send().await.unwrap();
+        assert_eq!(response.status(), 404, "{path} with the console off");
+    }
+}
+
+/// The size of the map's canvas, CSS pixels.
+async fn map_size(session: &Session) -> (f64, f64) {
+    let size = session
+        .run(
+            "const r = document.getElementById('map-overlay').getBoundingClientRect(); return [r.width, r.height];",
+            json!([]),
+        )
+        .await;
+    (size[0].as_f64().unwrap(), size[1].as_f64().unwrap())
+}
+
+/// The console's figures about itself (`window.patrolConsole.stats`).
+async fn stats(session: &Session) -> Value {
+    session
+        .run("return window.patrolConsole.stats;", json!([]))
+        .await
+}
+
+/// The error entries of the console, but for the failed loads of requests
+/// the test made invalid on purpose (`allowed` statuses).
+fn errors(entries: &[(String, String)], allowed: &[u16]) -> Vec<String> {
+    entries
+        .iter()
+        .filter(|(level, _)| level == "SEVERE")
+        .filter(|(_, message)| {
+            !allowed
+                .iter()
+                .any(|s| message.contains(&format!("the server responded with a status of {s}")))
+        })
+        .map(|(level, message)| format!("{level}: {message}"))
+        .collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_boundary_drawn_planned_simulated_and_exported_in_chromium() {
+    const TEST: &str = "walkthrough";
+    let Some(browser) = Browser::for_test(TEST) else {
+        return;
+    };
+    let app = TestApp::spawn().await;
+    let dir = downloads(TEST);
+    let session = Session::start(&browser, 1280, 800, &dir).await;
+
+    // 1. The page loads, plans its example and logs nothing wrong.
+    session.goto(&app.url("/")).await;
+    session
+        .wait_for(
+            "the example plan",
+            "return (window.patrolConsole?.stats.planWaypoints ?? 0) > 0;",
+        )
+        .await;
+    let loaded = session.console().await;
+    assert_eq!(
+        errors(&loaded, &[]),
+        Vec::<String>::new(),
+        "console on load"
+    );
+    session.screenshot(&screenshot(TEST, "1-loaded")).await;
+
+    // 2. Five clicks on an empty map draw a polygon, planned with the
+    // requested number of waypoints: the service's, bit for bit.
+    session.click(&session.find("#clear").await).await;
+    session
+        .wait_for(
+            "the cleared map",
+            "return document.getElementById('plan-summary').textContent.startsWith('Click on the map');",
+        )
+        .await;
+    session
+        .type_into(&session.find("#count").await, "250")
+        .await;
+    let canvas = session.find("#map-overlay").await;
+    let size = map_size(&session).await;
+    for (fx, fy) in [
+        (0.3, 0.75),
+        (0.35, 0.25),
+        (0.7, 0.2),
+        (0.6, 0.5),
+        (0.75, 0.8),
+    ] {
+        session
+            .click_at(&canvas, fx * size.0, fy * size.1, size)
+            .await;
+    }
+    session
+        .wait_for(
+            "a plan of the five vertices",
+            "const s = window.patrolConsole.stats; \
+             return s.planBody?.contour?.vertices?.length === 5 && s.planBody.count === 250 \
+                 && s.planWaypoints === 250 && !document.querySelector('.status.busy');",
+        )
+        .await;
+    let drawn = stats(&session).await;
+    let body = drawn["planBody"].clone();
+    assert_eq!(body["contour"]["type"], "polygon");
+    let xs = session
+        .run(
+            "return Array.from(window.patrolConsole.map.plan.xs);",
+            json!([]),
+        )
+        .await;
+    let served: Value = app.post("/v1/plans", &body).await.json().await.unwrap();
+    let served_xs: Vec<u64> = served["waypoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["x"].as_f64().unwrap().to_bits())
+        .collect();
+    let drawn_xs: Vec<u64> = xs
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap().to_bits())
+        .collect();
+    assert_eq!(drawn_xs.len(), 250);
+    assert_eq!(drawn_xs, served_xs, "the waypoints drawn are the service's");
+    let vertices = session
+        .run(
+            "return document.getElementById('vertices').value;",
+            json!([]),
+        )
+        .await;
+    assert_eq!(vertices.as_str().unwrap().lines().count(), 5);
+    session.screenshot(&screenshot(TEST, "2-five-clicks")).await;
+
+    // 3. A new diameter redraws the plan within the new vicinity.
+    let draws = session
+        .run(
+            "return Number(document.getElementById('map-base').dataset.draws);",
+            json!([]),
+        )
+        .await;
+    session
+        .type_into(&session.find("#diameter").await, "0.6")
+        .await;
+    session
+        .wait_for(
+            "the plan redrawn for d = 0.6",
+            "const s = window.patrolConsole.stats; \
+             return s.planBody?.vicinity?.diameter === 0.6 && s.planWaypoints === 250 \
+                 && Number(document.getElementById('plan-summary').dataset.maxDistance) <= 0.3;",
+        )
+        .await;
+    let redraws = session
+        .run(
+            "return Number(document.getElementById('map-base').dataset.draws);",
+            json!([]),
+        )
+        .await;
+    assert!(
+        redraws.as_f64() > draws.as_f64(),
+        "{redraws} draws after {draws}"
+    );
+    session.screenshot(&screenshot(TEST, "3-diameter")).await;
+
+    // 4. A simulation plays, and the robot marker moves.
+    session.click(&session.find("#run-simulation").await).await;
+    session
+        .wait_for(
+            "the simulation",
+            "return !document.getElementById('play').disabled \
+                 && document.querySelectorAll('#laps-table tbody tr').length > 0;",
+        )
+        .await;
+    let before = session
+        .run(
+            "return document.getElementById('robot-pose').textContent;",
+            json!([]),
+        )
+        .await;
+    assert!(
+        before.as_str().unwrap().starts_with("robot at ("),
+        "{before}"
+    );
+    session.click(&session.find("#play").await).await;
+    session
+        .wait_for(
+            "the robot to move",
+            &format!(
+                "return window.patrolConsole.playback.t > 2 \
+                    && document.getElementById('robot-pose').textContent !== {before};"
+            ),
+        )
+        .await;
+    session.screenshot(&screenshot(TEST, "4-playing")).await;
+    session.click(&session.find("#play").await).await;
+
+    // 5. An invalid value: the service's own message, at that field.
+    session
+        .type_into(&session.find("#diameter").await, "-1")
+        .await;
+    session
+        .wait_for(
+            "the problem at the diameter",
+            "const el = document.getElementById('diameter'); \
+             const note = el.closest('.field').querySelector('.field-error'); \
+             return el.getAttribute('aria-invalid') === 'true' && !note.hidden \
+                 && !document.querySelector('.status.busy');",
+        )
+        .await;
+    let shown = session
+        .run(
+            "return document.getElementById('diameter').closest('.field').querySelector('.field-error').textContent;",
+            json!([]),
+        )
+        .await;
+    let mut invalid = body.clone();
+    invalid["vicinity"]["diameter"] = json!(-1);
+    let (status, problem) = common::problem(app.post("/v1/plans", &invalid).await).await;
+    assert_eq!(status, 422);
+    let expected = problem["errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["pointer"] == "/vicinity/diameter")
+        .and_then(|e| e["detail"].as_str())
+        .unwrap_or_else(|| panic!("no /vicinity/diameter error in {problem}"))
+        .to_owned();
+    assert_eq!(shown.as_str().unwrap(), expected);
+    session.screenshot(&screenshot(TEST, "5-invalid")).await;
+
+    // 6. Exports download files that parse: a Nav2 path, and GeoJSON once
+    // an origin places the plan on the Earth.
+    session
+        .type_into(&session.find("#diameter").await, "1.6")
+        .await;
+    session
+        .wait_for(
+            "the plan for d = 1.6",
+            "const s = window.patrolConsole.stats; \
+             return s.planBody?.vicinity?.diameter === 1.6 && !document.querySelector('[aria-invalid]') \
+                 && !document.querySelector('.status.busy');",
+        )
+        .await;
+    session.click(&session.find("#tab-export").await).await;
+    let choose = "const select = document.getElementById('export-format'); select.value = arguments[0]; \
+                  select.dispatchEvent(new Event('input')); return select.value;";
+    let chosen = session
+        .run(choose, json!(["application/vnd.nav2.path+json"]))
+        .await;
+    assert_eq!(chosen, "application/vnd.nav2.path+json");
+    session.click(&session.find("#download").await).await;
+    let path: Value = serde_json::from_slice(&downloaded(&dir, "patrol-plan.path.json").await)
+        .expect("the Nav2 path parses");
+    assert_eq!(path["poses"].as_array().unwrap().len(), 250);
+    assert_eq!(path["header"]["frame_id"], "map");
+
+    session
+        .type_into(&session.find("#origin").await, "2.2945, 48.8584")
+        .await;
+    session
+        .wait_for(
+            "the plan placed on the Earth",
+            "return Boolean(window.patrolConsole.stats.planBody?.origin) \
+                 && !document.querySelector('#export-format option[value=\"application/geo+json\"]').disabled;",
+        )
+        .await;
+    let chosen = session.run(choose, json!(["application/geo+json"])).await;
+    assert_eq!(chosen, "application/geo+json");
+    session.click(&session.find("#download").await).await;
+    let geojson: Value = serde_json::from_slice(&downloaded(&dir, "patrol-plan.geojson").await)
+        .expect("the GeoJSON parses");
+    assert_eq!(geojson["type"], "FeatureCollection");
+    let mut first = &geojson["features"][0]["geometry"]["coordinates"];
+    while let Some(inner) = first.get(0) {
+        first = inner;
+    }
+    let lon = first.as_f64().unwrap();
+    assert!((lon - 2.2945).abs() < 0.01, "{lon}");
+
+    // "Copy as curl" gives the request the page made.
+    session.click(&session.find("#copy-curl").await).await;
+    session
+        .wait_for(
+            "the curl command",
+            "return document.getElementById('curl').textContent.startsWith('curl ');",
+        )
+        .await;
+    let command = session
+        .run(
+            "return document.getElementById('curl').textContent;",
+            json!([]),
+        )
+        .await;
+    let command = command.as_str().unwrap();
+    assert!(command.contains(&app.url("/v1/plans")), "{command}");
+    assert!(
+        command.contains("accept: application/geo+json"),
+        "{command}"
+    );
+    let data = command
+        .split_once("-d '")
+        .and_then(|(_, rest)| rest.strip_suffix('\''))
+        .unwrap_or_else(|| panic!("no body in {command}"));
+    let sent: Value = serde_json::from_str(data).unwrap();
+    assert_eq!(sent, stats(&session).await["planBody"]);
+    session.screenshot(&screenshot(TEST, "6-exported")).await;
+
+    // The page's requests are the documented API's.
+    let spec: Value = app
+        .client
+        .get(app.url("/openapi.json"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let documented: BTreeSet<&str> = spec["paths"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    let requested = session
+        .run(
+            "return performance.getEntriesByType('resource').map((e) => e.name);",
+            json!([]),
+        )
+        .await;
+    let mut calls = BTreeSet::new();
+    for url in requested.as_array().unwrap() {
+        let url = url.as_str().unwrap();
+        let path = url
+            .strip_prefix(&format!("http://{}", app.addr))
+            .unwrap_or_else(|| panic!("a request to another origin: {url}"));
+        if path.starts_with("/console/") {
+            continue;
+        }
+        assert!(
+            documented.contains(path),
+            "{path} is not a documented route"
+        );
+        calls.insert(path.to_owned());
+    }
+    assert!(
+        calls.contains("/v1/plans") && calls.contains("/v1/simulations"),
+        "{calls:?}"
+    );
+
+    let later = session.console().await;
+    assert_eq!(
+        errors(&later, &[422]),
+        Vec::<String>::new(),
+        "console after the steps"
+    );
+    session.close().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_console_fits_a_phone_works_from_the_keyboard_and_sends_the_api_key() {
+    const TEST: &str = "phone";
+    let Some(browser) = Browser::for_test(TEST) else {
+        return;
+    };
+    let app = TestApp::spawn_with(|c| c.api_keys = "console-key-1".parse().unwrap()).await;
+    let session = Session::start(&browser, 390, 844, &downloads(TEST)).await;
+
+    // Without the key the page loads, and says the service wants one.
+    session.goto(&app.url("/console/")).await;
+    session
+        .wait_for(
+            "the problem of the missing key",
+            "const p = document.getElementById('problem'); return !p.hidden && p.textContent.length > 0;",
+        )
+        .await;
+    session.screenshot(&screenshot(TEST, "1-no-key")).await;
+    let key = session.find("#api-key").await;
+    session.type_into(&key, "console-key-1\u{E004}").await; // then Tab: `change`
+    session
+        .wait_for(
+            "the plan with the key",
+            "return window.patrolConsole.stats.planWaypoints === 400 && document.getElementById('problem').hidden;",
+        )
+        .await;
+
+    // Nothing is wider than the phone's screen.
+    let widths = session
+        .run(
+            "return [document.documentElement.scrollWidth, window.innerWidth, \
+                     document.getElementById('map').getBoundingClientRect().width];",
+            json!([]),
+        )
+        .await;
+    let (scroll, inner, map) = (
+        widths[0].as_f64().unwrap(),
+        widths[1].as_f64().unwrap(),
+        widths[2].as_f64().unwrap(),
+    );
+    assert_eq!(inner, 390.0);
+    assert!(
+        scroll <= inner,
+        "the page scrolls sideways: {scroll} > {inner}"
+    );
+    assert!(map > 300.0 && map <= inner, "map {map} px wide");
+    session.screenshot(&screenshot(TEST, "2-planned")).await;
+
+    // The boundary from the keyboard: Enter adds a vertex at the view's
+    // centre, an arrow moves it, Delete removes it, Ctrl+Z brings it back.
+    let vertices = "return document.getElementById('vertices').value.split('\\n').filter(Boolean);";
+    let canvas = session.find("#map-overlay").await;
+    session
+        .run("document.getElementById('map-overlay').focus();", json!([]))
+        .await;
+    session.keys(&canvas, "\u{E007}").await; // Enter
+    let added = session.run(vertices, json!([])).await;
+    assert_eq!(added.as_array().unwrap().len(), 6, "{added}");
+    session.keys(&canvas, "\u{E014}").await; // ArrowRight
+    let moved = session.run(vertices, json!([])).await;
+    assert_eq!(moved.as_array().unwrap().len(), 6);
+    assert_ne!(moved[5], added[5], "the arrow moved the new vertex");
+    session
+        .wait_for(
+            "the plan of six vertices",
+            "return window.patrolConsole.stats.planBody?.contour?.vertices?.length === 6;",
+        )
+        .await;
+    session.keys(&canvas, "\u{E017}").await; // Delete
+    let removed = session.run(vertices, json!([])).await;
+    assert_eq!(removed.as_array().unwrap().len(), 5);
+    session.keys(&canvas, "\u{E009}z\u{E009}").await; // Ctrl+Z
+    session
+        .wait_for(
+            "the undone deletion",
+            "return document.getElementById('vertices').value.split('\\n').filter(Boolean).length === 6;",
+        )
+        .await;
+    let restored = session.run(vertices, json!([])).await;
+    assert_eq!(restored, moved);
+
+    // The tabs answer the arrow keys.
+    let tab = session.find("#tab-simulation").await;
+    session.keys(&tab, "\u{E014}").await;
+    let selected = session
+        .run(
+            "return [document.activeElement.id, document.getElementById('panel-analyses').hidden];",
+            json!([]),
+        )
+        .await;
+    assert_eq!(selected, json!(["tab-analyses", false]));
+    session.screenshot(&screenshot(TEST, "3-keyboard")).await;
+
+    let entries = session.console().await;
+    assert_eq!(errors(&entries, &[401]), Vec::<String>::new(), "console");
+    session.close().await;
+}
