@@ -162,6 +162,48 @@ fn errors(entries: &[(String, String)], allowed: &[u16]) -> Vec<String> {
         .collect()
 }
 
+/// The paths of the page's calls to the service, each checked to be a
+/// documented route (or one of the page's own files).
+async fn documented_calls(session: &Session, app: &TestApp) -> BTreeSet<String> {
+    let spec: Value = app
+        .client
+        .get(app.url("/openapi.json"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let documented: BTreeSet<&str> = spec["paths"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    let requested = session
+        .run(
+            "return performance.getEntriesByType('resource').map((e) => e.name);",
+            json!([]),
+        )
+        .await;
+    let mut calls = BTreeSet::new();
+    for url in requested.as_array().unwrap() {
+        let url = url.as_str().unwrap();
+        let path = url
+            .strip_prefix(&format!("http://{}", app.addr))
+            .unwrap_or_else(|| panic!("a request to another origin: {url}"));
+        if path.starts_with("/console/") {
+            continue;
+        }
+        assert!(
+            documented.contains(path),
+            "{path} is not a documented route"
+        );
+        calls.insert(path.to_owned());
+    }
+    calls
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_boundary_drawn_planned_simulated_and_exported_in_chromium() {
     const TEST: &str = "walkthrough";
@@ -428,42 +470,7 @@ async fn a_boundary_drawn_planned_simulated_and_exported_in_chromium() {
     session.screenshot(&screenshot(TEST, "6-exported")).await;
 
     // The page's requests are the documented API's.
-    let spec: Value = app
-        .client
-        .get(app.url("/openapi.json"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
-    let documented: BTreeSet<&str> = spec["paths"]
-        .as_object()
-        .unwrap()
-        .keys()
-        .map(String::as_str)
-        .collect();
-    let requested = session
-        .run(
-            "return performance.getEntriesByType('resource').map((e) => e.name);",
-            json!([]),
-        )
-        .await;
-    let mut calls = BTreeSet::new();
-    for url in requested.as_array().unwrap() {
-        let url = url.as_str().unwrap();
-        let path = url
-            .strip_prefix(&format!("http://{}", app.addr))
-            .unwrap_or_else(|| panic!("a request to another origin: {url}"));
-        if path.starts_with("/console/") {
-            continue;
-        }
-        assert!(
-            documented.contains(path),
-            "{path} is not a documented route"
-        );
-        calls.insert(path.to_owned());
-    }
+    let calls = documented_calls(&session, &app).await;
     assert!(
         calls.contains("/v1/plans") && calls.contains("/v1/simulations"),
         "{calls:?}"
@@ -573,5 +580,122 @@ async fn the_console_fits_a_phone_works_from_the_keyboard_and_sends_the_api_key(
 
     let entries = session.console().await;
     assert_eq!(errors(&entries, &[401]), Vec::<String>::new(), "console");
+    session.close().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_watch_of_the_boundary_the_analyses_and_a_fleet_are_charted() {
+    const TEST: &str = "charts";
+    let Some(browser) = Browser::for_test(TEST) else {
+        return;
+    };
+    let app = TestApp::spawn().await;
+    let session = Session::start(&browser, 1280, 800, &downloads(TEST)).await;
+    session.goto(&app.url("/")).await;
+    session
+        .wait_for(
+            "the example plan",
+            "return window.patrolConsole?.stats.planWaypoints === 400;",
+        )
+        .await;
+    let summary = |id: &str| format!("return document.getElementById('{id}').textContent;");
+
+    // One robot's idleness along the boundary: a strip on the map, a chart.
+    session.click(&session.find("#run-watch").await).await;
+    session
+        .wait_for(
+            "the idleness profile",
+            "return window.patrolConsole.map.strip?.points.length > 0 \
+                 && !document.getElementById('watch-chart').hidden;",
+        )
+        .await;
+    let watched = session.run(&summary("watch-summary"), json!([])).await;
+    assert!(
+        watched.as_str().unwrap().starts_with("Worst idleness "),
+        "{watched}"
+    );
+    session
+        .run(
+            "document.getElementById('watch-chart').scrollIntoView({block: 'end'});",
+            json!([]),
+        )
+        .await;
+    session.screenshot(&screenshot(TEST, "1-idleness")).await;
+
+    // The analyses, each a chart and its figures.
+    session.click(&session.find("#tab-analyses").await).await;
+    for (button, starts) in [
+        ("#run-lyapunov", "λ1 = 0.4"),
+        ("#run-vicinity", "Lap lengths from "),
+        ("#run-predictability", "The paper's mode"),
+    ] {
+        session
+            .run(
+                "document.getElementById('analysis-summary').textContent = '';",
+                json!([]),
+            )
+            .await;
+        session.click(&session.find(button).await).await;
+        session
+            .wait_for(
+                button,
+                &format!(
+                    "return document.getElementById('analysis-summary').textContent.startsWith({});",
+                    json!(starts)
+                ),
+            )
+            .await;
+        session
+            .run(
+                "document.getElementById('analysis-chart').scrollIntoView({block: 'center'});",
+                json!([]),
+            )
+            .await;
+        let name = button.trim_start_matches("#run-");
+        session
+            .screenshot(&screenshot(TEST, &format!("2-{name}")))
+            .await;
+    }
+
+    // A fleet of three: three robots played back, and their detection
+    // probability along the boundary.
+    session.click(&session.find("#tab-simulation").await).await;
+    session.type_into(&session.find("#robots").await, "3").await;
+    session.click(&session.find("#run-simulation").await).await;
+    session
+        .wait_for(
+            "the fleet's run",
+            "return window.patrolConsole.playback.runs.length === 3 \
+                 && !document.getElementById('play').disabled;",
+        )
+        .await;
+    session.click(&session.find("#run-watch").await).await;
+    session
+        .wait_for(
+            "the fleet's detection probability",
+            "return document.getElementById('watch-summary').textContent.startsWith('Weakest point at ');",
+        )
+        .await;
+    session.click(&session.find("#play").await).await;
+    session
+        .wait_for(
+            "the fleet to move",
+            "return window.patrolConsole.playback.t > 2;",
+        )
+        .await;
+    session.screenshot(&screenshot(TEST, "3-fleet")).await;
+    let calls = documented_calls(&session, &app).await;
+    for path in [
+        "/v1/analysis/surveillance",
+        "/v1/analysis/lyapunov",
+        "/v1/analysis/vicinity",
+        "/v1/analysis/predictability",
+        "/v1/fleet/simulations",
+        "/v1/fleet/analysis/detection",
+    ] {
+        assert!(calls.contains(path), "{path} not called: {calls:?}");
+    }
+    let entries = session.console().await;
+    assert_eq!(errors(&entries, &[]), Vec::<String>::new(), "console");
     session.close().await;
 }

@@ -540,7 +540,7 @@ async function runWatch() {
         + "The strip on the map: worst idleness, dark = watched often, yellow = the longest gap.";
     } else {
       const body = { ...base, robots: fleetRobots(), tau: number("tau"), trials: number("trials") };
-      const out = await postJson("/v1/fleet/detection", body);
+      const out = await postJson("/v1/fleet/analysis/detection", body);
       const profile = out.chaotic.profile;
       map.setStrip({ points: profile.map((p) => [p.x, p.y]), values: profile.map((p) => 1 - p.probability) });
       lineChart($("watch-chart"), {

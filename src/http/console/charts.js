@@ -14,7 +14,8 @@ function ticks(min, max, target) {
 
 function label(v) {
   const a = Math.abs(v);
-  if (a !== 0 && (a >= 1e5 || a < 1e-3)) return v.toExponential(0);
+  if (a >= 1e4 && Number.isInteger(v)) return v.toLocaleString("en");
+  if (a !== 0 && (a >= 1e7 || a < 1e-3)) return v.toExponential(0);
   return String(+v.toPrecision(4));
 }
 
@@ -43,7 +44,7 @@ export function lineChart(canvas, { series, xLabel, yLabel, logX = false, marks 
   if (ymax === ymin) { ymin -= Math.abs(ymin) * 0.1 + 0.5; ymax += Math.abs(ymax) * 0.1 + 0.5; }
   const pad = (ymax - ymin) * 0.06;
   ymin -= pad; ymax += pad;
-  const left = 56, right = 12, top = title ? 26 : 12, bottom = 40;
+  const left = 56, right = 24, top = title ? 40 : 22, bottom = 40;
   const sx = (x) => left + ((fx(x) - xmin) / (xmax - xmin)) * (w - left - right);
   const sy = (y) => h - bottom - ((y - ymin) / (ymax - ymin)) * (h - top - bottom);
 
@@ -67,14 +68,12 @@ export function lineChart(canvas, { series, xLabel, yLabel, logX = false, marks 
     : ticks(xmin, xmax, 6);
   for (const x of xt) {
     ctx.beginPath(); ctx.moveTo(sx(x), top); ctx.lineTo(sx(x), h - bottom); ctx.stroke();
-    ctx.fillText(label(x), sx(x) - 8, h - bottom + 14);
+    const text = label(x);
+    ctx.fillText(text, sx(x) - ctx.measureText(text).width / 2, h - bottom + 14);
   }
   ctx.fillText(xLabel, w - right - ctx.measureText(xLabel).width, h - 4);
-  ctx.save();
-  ctx.translate(12, top + (h - top - bottom) / 2 + 30);
-  ctx.rotate(-Math.PI / 2);
-  ctx.fillText(yLabel, 0, 0);
-  ctx.restore();
+  // The y axis's name above its ticks, where no tick label is.
+  ctx.fillText(yLabel, 4, top - 2 > 12 ? top - 2 : 10);
 
   for (const m of marks) {
     ctx.strokeStyle = "#5b6575";
