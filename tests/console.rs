@@ -699,3 +699,139 @@ async fn the_watch_of_the_boundary_the_analyses_and_a_fleet_are_charted() {
     assert_eq!(errors(&entries, &[]), Vec::<String>::new(), "console");
     session.close().await;
 }
+
+/// The console's benchmark (`bench/console.sh`; ignored by the test
+/// command): first paint, the time to a drawn plan of 1,000 waypoints, and
+/// the frame rate while a 10-minute simulation plays over 100,000
+/// waypoints on the map. It reports what it measures and checks only that
+/// the page did what was asked.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore = "a benchmark: bench/console.sh"]
+async fn console_benchmark() {
+    const TEST: &str = "benchmark";
+    let browser = Browser::find().expect("chromium and chromedriver");
+    let app = TestApp::spawn().await;
+    let session = Session::start(&browser, 1280, 800, &downloads(TEST)).await;
+    let mut loads = Vec::new();
+    for _ in 0..5 {
+        session.goto(&app.url("/")).await;
+        session
+            .wait_for(
+                "the example plan",
+                "return window.patrolConsole?.stats.planWaypoints === 400;",
+            )
+            .await;
+        let timings = session
+            .run(
+                "const paint = Object.fromEntries(performance.getEntriesByType('paint').map((e) => [e.name, e.startTime])); \
+                 return [paint['first-paint'], paint['first-contentful-paint'], window.patrolConsole.stats.planDrawnAt];",
+                json!([]),
+            )
+            .await;
+        loads.push([
+            timings[0].as_f64().unwrap(),
+            timings[1].as_f64().unwrap(),
+            timings[2].as_f64().unwrap(),
+        ]);
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    println!(
+        "load (median of 5, ms from navigation): first paint {:.0}, first contentful paint {:.0}, first plan (400 waypoints) drawn {:.0}",
+        median(loads.iter().map(|l| l[0]).collect()),
+        median(loads.iter().map(|l| l[1]).collect()),
+        median(loads.iter().map(|l| l[2]).collect()),
+    );
+
+    // A plan of 1,000 waypoints, from the input's change to its frame: a
+    // new seed each time, so every plan is a new one.
+    let replan = "const [id, value] = arguments; const before = window.patrolConsole.stats.plansDrawn; \
+                  const el = document.getElementById(id); el.value = value; \
+                  window.patrolConsole.benchStart = performance.now(); \
+                  el.dispatchEvent(new Event('input')); return before;";
+    let drawn_after = |before: &Value, waypoints: u64| {
+        format!(
+            "const s = window.patrolConsole.stats; return s.plansDrawn > {before} && s.planWaypoints === {waypoints};"
+        )
+    };
+    let elapsed =
+        "return window.patrolConsole.stats.planDrawnAt - window.patrolConsole.benchStart;";
+    let before = session.run(replan, json!(["count", "1000"])).await;
+    session
+        .wait_for("1,000 waypoints", &drawn_after(&before, 1000))
+        .await;
+    let mut thousand = Vec::new();
+    for i in 0..10 {
+        let seed = format!("0.{}", 11 + i);
+        let before = session.run(replan, json!(["seed-x", seed])).await;
+        session
+            .wait_for("1,000 waypoints", &drawn_after(&before, 1000))
+            .await;
+        thousand.push(session.run(elapsed, json!([])).await.as_f64().unwrap());
+    }
+    println!(
+        "plan of 1,000 waypoints, input to drawn frame (median of 10, ms): {:.0}, of which 250 the input's debounce",
+        median(thousand)
+    );
+
+    // 100,000 waypoints on the map, then a 10-minute simulation played at
+    // 60 times real time.
+    let before = session.run(replan, json!(["count", "100000"])).await;
+    session
+        .wait_for("100,000 waypoints", &drawn_after(&before, 100_000))
+        .await;
+    let big = session.run(elapsed, json!([])).await.as_f64().unwrap();
+    println!("plan of 100,000 waypoints, input to drawn frame (ms): {big:.0}");
+    session
+        .run(
+            "const set = (id, v) => { const el = document.getElementById(id); el.value = v; el.dispatchEvent(new Event('input')); }; \
+             set('end-mode', 'duration'); set('end-duration', '600'); set('output-interval', '0.1'); set('speed', '60');",
+            json!([]),
+        )
+        .await;
+    session.click(&session.find("#run-simulation").await).await;
+    session
+        .wait_for(
+            "the 10-minute simulation",
+            "return !document.getElementById('play').disabled && window.patrolConsole.playback.end >= 599;",
+        )
+        .await;
+    session.click(&session.find("#play").await).await;
+    session
+        .run(
+            "const times = []; window.patrolConsole.frameTimes = times; \
+             const start = performance.now() + 1000; \
+             const tick = (now) => { if (now >= start) times.push(now); if (now < start + 5000) requestAnimationFrame(tick); }; \
+             requestAnimationFrame(tick);",
+            json!([]),
+        )
+        .await;
+    tokio::time::sleep(std::time::Duration::from_millis(6500)).await;
+    let frames = session
+        .run(
+            "const t = window.patrolConsole.frameTimes; const gaps = t.slice(1).map((v, i) => v - t[i]).sort((a, b) => a - b); \
+             return [t.length, t[t.length - 1] - t[0], gaps[Math.floor(gaps.length * 0.95)], gaps[gaps.length - 1], \
+                     window.patrolConsole.playback.t, window.patrolConsole.map.plan.xs.length];",
+            json!([]),
+        )
+        .await;
+    let count = frames[0].as_f64().unwrap();
+    let span = frames[1].as_f64().unwrap();
+    assert_eq!(frames[5], 100_000, "the waypoints on the map");
+    assert!(
+        frames[4].as_f64().unwrap() > 60.0,
+        "the playback ran: {frames}"
+    );
+    println!(
+        "playing a 600 s simulation (6,001 states) over 100,000 waypoints at 60x: {:.1} frames/s over {:.1} s, \
+         95th percentile frame interval {:.1} ms, longest {:.1} ms",
+        (count - 1.0) / span * 1000.0,
+        span / 1000.0,
+        frames[2].as_f64().unwrap(),
+        frames[3].as_f64().unwrap(),
+    );
+    session.screenshot(&screenshot(TEST, "playing-100k")).await;
+    session.close().await;
+}
