@@ -700,6 +700,145 @@ async fn the_watch_of_the_boundary_the_analyses_and_a_fleet_are_charted() {
     session.close().await;
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn circles_splines_geojson_and_keyed_mode_plan_from_the_page() {
+    const TEST: &str = "contours";
+    let Some(browser) = Browser::for_test(TEST) else {
+        return;
+    };
+    let app = TestApp::spawn().await;
+    let session = Session::start(&browser, 1280, 800, &downloads(TEST)).await;
+    session.goto(&app.url("/")).await;
+    session
+        .wait_for(
+            "the example plan",
+            "return window.patrolConsole?.stats.planWaypoints === 400;",
+        )
+        .await;
+    let choose = "const [id, value] = arguments; const el = document.getElementById(id); el.value = value; \
+                  el.dispatchEvent(new Event('input')); el.dispatchEvent(new Event('change')); return el.value;";
+    let planned = |condition: &str| {
+        format!(
+            "const b = window.patrolConsole.stats.planBody; return Boolean(b) && ({condition}) \
+                 && !document.querySelector('.status.busy') && !document.querySelector('[aria-invalid]');"
+        )
+    };
+
+    // A circle, its radius typed in.
+    session.run(choose, json!(["contour-type", "circle"])).await;
+    session
+        .type_into(&session.find("#circle-radius").await, "7.5")
+        .await;
+    session
+        .wait_for(
+            "the circle's plan",
+            &planned("b.contour.type === 'circle' && b.contour.radius === 7.5"),
+        )
+        .await;
+    session.screenshot(&screenshot(TEST, "1-circle")).await;
+
+    // A closed spline through the polygon's vertices, natural ends.
+    session.run(choose, json!(["contour-type", "spline"])).await;
+    session
+        .run(choose, json!(["spline-boundary", "natural"]))
+        .await;
+    session
+        .wait_for(
+            "the spline's plan",
+            &planned("b.contour.type === 'spline' && b.contour.boundary === 'natural' && b.contour.points.length === 5"),
+        )
+        .await;
+    session.screenshot(&screenshot(TEST, "2-spline")).await;
+
+    // GeoJSON pasted: first not JSON (said at the field), then a polygon
+    // in lon/lat, planned in metres about its centroid.
+    session
+        .run(choose, json!(["contour-type", "geojson"]))
+        .await;
+    let geojson = session.find("#geojson").await;
+    session.type_into(&geojson, "{\"type\": \"Polygon\"").await;
+    session
+        .wait_for(
+            "the local error at the GeoJSON",
+            "return document.getElementById('geojson').getAttribute('aria-invalid') === 'true';",
+        )
+        .await;
+    let polygon = json!({"type": "Polygon", "coordinates": [[
+        [2.2935, 48.8579], [2.2955, 48.8579], [2.2955, 48.8589], [2.2935, 48.8589], [2.2935, 48.8579]
+    ]]});
+    session.type_into(&geojson, &polygon.to_string()).await;
+    session
+        .wait_for(
+            "the GeoJSON's plan",
+            &planned("b.contour.type === 'geojson'"),
+        )
+        .await;
+    let perimeter = session
+        .run(
+            "return window.patrolConsole.map.plan.contour.length;",
+            json!([]),
+        )
+        .await;
+    assert!(perimeter.as_u64().unwrap() >= 2, "{perimeter}");
+    let summary = session
+        .run(
+            "return document.getElementById('plan-summary').textContent;",
+            json!([]),
+        )
+        .await;
+    assert!(
+        summary.as_str().unwrap().contains("origin 2.29"),
+        "{summary}"
+    );
+    session.screenshot(&screenshot(TEST, "3-geojson")).await;
+
+    // Keyed mode: "New secret" draws 32 random bytes in the browser; the
+    // plan is the service's for that secret.
+    session
+        .run(choose, json!(["contour-type", "polygon"]))
+        .await;
+    session.run(choose, json!(["seed-mode", "secret"])).await;
+    session.click(&session.find("#new-secret").await).await;
+    session
+        .wait_for(
+            "the keyed plan",
+            &planned(
+                "/^[0-9a-f]{64}$/.test(b.chaos.seed.secret ?? '') && b.chaos.reseed_every === 16",
+            ),
+        )
+        .await;
+    let body = stats(&session).await["planBody"].clone();
+    let served: Value = app.post("/v1/plans", &body).await.json().await.unwrap();
+    let xs = session
+        .run(
+            "return Array.from(window.patrolConsole.map.plan.xs);",
+            json!([]),
+        )
+        .await;
+    let served_xs: Vec<Value> = served["waypoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["x"].clone())
+        .collect();
+    assert_eq!(xs.as_array().unwrap(), &served_xs);
+    // A second secret is another patrol.
+    session.click(&session.find("#new-secret").await).await;
+    let first = body["chaos"]["seed"]["secret"].clone();
+    session
+        .wait_for(
+            "the second keyed plan",
+            &planned(&format!("b.chaos.seed.secret !== {first}")),
+        )
+        .await;
+    session.screenshot(&screenshot(TEST, "4-keyed")).await;
+    // The one failed load: keyed mode chosen before a secret was drawn,
+    // which the service refused at /chaos/seed/secret.
+    let entries = session.console().await;
+    assert_eq!(errors(&entries, &[422]), Vec::<String>::new(), "console");
+    session.close().await;
+}
+
 /// The console's benchmark (`bench/console.sh`; ignored by the test
 /// command): first paint, the time to a drawn plan of 1,000 waypoints, and
 /// the frame rate while a 10-minute simulation plays over 100,000
