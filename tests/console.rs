@@ -35,9 +35,14 @@ fn screenshot(test: &str, step: &str) -> PathBuf {
         .join(format!("{test}-{step}.png"))
 }
 
+/// Where the browser of `test` saves downloads.
+fn downloads_dir(test: &str) -> PathBuf {
+    target().join("downloads").join(test)
+}
+
 /// A fresh, empty downloads directory for `test`.
 fn downloads(test: &str) -> PathBuf {
-    let dir = target().join("downloads").join(test);
+    let dir = downloads_dir(test);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -204,30 +209,47 @@ async fn documented_calls(session: &Session, app: &TestApp) -> BTreeSet<String> 
     calls
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_boundary_drawn_planned_simulated_and_exported_in_chromium() {
-    const TEST: &str = "walkthrough";
-    let Some(browser) = Browser::for_test(TEST) else {
-        return;
-    };
-    let app = TestApp::spawn().await;
-    let dir = downloads(TEST);
-    let session = Session::start(&browser, 1280, 800, &dir).await;
+/// A headless browser of `width` × `height` for `test` (downloads into
+/// [`downloads`]), or `None` where this machine has none.
+async fn browser(test: &str, width: u32, height: u32) -> Option<Session> {
+    let browser = Browser::for_test(test)?;
+    Some(Session::start(&browser, width, height, &downloads(test)).await)
+}
 
-    // 1. The page loads, plans its example and logs nothing wrong.
+/// Opens the console of `app` and waits for its example plan.
+async fn open_example(session: &Session, app: &TestApp) {
     session.goto(&app.url("/")).await;
     session
         .wait_for(
             "the example plan",
-            "return (window.patrolConsole?.stats.planWaypoints ?? 0) > 0;",
+            "return window.patrolConsole?.stats.planWaypoints === 400;",
         )
         .await;
-    let loaded = session.console().await;
+}
+
+/// Asserts the console logged no error but the failed loads of `allowed`
+/// statuses.
+async fn assert_quiet_console(session: &Session, allowed: &[u16], when: &str) {
+    let entries = session.console().await;
     assert_eq!(
-        errors(&loaded, &[]),
+        errors(&entries, allowed),
         Vec::<String>::new(),
-        "console on load"
+        "console {when}"
     );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_boundary_drawn_planned_simulated_and_exported_in_chromium() {
+    const TEST: &str = "walkthrough";
+    let Some(session) = browser(TEST, 1280, 800).await else {
+        return;
+    };
+    let dir = downloads_dir(TEST);
+    let app = TestApp::spawn().await;
+
+    // 1. The page loads, plans its example and logs nothing wrong.
+    open_example(&session, &app).await;
+    assert_quiet_console(&session, &[], "on load").await;
     session.screenshot(&screenshot(TEST, "1-loaded")).await;
 
     // 2. Five clicks on an empty map draw a polygon, planned with the
@@ -476,23 +498,17 @@ async fn a_boundary_drawn_planned_simulated_and_exported_in_chromium() {
         "{calls:?}"
     );
 
-    let later = session.console().await;
-    assert_eq!(
-        errors(&later, &[422]),
-        Vec::<String>::new(),
-        "console after the steps"
-    );
+    assert_quiet_console(&session, &[422], "after the steps").await;
     session.close().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_console_fits_a_phone_works_from_the_keyboard_and_sends_the_api_key() {
     const TEST: &str = "phone";
-    let Some(browser) = Browser::for_test(TEST) else {
+    let Some(session) = browser(TEST, 390, 844).await else {
         return;
     };
     let app = TestApp::spawn_with(|c| c.api_keys = "console-key-1".parse().unwrap()).await;
-    let session = Session::start(&browser, 390, 844, &downloads(TEST)).await;
 
     // Without the key the page loads, and says the service wants one.
     session.goto(&app.url("/console/")).await;
@@ -578,26 +594,18 @@ async fn the_console_fits_a_phone_works_from_the_keyboard_and_sends_the_api_key(
     assert_eq!(selected, json!(["tab-analyses", false]));
     session.screenshot(&screenshot(TEST, "3-keyboard")).await;
 
-    let entries = session.console().await;
-    assert_eq!(errors(&entries, &[401]), Vec::<String>::new(), "console");
+    assert_quiet_console(&session, &[401], "at the end").await;
     session.close().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_watch_of_the_boundary_the_analyses_and_a_fleet_are_charted() {
     const TEST: &str = "charts";
-    let Some(browser) = Browser::for_test(TEST) else {
+    let Some(session) = browser(TEST, 1280, 800).await else {
         return;
     };
     let app = TestApp::spawn().await;
-    let session = Session::start(&browser, 1280, 800, &downloads(TEST)).await;
-    session.goto(&app.url("/")).await;
-    session
-        .wait_for(
-            "the example plan",
-            "return window.patrolConsole?.stats.planWaypoints === 400;",
-        )
-        .await;
+    open_example(&session, &app).await;
     let summary = |id: &str| format!("return document.getElementById('{id}').textContent;");
 
     // One robot's idleness along the boundary: a strip on the map, a chart.
@@ -695,26 +703,18 @@ async fn the_watch_of_the_boundary_the_analyses_and_a_fleet_are_charted() {
     ] {
         assert!(calls.contains(path), "{path} not called: {calls:?}");
     }
-    let entries = session.console().await;
-    assert_eq!(errors(&entries, &[]), Vec::<String>::new(), "console");
+    assert_quiet_console(&session, &[], "at the end").await;
     session.close().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn circles_splines_geojson_and_keyed_mode_plan_from_the_page() {
     const TEST: &str = "contours";
-    let Some(browser) = Browser::for_test(TEST) else {
+    let Some(session) = browser(TEST, 1280, 800).await else {
         return;
     };
     let app = TestApp::spawn().await;
-    let session = Session::start(&browser, 1280, 800, &downloads(TEST)).await;
-    session.goto(&app.url("/")).await;
-    session
-        .wait_for(
-            "the example plan",
-            "return window.patrolConsole?.stats.planWaypoints === 400;",
-        )
-        .await;
+    open_example(&session, &app).await;
     let choose = "const [id, value] = arguments; const el = document.getElementById(id); el.value = value; \
                   el.dispatchEvent(new Event('input')); el.dispatchEvent(new Event('change')); return el.value;";
     let planned = |condition: &str| {
@@ -736,6 +736,15 @@ async fn circles_splines_geojson_and_keyed_mode_plan_from_the_page() {
         )
         .await;
     session.screenshot(&screenshot(TEST, "1-circle")).await;
+    // Undo steps back through the typed radius, then to the polygon.
+    session.click(&session.find("#undo").await).await;
+    session.click(&session.find("#undo").await).await;
+    session
+        .wait_for(
+            "the polygon again",
+            &planned("b.contour.type === 'polygon' && b.contour.vertices.length === 5"),
+        )
+        .await;
 
     // A closed spline through the polygon's vertices, natural ends.
     session.run(choose, json!(["contour-type", "spline"])).await;
@@ -798,16 +807,24 @@ async fn circles_splines_geojson_and_keyed_mode_plan_from_the_page() {
         .run(choose, json!(["contour-type", "polygon"]))
         .await;
     session.run(choose, json!(["seed-mode", "secret"])).await;
+    let secret = "return document.getElementById('secret').value;";
+    let drawn = |before: &Value| {
+        planned(&format!(
+            "window.patrolConsole.stats.plansDrawn > {before} && b.chaos.seed.secret === '(hidden)' \
+             && b.chaos.reseed_every === 16"
+        ))
+    };
+    let before = stats(&session).await["plansDrawn"].clone();
     session.click(&session.find("#new-secret").await).await;
-    session
-        .wait_for(
-            "the keyed plan",
-            &planned(
-                "/^[0-9a-f]{64}$/.test(b.chaos.seed.secret ?? '') && b.chaos.reseed_every === 16",
-            ),
-        )
-        .await;
-    let body = stats(&session).await["planBody"].clone();
+    session.wait_for("the keyed plan", &drawn(&before)).await;
+    let first = session.run(secret, json!([])).await;
+    let first = first.as_str().unwrap().to_owned();
+    assert!(
+        first.len() == 64 && first.bytes().all(|b| b.is_ascii_hexdigit()),
+        "{first}"
+    );
+    let mut body = stats(&session).await["planBody"].clone();
+    body["chaos"]["seed"]["secret"] = json!(first);
     let served: Value = app.post("/v1/plans", &body).await.json().await.unwrap();
     let xs = session
         .run(
@@ -822,20 +839,44 @@ async fn circles_splines_geojson_and_keyed_mode_plan_from_the_page() {
         .map(|w| w["x"].clone())
         .collect();
     assert_eq!(xs.as_array().unwrap(), &served_xs);
-    // A second secret is another patrol.
-    session.click(&session.find("#new-secret").await).await;
-    let first = body["chaos"]["seed"]["secret"].clone();
+
+    // "Copy as curl" leaves the secret a shell variable.
+    session.click(&session.find("#tab-export").await).await;
+    session.click(&session.find("#copy-curl").await).await;
     session
         .wait_for(
-            "the second keyed plan",
-            &planned(&format!("b.chaos.seed.secret !== {first}")),
+            "the curl command",
+            "return document.getElementById('curl').textContent.includes('curl ');",
         )
         .await;
+    let command = session
+        .run(
+            "return document.getElementById('curl').textContent;",
+            json!([]),
+        )
+        .await;
+    let command = command.as_str().unwrap();
+    assert!(!command.contains(&first), "the secret is in {command}");
+    let data = command
+        .split_once("-d '")
+        .and_then(|(_, rest)| rest.strip_suffix('\''))
+        .unwrap_or_else(|| panic!("no body in {command}"));
+    let sent: Value =
+        serde_json::from_str(&data.replace("'\"$PATROL_CHAOS_SECRET\"'", &first)).unwrap();
+    assert_eq!(sent, body);
+
+    // A second secret is another patrol.
+    let before = stats(&session).await["plansDrawn"].clone();
+    session.click(&session.find("#new-secret").await).await;
+    session
+        .wait_for("the second keyed plan", &drawn(&before))
+        .await;
+    let second = session.run(secret, json!([])).await;
+    assert_ne!(second.as_str().unwrap(), first);
     session.screenshot(&screenshot(TEST, "4-keyed")).await;
     // The one failed load: keyed mode chosen before a secret was drawn,
     // which the service refused at /chaos/seed/secret.
-    let entries = session.console().await;
-    assert_eq!(errors(&entries, &[422]), Vec::<String>::new(), "console");
+    assert_quiet_console(&session, &[422], "at the end").await;
     session.close().await;
 }
 

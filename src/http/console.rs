@@ -26,53 +26,28 @@ struct Asset {
     body: &'static str,
 }
 
-/// Every file the page is made of, under `/console/`.
+/// One of the files in `src/http/console/`, compiled in.
+macro_rules! asset {
+    ($name:literal, $content_type:literal) => {
+        Asset {
+            name: $name,
+            content_type: $content_type,
+            body: include_str!(concat!("console/", $name)),
+        }
+    };
+}
+
+/// Every file the page is made of, under `/console/`; the page first.
 const ASSETS: &[Asset] = &[
-    Asset {
-        name: "index.html",
-        content_type: "text/html; charset=utf-8",
-        body: include_str!("console/index.html"),
-    },
-    Asset {
-        name: "console.css",
-        content_type: "text/css; charset=utf-8",
-        body: include_str!("console/console.css"),
-    },
-    Asset {
-        name: "app.js",
-        content_type: "text/javascript; charset=utf-8",
-        body: include_str!("console/app.js"),
-    },
-    Asset {
-        name: "api.js",
-        content_type: "text/javascript; charset=utf-8",
-        body: include_str!("console/api.js"),
-    },
-    Asset {
-        name: "map.js",
-        content_type: "text/javascript; charset=utf-8",
-        body: include_str!("console/map.js"),
-    },
-    Asset {
-        name: "charts.js",
-        content_type: "text/javascript; charset=utf-8",
-        body: include_str!("console/charts.js"),
-    },
-    Asset {
-        name: "playback.js",
-        content_type: "text/javascript; charset=utf-8",
-        body: include_str!("console/playback.js"),
-    },
-    Asset {
-        name: "exports.js",
-        content_type: "text/javascript; charset=utf-8",
-        body: include_str!("console/exports.js"),
-    },
-    Asset {
-        name: "favicon.svg",
-        content_type: "image/svg+xml",
-        body: include_str!("console/favicon.svg"),
-    },
+    asset!("index.html", "text/html; charset=utf-8"),
+    asset!("console.css", "text/css; charset=utf-8"),
+    asset!("app.js", "text/javascript; charset=utf-8"),
+    asset!("api.js", "text/javascript; charset=utf-8"),
+    asset!("map.js", "text/javascript; charset=utf-8"),
+    asset!("charts.js", "text/javascript; charset=utf-8"),
+    asset!("playback.js", "text/javascript; charset=utf-8"),
+    asset!("exports.js", "text/javascript; charset=utf-8"),
+    asset!("favicon.svg", "image/svg+xml"),
 ];
 
 /// The page's content security policy: its own scripts, styles and calls

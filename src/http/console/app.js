@@ -3,7 +3,7 @@
 
 import { Problem, curl, post, postJson, setApiKey } from "./api.js";
 import { MapView, ramp } from "./map.js";
-import { lineChart } from "./charts.js";
+import { lineChart, redraw } from "./charts.js";
 import { Playback } from "./playback.js";
 import { FLEET_SIMULATION_FORMATS, PLAN_FORMATS, SIMULATION_FORMATS, download, offerFormats } from "./exports.js";
 
@@ -12,6 +12,7 @@ const PAPER_POLYGON = [[-4, -4], [-2, 4], [4, 4], [2, 2], [4, 0]];
 const PLAN_DEBOUNCE_MS = 250;
 
 const state = {
+  type: "polygon", // the contour type the undo stack last saw
   vertices: PAPER_POLYGON.map((p) => [...p]),
   circle: { x: 0, y: 0, r: 5 },
   undo: [],
@@ -22,7 +23,8 @@ const state = {
   fitPending: true,
 };
 
-// Figures the page keeps about itself, for its tests and benchmark.
+// Figures the page keeps about itself, for its tests and benchmark (the
+// last plan's request with any chaos secret left out).
 const stats = { plansDrawn: 0, planDrawnAt: 0, planWaypoints: 0, planBody: null };
 
 const map = new MapView($("map"), $("map-base"), $("map-overlay"));
@@ -42,7 +44,9 @@ class FieldProblem extends Error {
 
 /** The number in input `id`, or undefined when it is empty. */
 function number(id) {
-  const text = $(id).value.trim();
+  const el = $(id);
+  if (el.validity?.badInput) throw new FieldProblem(el, "This is not a number.");
+  const text = el.value.trim();
   return text === "" ? undefined : Number(text);
 }
 
@@ -152,6 +156,12 @@ function simulationRequest() {
   if (range !== undefined) body.surveillance = { sensor_range: range };
   if (robotsCount() === 1) return { path: "/v1/simulations", body };
   return { path: "/v1/fleet/simulations", body: { ...body, robots: fleetRobots() } };
+}
+
+/** `body` with its chaos secret, if any, replaced by a mark. */
+function withoutSecret(body) {
+  if (typeof body.chaos?.seed?.secret !== "string") return body;
+  return { ...body, chaos: { ...body.chaos, seed: { secret: "(hidden)" } } };
 }
 
 function onEarth() {
@@ -267,7 +277,7 @@ async function updatePlan() {
     const plan = await postJson("/v1/plans", body, { signal: abort.signal });
     if (seq !== state.planSeq) return;
     state.plan = plan;
-    stats.planBody = body;
+    stats.planBody = withoutSecret(body);
     drawPlan(plan, body);
     const ms = performance.now() - started;
     setStatus(`Planned ${plan.waypoints.length} waypoints in ${ms.toFixed(0)} ms`);
@@ -276,12 +286,25 @@ async function updatePlan() {
   }
 }
 
+/** Forgets the simulation and the watch, made for another patrol. */
+function forgetResults() {
+  playback.clear();
+  $("laps-table").replaceChildren();
+  $("watch-chart").hidden = true;
+  $("watch-summary").textContent = "";
+  map.setStrip(null);
+  state.simulation = null;
+}
+
 function drawPlan(plan, body) {
+  const { count, laps, ...patrol } = body;
+  const key = JSON.stringify(patrol);
+  if (state.patrolKey !== undefined && key !== state.patrolKey) forgetResults();
+  state.patrolKey = key;
   const n = plan.waypoints.length;
   const xs = new Float64Array(n), ys = new Float64Array(n);
   plan.waypoints.forEach((w, i) => { xs[i] = w.x; ys[i] = w.y; });
   map.setPlan({ contour: plan.contour.points, xs, ys, diameter: body.vicinity?.diameter ?? 0 });
-  map.setStrip(null);
   if (state.fitPending) {
     state.fitPending = false;
     map.fit();
@@ -310,18 +333,25 @@ function drawPlan(plan, body) {
 // --- editing the boundary --------------------------------------------------
 
 function snapshot() {
-  return { type: contourType(), vertices: state.vertices.map((v) => [...v]), circle: { ...state.circle } };
+  return { type: state.type, vertices: state.vertices.map((v) => [...v]), circle: { ...state.circle } };
 }
 
 function pushUndo() {
-  state.undo.push(snapshot());
+  const now = snapshot();
+  const last = state.undo.at(-1);
+  if (last && JSON.stringify(last) === JSON.stringify(now)) return;
+  state.undo.push(now);
   if (state.undo.length > 200) state.undo.shift();
 }
 
 function undo() {
-  const last = state.undo.pop();
+  // Steps saved when an input took the focus may equal what is on screen.
+  const now = JSON.stringify(snapshot());
+  let last;
+  do last = state.undo.pop(); while (last && JSON.stringify(last) === now);
   if (!last) return;
   $("contour-type").value = last.type;
+  state.type = last.type;
   state.vertices = last.vertices;
   state.circle = last.circle;
   syncContourInputs();
@@ -396,6 +426,8 @@ $("vertices").addEventListener("input", () => {
     map.setEdit({ vertices: state.vertices });
     schedulePlan();
   } catch (e) {
+    // The last valid vertices are not planned over the typo.
+    clearTimeout(planTimer);
     clearProblems();
     showProblem(e);
   }
@@ -411,6 +443,7 @@ for (const id of ["circle-x", "circle-y", "circle-radius"]) {
 }
 $("contour-type").addEventListener("change", () => {
   pushUndo();
+  state.type = contourType();
   showContourFields();
   syncContourInputs();
   state.fitPending = true;
@@ -465,6 +498,21 @@ $("api-key").addEventListener("change", () => {
   schedulePlan();
 });
 
+// --- runs ----------------------------------------------------------------------
+
+const runs = {};
+
+/**
+ * A new run of `kind` (simulation, watch, analysis), cancelling the one
+ * under way: its abort signal, and whether it is still the latest.
+ */
+function begin(kind) {
+  runs[kind]?.abort();
+  const controller = new AbortController();
+  runs[kind] = controller;
+  return { signal: controller.signal, current: () => runs[kind] === controller };
+}
+
 // --- simulation ----------------------------------------------------------------
 
 function lapTable(runs) {
@@ -496,9 +544,10 @@ async function runSimulation() {
     return;
   }
   setStatus("Simulating…", true);
-  $("run-simulation").disabled = true;
+  const run = begin("simulation");
   try {
-    const response = await postJson(request.path, request.body);
+    const response = await postJson(request.path, request.body, { signal: run.signal });
+    if (!run.current()) return;
     state.simulation = { ...request, response };
     const runs = response.robots
       ? response.robots.map((r) => ({ id: r.id, samples: r.samples, laps: r.laps }))
@@ -509,23 +558,31 @@ async function runSimulation() {
     setStatus(`Simulated ${runs.length} robot${runs.length > 1 ? "s" : ""} for ${seconds.toFixed(1)} s`);
     refreshFormats();
   } catch (e) {
-    showProblem(e);
-  } finally {
-    $("run-simulation").disabled = false;
+    if (run.current()) showProblem(e);
   }
 }
 
 async function runWatch() {
   clearProblems();
   setStatus("Watching the boundary…", true);
+  const run = begin("watch");
+  const { signal } = run;
   try {
     const base = { ...patrolBody(), robot: robot(false), end: end(), surveillance: { sensor_range: number("sensor-range") } };
-    delete base.origin;
     if (robotsCount() === 1) {
-      const out = await postJson("/v1/analysis/surveillance", { ...base, profile: true });
+      // The surveillance analysis takes no origin: its local frame is the
+      // contour's own, which an origin may move the plan's away from.
+      const { origin, ...unplaced } = base;
+      const out = await postJson("/v1/analysis/surveillance", { ...unplaced, profile: true }, { signal });
+      if (!run.current()) return;
       const profile = out.profile;
+      const first = state.plan?.contour.points[0];
+      const shift = origin && first && profile.length > 0 ? [first[0] - profile[0].x, first[1] - profile[0].y] : [0, 0];
       const worst = Math.max(...profile.map((p) => p.worst_idleness), 1e-9);
-      map.setStrip({ points: profile.map((p) => [p.x, p.y]), values: profile.map((p) => p.worst_idleness / worst) });
+      map.setStrip({
+        points: profile.map((p) => [p.x + shift[0], p.y + shift[1]]),
+        values: profile.map((p) => p.worst_idleness / worst),
+      });
       lineChart($("watch-chart"), {
         title: "Idleness along the boundary",
         xLabel: "arc length (m)", yLabel: "seconds",
@@ -540,7 +597,8 @@ async function runWatch() {
         + "The strip on the map: worst idleness, dark = watched often, yellow = the longest gap.";
     } else {
       const body = { ...base, robots: fleetRobots(), tau: number("tau"), trials: number("trials") };
-      const out = await postJson("/v1/fleet/analysis/detection", body);
+      const out = await postJson("/v1/fleet/analysis/detection", body, { signal });
+      if (!run.current()) return;
       const profile = out.chaotic.profile;
       map.setStrip({ points: profile.map((p) => [p.x, p.y]), values: profile.map((p) => 1 - p.probability) });
       lineChart($("watch-chart"), {
@@ -560,7 +618,7 @@ async function runWatch() {
     }
     setStatus("Measured the watch of the boundary");
   } catch (e) {
-    showProblem(e);
+    if (run.current()) showProblem(e);
   }
 }
 
@@ -574,13 +632,16 @@ async function runAnalysis(kind) {
   clearProblems();
   setStatus("Analysing…", true);
   const chart = $("analysis-chart");
+  const run = begin("analysis");
+  const { signal } = run;
   try {
     const patrol = patrolBody();
     delete patrol.origin;
     if (kind === "lyapunov") {
       const body = { ...patrol, iterations: number("iterations"), checkpoints: 60 };
       if ($("seed-mode").value === "secret") delete body.chaos;
-      const out = await postJson("/v1/analysis/lyapunov", body);
+      const out = await postJson("/v1/analysis/lyapunov", body, { signal });
+      if (!run.current()) return;
       lineChart(chart, {
         title: "Lyapunov exponents as the iterations grow",
         xLabel: "iterations n", yLabel: "exponent", logX: true,
@@ -600,7 +661,8 @@ async function runAnalysis(kind) {
         diameter_min: number("d-min"), diameter_max: number("d-max"), steps: 9, laps: 2,
         mean_speed: number("mean-speed"), target_lap_time: number("target-lap-time"),
       });
-      const out = await postJson("/v1/analysis/vicinity", body);
+      const out = await postJson("/v1/analysis/vicinity", body, { signal });
+      if (!run.current()) return;
       const marks = [];
       if (out.recommendation) {
         marks.push({ x: out.recommendation.diameter, label: `d = ${out.recommendation.diameter.toFixed(3)} m` });
@@ -612,7 +674,7 @@ async function runAnalysis(kind) {
         series: [
           { name: "lap length / mean speed", points: out.points.map((p) => [p.diameter, p.lap_time]) },
           { name: "simulated lap time", points: out.points.map((p) => [p.diameter, p.simulated_lap_time]), dashed: true },
-        ],
+        ].filter((s) => s.points.some(([, y]) => Number.isFinite(y))),
         marks,
       });
       const r = out.recommendation;
@@ -620,7 +682,8 @@ async function runAnalysis(kind) {
         ? `Recommended d = ${r.diameter.toFixed(3)} m: a lap of ${r.lap_length.toFixed(2)} m, ${r.lap_time.toFixed(1)} s at ${out.mean_speed} m/s.`
         : `Lap lengths from ${out.points[0].lap_length.toFixed(2)} m to ${out.points.at(-1).lap_length.toFixed(2)} m.`;
     } else {
-      const out = await postJson("/v1/analysis/predictability", { ...patrol, observer: { trials: 4 } });
+      const out = await postJson("/v1/analysis/predictability", { ...patrol, observer: { trials: 4 } }, { signal });
+      if (!run.current()) return;
       const byNoise = new Map();
       for (const c of out.cells) {
         if (!byNoise.has(c.noise)) byNoise.set(c.noise, []);
@@ -637,7 +700,7 @@ async function runAnalysis(kind) {
     }
     setStatus("Analysed");
   } catch (e) {
-    showProblem(e);
+    if (run.current()) showProblem(e);
   }
 }
 
@@ -705,6 +768,7 @@ function selectTab(tab) {
   }
   tab.focus();
   if (tab.id === "tab-export") refreshFormats();
+  for (const canvas of $(tab.getAttribute("aria-controls")).querySelectorAll("canvas")) redraw(canvas);
 }
 for (const [i, tab] of tabs.entries()) {
   tab.addEventListener("click", () => selectTab(tab));

@@ -19,12 +19,29 @@ function label(v) {
   return String(+v.toPrecision(4));
 }
 
+const drawn = new WeakMap();
+const watching = new ResizeObserver((entries) => {
+  for (const e of entries) if (drawn.has(e.target)) draw(e.target, drawn.get(e.target));
+});
+
+/** Draws again the chart last drawn on `canvas` (after it was shown). */
+export function redraw(canvas) {
+  if (drawn.has(canvas)) draw(canvas, drawn.get(canvas));
+}
+
 /**
  * Draws `series` ([{name, points: [[x, y]], colour?, dashed?}]) on `canvas`
  * with `xLabel`, `yLabel`, `logX`, `marks` ([{x?, y?, label}]) and `title`.
  */
-export function lineChart(canvas, { series, xLabel, yLabel, logX = false, marks = [], title = "" }) {
+export function lineChart(canvas, chart) {
   canvas.hidden = false;
+  if (!drawn.has(canvas)) watching.observe(canvas);
+  drawn.set(canvas, chart);
+  draw(canvas, chart);
+}
+
+function draw(canvas, { series, xLabel, yLabel, logX = false, marks = [], title = "" }) {
+  if (canvas.clientWidth === 0) return; // hidden: drawn when shown
   const dpr = window.devicePixelRatio || 1;
   const w = canvas.clientWidth, h = canvas.clientHeight;
   canvas.width = Math.round(w * dpr);
@@ -44,7 +61,7 @@ export function lineChart(canvas, { series, xLabel, yLabel, logX = false, marks 
   if (ymax === ymin) { ymin -= Math.abs(ymin) * 0.1 + 0.5; ymax += Math.abs(ymax) * 0.1 + 0.5; }
   const pad = (ymax - ymin) * 0.06;
   ymin -= pad; ymax += pad;
-  const left = 56, right = 24, top = title ? 40 : 22, bottom = 40;
+  const left = 56, right = 24, top = title ? 40 : 22, bottom = 54;
   const sx = (x) => left + ((fx(x) - xmin) / (xmax - xmin)) * (w - left - right);
   const sy = (y) => h - bottom - ((y - ymin) / (ymax - ymin)) * (h - top - bottom);
 
@@ -71,7 +88,7 @@ export function lineChart(canvas, { series, xLabel, yLabel, logX = false, marks 
     const text = label(x);
     ctx.fillText(text, sx(x) - ctx.measureText(text).width / 2, h - bottom + 14);
   }
-  ctx.fillText(xLabel, w - right - ctx.measureText(xLabel).width, h - 4);
+  ctx.fillText(xLabel, w - right - ctx.measureText(xLabel).width, h - bottom + 28);
   // The y axis's name above its ticks, where no tick label is.
   ctx.fillText(yLabel, 4, top - 2 > 12 ? top - 2 : 10);
 
@@ -95,16 +112,24 @@ export function lineChart(canvas, { series, xLabel, yLabel, logX = false, marks 
     ctx.lineWidth = 2;
     ctx.setLineDash(s.dashed ? [6, 4] : []);
     ctx.beginPath();
-    s.points.forEach(([x, y], k) => {
-      if (k === 0) ctx.moveTo(sx(x), sy(y)); else ctx.lineTo(sx(x), sy(y));
-    });
+    let pen = false;
+    for (const [x, y] of s.points) {
+      if (!Number.isFinite(fx(x)) || !Number.isFinite(y)) { pen = false; continue; }
+      if (pen) ctx.lineTo(sx(x), sy(y)); else ctx.moveTo(sx(x), sy(y));
+      pen = true;
+    }
     ctx.stroke();
     if (s.points.length < 40) {
       ctx.fillStyle = colour;
-      for (const [x, y] of s.points) { ctx.beginPath(); ctx.arc(sx(x), sy(y), 2.5, 0, 2 * Math.PI); ctx.fill(); }
+      for (const [x, y] of s.points) {
+        if (!Number.isFinite(fx(x)) || !Number.isFinite(y)) continue;
+        ctx.beginPath(); ctx.arc(sx(x), sy(y), 2.5, 0, 2 * Math.PI); ctx.fill();
+      }
     }
-    // The legend sits below the plot, so that it hides no line.
+    // The legend sits below the plot, on its own line, so that it hides
+    // no line and no axis name.
     ctx.setLineDash([]);
+    if (!s.name) return;
     const lx = legendX, ly = h - 4;
     ctx.beginPath(); ctx.moveTo(lx, ly - 4); ctx.lineTo(lx + 16, ly - 4); ctx.stroke();
     ctx.fillStyle = "#1d2430";

@@ -89,7 +89,7 @@ export class MapView {
       ymin = Math.min(ymin, y); ymax = Math.max(ymax, y);
     };
     for (const [x, y] of this.plan?.contour ?? []) add(x, y);
-    for (const [x, y] of this.edit.vertices) add(x, y);
+    if (this.edit.kind === "vertices") for (const [x, y] of this.edit.vertices) add(x, y);
     const c = this.edit.circle;
     if (c && this.edit.kind === "circle") { add(c.x - c.r, c.y - c.r); add(c.x + c.r, c.y + c.r); }
     const pad = (this.plan?.diameter ?? 0) / 2;
@@ -430,9 +430,10 @@ export class MapView {
       const [px, py] = position(ev);
       const i = this.hit(px, py);
       if (i >= 0) {
+        // The undo step is taken on the first move, so that a click that
+        // only selects leaves none.
         this.select(i);
-        this.emit("editstart");
-        gesture = { kind: "drag", i };
+        gesture = { kind: "drag", i, moved: false };
       } else {
         gesture = { kind: "pending", px, py, cx: this.view.cx, cy: this.view.cy };
       }
@@ -442,6 +443,10 @@ export class MapView {
       if (!gesture) return;
       const [px, py] = position(ev);
       if (gesture.kind === "drag") {
+        if (!gesture.moved) {
+          gesture.moved = true;
+          this.emit("editstart");
+        }
         const [x, y] = this.toWorld(px, py);
         this.moveHandle(gesture.i, x, y);
       } else if (gesture.kind === "pending" && Math.hypot(px - gesture.px, py - gesture.py) > 4) {
@@ -457,7 +462,7 @@ export class MapView {
       if (!gesture) return;
       const [px, py] = position(ev);
       if (gesture.kind === "drag") {
-        this.emit("editend");
+        if (gesture.moved) this.emit("editend");
       } else if (gesture.kind === "pending" && this.edit.kind === "vertices") {
         const [x, y] = this.toWorld(px, py);
         this.emit("editstart");
@@ -488,6 +493,8 @@ export class MapView {
 
   bindKeys() {
     this.overlay.addEventListener("keydown", (ev) => {
+      // The browser's own shortcuts (Ctrl+-, Ctrl+0, Alt+arrows) stay its own.
+      if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
       const e = this.edit;
       const handles = this.handles();
       const step = niceStep(70 / this.view.scale) / (ev.shiftKey ? 1 : 10);
