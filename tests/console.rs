@@ -6,7 +6,7 @@
 //! `target/console/screenshots/`.
 //!
 //! The browser tests run where chromium and chromedriver are installed;
-//! elsewhere they say so and pass, unless `PATROL_BROWSER_TESTS=required`
+//! elsewhere they say so and pass, unless `CONSOLE_BROWSER_TESTS=required`
 //! (set by `.ci/run`, which installs both).
 
 mod common;
@@ -317,6 +317,38 @@ async fn a_boundary_drawn_planned_simulated_and_exported_in_chromium() {
         .await;
     assert_eq!(vertices.as_str().unwrap().lines().count(), 5);
     session.screenshot(&screenshot(TEST, "2-five-clicks")).await;
+
+    // Dragging the first vertex moves it, and the plan follows.
+    let handle = session
+        .run(
+            "const m = window.patrolConsole.map; const [x, y] = m.edit.vertices[0]; return m.toScreen(x, y);",
+            json!([]),
+        )
+        .await;
+    let from = (handle[0].as_f64().unwrap(), handle[1].as_f64().unwrap());
+    let before = vertices
+        .as_str()
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_owned();
+    session
+        .drag(&canvas, from, (from.0 - 40.0, from.1 + 30.0), size)
+        .await;
+    session
+        .wait_for(
+            "the plan of the moved vertex",
+            &format!(
+                "const s = window.patrolConsole.stats; const first = document.getElementById('vertices').value.split('\\n')[0]; \
+                 return first !== {} && s.planBody?.contour?.vertices?.length === 5 \
+                     && JSON.stringify(s.planBody.contour.vertices[0]) === JSON.stringify(window.patrolConsole.map.edit.vertices[0]) \
+                     && !document.querySelector('.status.busy');",
+                json!(before)
+            ),
+        )
+        .await;
+    let body = stats(&session).await["planBody"].clone();
 
     // 3. A new diameter redraws the plan within the new vicinity.
     let draws = session
@@ -861,8 +893,7 @@ async fn circles_splines_geojson_and_keyed_mode_plan_from_the_page() {
         .split_once("-d '")
         .and_then(|(_, rest)| rest.strip_suffix('\''))
         .unwrap_or_else(|| panic!("no body in {command}"));
-    let sent: Value =
-        serde_json::from_str(&data.replace("'\"$PATROL_CHAOS_SECRET\"'", &first)).unwrap();
+    let sent: Value = serde_json::from_str(&data.replace("'\"$CHAOS_SECRET\"'", &first)).unwrap();
     assert_eq!(sent, body);
 
     // A second secret is another patrol.

@@ -24,8 +24,8 @@ pub struct Browser {
 }
 
 impl Browser {
-    /// Debian's `chromium` and `chromedriver` (or `PATROL_CHROMIUM` and
-    /// `PATROL_CHROMEDRIVER`), when both are there.
+    /// Debian's `chromium` and `chromedriver` (or `CONSOLE_CHROMIUM` and
+    /// `CONSOLE_CHROMEDRIVER`), when both are there.
     pub fn find() -> Option<Self> {
         let find = |var: &str, name: &str| {
             std::env::var_os(var).map(PathBuf::from).or_else(|| {
@@ -37,21 +37,21 @@ impl Browser {
             })
         };
         Some(Self {
-            chromium: find("PATROL_CHROMIUM", "chromium")?,
-            chromedriver: find("PATROL_CHROMEDRIVER", "chromedriver")?,
+            chromium: find("CONSOLE_CHROMIUM", "chromium")?,
+            chromedriver: find("CONSOLE_CHROMEDRIVER", "chromedriver")?,
         })
     }
 
     /// This machine's browser, or `None` with a note when it has none and
-    /// `PATROL_BROWSER_TESTS` is not `required` (which `.ci/run` sets, after
+    /// `CONSOLE_BROWSER_TESTS` is not `required` (which `.ci/run` sets, after
     /// installing both).
     pub fn for_test(test: &str) -> Option<Self> {
         let found = Self::find();
         if found.is_none() {
             assert_ne!(
-                std::env::var("PATROL_BROWSER_TESTS").as_deref(),
+                std::env::var("CONSOLE_BROWSER_TESTS").as_deref(),
                 Ok("required"),
-                "{test}: PATROL_BROWSER_TESTS=required, but chromium or chromedriver is missing \
+                "{test}: CONSOLE_BROWSER_TESTS=required, but chromium or chromedriver is missing \
                  (apt-get install chromium chromium-driver)"
             );
             eprintln!(
@@ -260,6 +260,40 @@ impl Session {
                     {"type": "pointerUp", "button": 0},
                     {"type": "pause", "duration": 350},
                 ]}]}),
+        )
+        .await;
+    }
+
+    /// Drags with the mouse from `from` to `to`, CSS pixels from the
+    /// element's top left corner, in `steps` moves.
+    pub async fn drag(
+        &self,
+        element: &Element,
+        from: (f64, f64),
+        to: (f64, f64),
+        size: (f64, f64),
+    ) {
+        let origin = json!({ELEMENT: element.0});
+        let at = |(x, y): (f64, f64)| ((x - size.0 / 2.0).round(), (y - size.1 / 2.0).round());
+        let (fx, fy) = at(from);
+        let mut actions = vec![
+            json!({"type": "pointerMove", "duration": 0, "origin": origin, "x": fx, "y": fy}),
+            json!({"type": "pointerDown", "button": 0}),
+        ];
+        let steps = 8;
+        for k in 1..=steps {
+            let f = f64::from(k) / f64::from(steps);
+            let (x, y) = at((from.0 + f * (to.0 - from.0), from.1 + f * (to.1 - from.1)));
+            actions.push(
+                json!({"type": "pointerMove", "duration": 20, "origin": origin, "x": x, "y": y}),
+            );
+        }
+        actions.push(json!({"type": "pointerUp", "button": 0}));
+        self.call(
+            "POST",
+            "/actions",
+            json!({"actions": [{"type": "pointer", "id": "mouse", "parameters": {"pointerType": "mouse"},
+                "actions": actions}]}),
         )
         .await;
     }

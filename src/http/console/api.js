@@ -66,19 +66,19 @@ const SECRET_SLOT = "\u0000chaos secret\u0000";
 
 /**
  * The request as a curl command line. The API key and a chaos secret stay
- * shell variables ($PATROL_API_KEY, $PATROL_CHAOS_SECRET): neither reaches
+ * shell variables ($API_KEY, $CHAOS_SECRET): neither reaches
  * the clipboard or the screen.
  */
 export function curl(path, body, accept) {
   const quote = (s) => `'${s.replaceAll("'", "'\\''")}'`;
   const url = new URL(path, window.location.href).href;
   const lines = [`curl -s ${quote(url)}`, "-H 'content-type: application/json'"];
-  if (apiKey) lines.push('-H "authorization: Bearer $PATROL_API_KEY"');
+  if (apiKey) lines.push('-H "authorization: Bearer $API_KEY"');
   if (accept && accept !== "application/json") lines.push(`-H ${quote(`accept: ${accept}`)}`);
   const keyed = typeof body.chaos?.seed?.secret === "string";
   const shown = keyed ? { ...body, chaos: { ...body.chaos, seed: { ...body.chaos.seed, secret: SECRET_SLOT } } } : body;
-  const data = quote(JSON.stringify(shown)).replace(JSON.stringify(SECRET_SLOT), `"'"$PATROL_CHAOS_SECRET"'"`);
+  const data = quote(JSON.stringify(shown)).replace(JSON.stringify(SECRET_SLOT), `"'"$CHAOS_SECRET"'"`);
   lines.push(`-d ${data}`);
   const command = lines.join(" \\\n  ");
-  return keyed ? `# with PATROL_CHAOS_SECRET set to the secret's hex digits\n${command}` : command;
+  return keyed ? `# with CHAOS_SECRET set to the secret's hex digits\n${command}` : command;
 }
