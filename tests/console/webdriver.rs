@@ -359,13 +359,33 @@ impl Session {
             .timeout(Duration::from_secs(10))
             .send()
             .await;
+        // Nothing is left for the drop to quit.
+        self.base.clear();
         let _ = self.driver.kill();
         let _ = self.driver.wait();
     }
 }
 
 impl Drop for Session {
+    /// A session dropped without [`Session::close`] (a test that failed):
+    /// the driver is asked to quit the browser, so that none outlives the
+    /// test, then stopped.
     fn drop(&mut self) {
+        use std::io::{Read as _, Write as _};
+        if let Some((host, path)) = self
+            .base
+            .strip_prefix("http://")
+            .and_then(|rest| rest.split_once('/'))
+            && let Ok(mut stream) = std::net::TcpStream::connect(host)
+        {
+            let _ = stream.set_read_timeout(Some(Duration::from_secs(10)));
+            let request = format!(
+                "DELETE /{path} HTTP/1.1\r\nHost: {host}\r\nContent-Length: 0\r\nConnection: close\r\n\r\n"
+            );
+            if stream.write_all(request.as_bytes()).is_ok() {
+                let _ = stream.read_to_end(&mut Vec::new());
+            }
+        }
         let _ = self.driver.kill();
         let _ = self.driver.wait();
     }
