@@ -54,12 +54,7 @@ async fn http_needs_a_valid_bearer_key() {
         let r = app.client.get(app.url(path)).send().await.unwrap();
         assert_eq!(r.status(), 200, "{path} is exempt");
     }
-    let r = app
-        .client
-        .get(app.url("/openapi.json"))
-        .send()
-        .await
-        .unwrap();
+    let r = app.get("/openapi.json").await;
     assert_eq!(r.status(), 401, "the document is not an operational route");
 }
 

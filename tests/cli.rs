@@ -121,15 +121,7 @@ async fn offline_analyses_match_the_service() {
     let (code, stdout, _) = patrol(&["openapi"], b"");
     assert_eq!(code, 0);
     let printed: Value = serde_json::from_slice(&stdout).unwrap();
-    let served: Value = app
-        .client
-        .get(app.url("/openapi.json"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let served = app.openapi().await;
     assert_eq!(printed, served);
 }
 

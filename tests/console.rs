@@ -86,7 +86,7 @@ async fn the_page_answers_without_an_api_key_and_holds_no_secret() {
         ("/console/console.css", "text/css; charset=utf-8"),
         ("/console/favicon.svg", "image/svg+xml"),
     ] {
-        let response = app.client.get(app.url(path)).send().await.unwrap();
+        let response = app.get(path).await;
         assert_eq!(response.status(), 200, "{path}");
         let headers = response.headers().clone();
         assert_eq!(headers["content-type"], content_type, "{path}");
@@ -119,17 +119,12 @@ async fn the_page_answers_without_an_api_key_and_holds_no_secret() {
         .unwrap();
     assert_eq!(keyed.status(), 200);
     // Only the page's own files are exempt.
-    let missing = app
-        .client
-        .get(app.url("/console/missing.js"))
-        .send()
-        .await
-        .unwrap();
+    let missing = app.get("/console/missing.js").await;
     assert_eq!(missing.status(), 401);
 
     let off = TestApp::spawn_with(|c| c.console = false).await;
     for path in ["/", "/console/", "/console/app.js"] {
-        let response = off.client.get(off.url(path)).send().await.unwrap();
+        let response = off.get(path).await;
         assert_eq!(response.status(), 404, "{path} with the console off");
     }
 }
@@ -167,18 +162,41 @@ fn errors(entries: &[(String, String)], allowed: &[u16]) -> Vec<String> {
         .collect()
 }
 
+/// The text of the element with id `id`.
+async fn text(session: &Session, id: &str) -> String {
+    let text = session
+        .run(
+            "return document.getElementById(arguments[0]).textContent;",
+            json!([id]),
+        )
+        .await;
+    text.as_str().expect("a text").to_owned()
+}
+
+/// Presses "Copy as curl" and returns the command shown.
+async fn copied_curl(session: &Session) -> String {
+    session.click(&session.find("#copy-curl").await).await;
+    session
+        .wait_for(
+            "the curl command",
+            "return document.getElementById('curl').textContent.includes('curl ');",
+        )
+        .await;
+    text(session, "curl").await
+}
+
+/// The request body of a curl command (its `-d '…'`).
+fn curl_data(command: &str) -> &str {
+    command
+        .split_once("-d '")
+        .and_then(|(_, rest)| rest.strip_suffix('\''))
+        .unwrap_or_else(|| panic!("no body in {command}"))
+}
+
 /// The paths of the page's calls to the service, each checked to be a
 /// documented route (or one of the page's own files).
 async fn documented_calls(session: &Session, app: &TestApp) -> BTreeSet<String> {
-    let spec: Value = app
-        .client
-        .get(app.url("/openapi.json"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let spec = app.openapi().await;
     let documented: BTreeSet<&str> = spec["paths"]
         .as_object()
         .unwrap()
@@ -389,12 +407,7 @@ async fn a_boundary_drawn_planned_simulated_and_exported_in_chromium() {
                  && document.querySelectorAll('#laps-table tbody tr').length > 0;",
         )
         .await;
-    let before = session
-        .run(
-            "return document.getElementById('robot-pose').textContent;",
-            json!([]),
-        )
-        .await;
+    let before = json!(text(&session, "robot-pose").await);
     assert!(
         before.as_str().unwrap().starts_with("robot at ("),
         "{before}"
@@ -496,30 +509,14 @@ async fn a_boundary_drawn_planned_simulated_and_exported_in_chromium() {
     assert!((lon - 2.2945).abs() < 0.01, "{lon}");
 
     // "Copy as curl" gives the request the page made.
-    session.click(&session.find("#copy-curl").await).await;
-    session
-        .wait_for(
-            "the curl command",
-            "return document.getElementById('curl').textContent.startsWith('curl ');",
-        )
-        .await;
-    let command = session
-        .run(
-            "return document.getElementById('curl').textContent;",
-            json!([]),
-        )
-        .await;
-    let command = command.as_str().unwrap();
+    let command = copied_curl(&session).await;
+    assert!(command.starts_with("curl "), "{command}");
     assert!(command.contains(&app.url("/v1/plans")), "{command}");
     assert!(
         command.contains("accept: application/geo+json"),
         "{command}"
     );
-    let data = command
-        .split_once("-d '")
-        .and_then(|(_, rest)| rest.strip_suffix('\''))
-        .unwrap_or_else(|| panic!("no body in {command}"));
-    let sent: Value = serde_json::from_str(data).unwrap();
+    let sent: Value = serde_json::from_str(curl_data(&command)).unwrap();
     assert_eq!(sent, stats(&session).await["planBody"]);
     session.screenshot(&screenshot(TEST, "6-exported")).await;
 
@@ -638,7 +635,6 @@ async fn the_watch_of_the_boundary_the_analyses_and_a_fleet_are_charted() {
     };
     let app = TestApp::spawn().await;
     open_example(&session, &app).await;
-    let summary = |id: &str| format!("return document.getElementById('{id}').textContent;");
 
     // One robot's idleness along the boundary: a strip on the map, a chart.
     session.click(&session.find("#run-watch").await).await;
@@ -649,11 +645,8 @@ async fn the_watch_of_the_boundary_the_analyses_and_a_fleet_are_charted() {
                  && !document.getElementById('watch-chart').hidden;",
         )
         .await;
-    let watched = session.run(&summary("watch-summary"), json!([])).await;
-    assert!(
-        watched.as_str().unwrap().starts_with("Worst idleness "),
-        "{watched}"
-    );
+    let watched = text(&session, "watch-summary").await;
+    assert!(watched.starts_with("Worst idleness "), "{watched}");
     session
         .run(
             "document.getElementById('watch-chart').scrollIntoView({block: 'end'});",
@@ -821,16 +814,8 @@ async fn circles_splines_geojson_and_keyed_mode_plan_from_the_page() {
         )
         .await;
     assert!(perimeter.as_u64().unwrap() >= 2, "{perimeter}");
-    let summary = session
-        .run(
-            "return document.getElementById('plan-summary').textContent;",
-            json!([]),
-        )
-        .await;
-    assert!(
-        summary.as_str().unwrap().contains("origin 2.29"),
-        "{summary}"
-    );
+    let summary = text(&session, "plan-summary").await;
+    assert!(summary.contains("origin 2.29"), "{summary}");
     session.screenshot(&screenshot(TEST, "3-geojson")).await;
 
     // Keyed mode: "New secret" draws 32 random bytes in the browser; the
@@ -874,26 +859,10 @@ async fn circles_splines_geojson_and_keyed_mode_plan_from_the_page() {
 
     // "Copy as curl" leaves the secret a shell variable.
     session.click(&session.find("#tab-export").await).await;
-    session.click(&session.find("#copy-curl").await).await;
-    session
-        .wait_for(
-            "the curl command",
-            "return document.getElementById('curl').textContent.includes('curl ');",
-        )
-        .await;
-    let command = session
-        .run(
-            "return document.getElementById('curl').textContent;",
-            json!([]),
-        )
-        .await;
-    let command = command.as_str().unwrap();
+    let command = copied_curl(&session).await;
     assert!(!command.contains(&first), "the secret is in {command}");
-    let data = command
-        .split_once("-d '")
-        .and_then(|(_, rest)| rest.strip_suffix('\''))
-        .unwrap_or_else(|| panic!("no body in {command}"));
-    let sent: Value = serde_json::from_str(&data.replace("'\"$CHAOS_SECRET\"'", &first)).unwrap();
+    let sent: Value =
+        serde_json::from_str(&curl_data(&command).replace("'\"$CHAOS_SECRET\"'", &first)).unwrap();
     assert_eq!(sent, body);
 
     // A second secret is another patrol.

@@ -94,12 +94,7 @@ async fn metrics_count_requests_latency_and_waypoints() {
 }
 
 async fn document(app: &TestApp) -> (Value, oas3::Spec) {
-    let r = app
-        .client
-        .get(app.url("/openapi.json"))
-        .send()
-        .await
-        .unwrap();
+    let r = app.get("/openapi.json").await;
     assert_eq!(r.status(), 200);
     assert_eq!(r.headers()["content-type"], "application/json");
     let text = r.text().await.unwrap();
@@ -309,14 +304,6 @@ async fn the_benchmark_route_is_served_only_when_enabled() {
     let plan: Value = serde_json::from_slice(&pre).unwrap();
     assert_eq!(plan["waypoints"].as_array().unwrap().len(), 1000);
     // Still not part of the documented API.
-    let doc: Value = app
-        .client
-        .get(app.url("/openapi.json"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let doc = app.openapi().await;
     assert!(doc["paths"].get("/bench/precomputed").is_none());
 }

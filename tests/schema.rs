@@ -219,17 +219,6 @@ async fn unknown_members_and_invalid_values_are_reported_together_in_json_terms(
     assert_eq!(app.post("/v1/plans", &body).await.status(), 200);
 }
 
-async fn document(app: &TestApp) -> Value {
-    app.client
-        .get(app.url("/openapi.json"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap()
-}
-
 /// The first `allOf` item of a refined schema: its members.
 fn members<'a>(schemas: &'a Value, name: &str) -> &'a Value {
     let schema = &schemas[name];
@@ -240,7 +229,7 @@ fn members<'a>(schemas: &'a Value, name: &str) -> &'a Value {
 #[tokio::test]
 async fn the_document_states_ranges_points_and_exclusive_members() {
     let app = TestApp::spawn().await;
-    let doc = document(&app).await;
+    let doc = app.openapi().await;
     let schemas = &doc["components"]["schemas"];
     let c = Config::default();
 
@@ -310,7 +299,7 @@ async fn the_document_served_states_the_service_own_limits() {
         c.max_steps = 20_000;
     })
     .await;
-    let doc = document(&app).await;
+    let doc = app.openapi().await;
     let schemas = &doc["components"]["schemas"];
     assert_eq!(members(schemas, "PlanRequest")["count"]["maximum"], 500);
     assert_eq!(members(schemas, "EndWire")["waypoints"]["maximum"], 20_000);

@@ -70,10 +70,9 @@ pub fn serves(path: &str) -> bool {
 
 /// The console's routes.
 pub fn routes() -> Router<AppState> {
-    Router::new()
-        .route("/", get(index))
-        .route("/console", get(index))
-        .route("/console/", get(index))
+    PAGE_PATHS
+        .iter()
+        .fold(Router::new(), |router, path| router.route(path, get(index)))
         .route("/console/{name}", get(asset))
 }
 

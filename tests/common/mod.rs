@@ -54,6 +54,24 @@ impl TestApp {
         format!("http://{}{path}", self.addr)
     }
 
+    /// GETs a path.
+    pub async fn get(&self, path: &str) -> reqwest::Response {
+        self.client
+            .get(self.url(path))
+            .send()
+            .await
+            .expect("request")
+    }
+
+    /// The OpenAPI document the service serves.
+    pub async fn openapi(&self) -> Value {
+        self.get("/openapi.json")
+            .await
+            .json()
+            .await
+            .expect("the OpenAPI document as JSON")
+    }
+
     /// POSTs a JSON body.
     pub async fn post(&self, path: &str, body: &Value) -> reqwest::Response {
         self.client

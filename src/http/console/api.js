@@ -8,11 +8,6 @@ export function setApiKey(key) {
   apiKey = key.trim();
 }
 
-/** Whether an API key is set. */
-export function hasApiKey() {
-  return apiKey !== "";
-}
-
 /** A problem details response (RFC 9457), or a failure to reach the service. */
 export class Problem extends Error {
   constructor(status, body) {

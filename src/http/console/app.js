@@ -19,7 +19,6 @@ const state = {
   plan: null,
   planSeq: 0,
   planAbort: null,
-  simulation: null, // {path, body, response}
   fitPending: true,
 };
 
@@ -237,6 +236,16 @@ function showProblem(error) {
   setStatus(error.body.title || error.message);
 }
 
+/** What `make` builds from the form, or undefined once its problem is shown. */
+function built(make) {
+  try {
+    return make();
+  } catch (e) {
+    showProblem(e);
+    return undefined;
+  }
+}
+
 function setStatus(text, busy = false) {
   $("status").textContent = text;
   $("status").classList.toggle("busy", busy);
@@ -261,13 +270,8 @@ async function updatePlan() {
     setStatus("Draw a boundary");
     return;
   }
-  let body;
-  try {
-    body = planBody();
-  } catch (e) {
-    showProblem(e);
-    return;
-  }
+  const body = built(planBody);
+  if (!body) return;
   const abort = new AbortController();
   state.planAbort = abort;
   const seq = ++state.planSeq;
@@ -293,7 +297,6 @@ function forgetResults() {
   $("watch-chart").hidden = true;
   $("watch-summary").textContent = "";
   map.setStrip(null);
-  state.simulation = null;
 }
 
 function drawPlan(plan, body) {
@@ -392,7 +395,6 @@ function parseVertices() {
 function showContourFields() {
   const type = contourType();
   for (const el of document.querySelectorAll("[data-for]")) el.hidden = !el.dataset.for.split(" ").includes(type);
-  $("undo").disabled = false;
 }
 
 function showChoices() {
@@ -536,19 +538,13 @@ function lapTable(runs) {
 
 async function runSimulation() {
   clearProblems();
-  let request;
-  try {
-    request = simulationRequest();
-  } catch (e) {
-    showProblem(e);
-    return;
-  }
+  const request = built(simulationRequest);
+  if (!request) return;
   setStatus("Simulating…", true);
   const run = begin("simulation");
   try {
     const response = await postJson(request.path, request.body, { signal: run.signal });
     if (!run.current()) return;
-    state.simulation = { ...request, response };
     const runs = response.robots
       ? response.robots.map((r) => ({ id: r.id, samples: r.samples, laps: r.laps }))
       : [{ id: "robot", samples: response.samples, laps: response.laps }];

@@ -45,7 +45,6 @@ export class MapView {
     this.strip = null; // {points: [[x, y]], values: [t in 0..1]}
     this.robots = []; // [{xs, ys, count (trail so far), pose: {x, y, theta}, colour}]
     this.listeners = {};
-    this.frame = 0;
     this.dirty = { base: true, overlay: true };
     this.pending = false;
     this.baseDraws = 0;
@@ -168,7 +167,6 @@ export class MapView {
       this.drawOverlay();
       this.dirty.overlay = false;
     }
-    this.frame += 1;
   }
 
   drawBase() {

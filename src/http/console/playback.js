@@ -29,7 +29,6 @@ export class Playback {
     this.end = 0;
     this.playing = false;
     this.last = 0;
-    this.frames = 0;
     play.addEventListener("click", () => (this.playing ? this.pause() : this.play()));
     time.addEventListener("input", () => this.seek(Number(time.value)));
   }
@@ -78,7 +77,6 @@ export class Playback {
     const speed = Number(this.controls.speed.value) || 1;
     const dt = Math.min((now - this.last) / 1000, 0.25);
     this.last = now;
-    this.frames += 1;
     this.seek(Math.min(this.t + dt * speed, this.end));
     if (this.t >= this.end) {
       this.pause();
