@@ -13,7 +13,7 @@
 //!
 //! [`PlanResponse`]: crate::wire::plan::PlanResponse
 
-use super::writer::Writer;
+use super::writer::{Record, Writer};
 use crate::domain::plan::{PlanOutput, PlanSpec};
 use patrol_core::Waypoint;
 
@@ -21,6 +21,11 @@ use patrol_core::Waypoint;
 /// 16-digit index (indices stay below 2^53) and two 24-character numbers;
 /// typically some 62.
 const WAYPOINT_BYTES: usize = 85;
+
+/// The longest waypoint object [`write_waypoint`] writes, with the comma
+/// before it in a plan: a 20-digit index, five 24-character numbers and the
+/// members' names and punctuation (182 bytes).
+const WAYPOINT_RECORD_BYTES: usize = 192;
 
 /// Bytes reserved per waypoint for each of `lon`, `lat` and `yaw`: the
 /// member's name and a 24-character number.
@@ -51,15 +56,17 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
     let yaws = spec.headings.then(|| super::plan::yaws(out));
     w.raw(b"{\"waypoints\":[");
     for (i, waypoint) in out.waypoints.iter().enumerate() {
-        if i > 0 {
-            w.raw(b",");
-        }
-        write_waypoint(
-            &mut w,
-            waypoint,
-            lon_lat.as_ref().map(|l| l[i]),
-            yaws.as_ref().map(|y| y[i]),
-        );
+        w.record(|r| {
+            if i > 0 {
+                r.raw(b",");
+            }
+            waypoint_object(
+                r,
+                waypoint,
+                lon_lat.as_ref().map(|l| l[i]),
+                yaws.as_ref().map(|y| y[i]),
+            );
+        });
     }
     w.raw(b"],\"contour\":{\"samples\":");
     w.integer(contour.len() as u64);
@@ -67,14 +74,16 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
     w.number(contour.perimeter());
     w.raw(b",\"points\":[");
     for (i, sample) in contour.samples().iter().enumerate() {
-        if i > 0 {
-            w.raw(b",");
-        }
-        w.raw(b"[");
-        w.number(sample.point.x);
-        w.raw(b",");
-        w.number(sample.point.y);
-        w.raw(b"]");
+        w.record::<SAMPLE_BYTES>(|r| {
+            if i > 0 {
+                r.raw(b",");
+            }
+            r.raw(b"[");
+            r.number(sample.point.x);
+            r.raw(b",");
+            r.number(sample.point.y);
+            r.raw(b"]");
+        });
     }
     let c = &out.containment;
     w.raw(b"]},\"containment\":{\"waypoints\":");
@@ -123,23 +132,34 @@ pub(crate) fn write_waypoint(
     lon_lat: Option<[f64; 2]>,
     yaw: Option<f64>,
 ) {
-    w.raw(b"{\"index\":");
-    w.integer(waypoint.index);
-    w.raw(b",\"x\":");
-    w.number(waypoint.x);
-    w.raw(b",\"y\":");
-    w.number(waypoint.y);
+    w.record::<WAYPOINT_RECORD_BYTES>(|r| waypoint_object(r, waypoint, lon_lat, yaw));
+}
+
+/// [`write_waypoint`]'s bytes, into a record.
+#[inline(always)]
+fn waypoint_object(
+    r: &mut Record<'_, WAYPOINT_RECORD_BYTES>,
+    waypoint: &Waypoint,
+    lon_lat: Option<[f64; 2]>,
+    yaw: Option<f64>,
+) {
+    r.raw(b"{\"index\":");
+    r.integer(waypoint.index);
+    r.raw(b",\"x\":");
+    r.number(waypoint.x);
+    r.raw(b",\"y\":");
+    r.number(waypoint.y);
     if let Some([lon, lat]) = lon_lat {
-        w.raw(b",\"lon\":");
-        w.number(lon);
-        w.raw(b",\"lat\":");
-        w.number(lat);
+        r.raw(b",\"lon\":");
+        r.number(lon);
+        r.raw(b",\"lat\":");
+        r.number(lat);
     }
     if let Some(yaw) = yaw {
-        w.raw(b",\"yaw\":");
-        w.number(yaw);
+        r.raw(b",\"yaw\":");
+        r.number(yaw);
     }
-    w.raw(b"}");
+    r.raw(b"}");
 }
 
 /// [`write_waypoint`] into `out`, for the NDJSON stream's lines.
@@ -171,6 +191,20 @@ mod tests {
 
     fn serde_bytes(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
         serde_json::to_vec(&response(spec, out)).unwrap()
+    }
+
+    #[test]
+    fn the_longest_waypoint_fits_its_record() {
+        let longest = -2.2250738585072014e-308;
+        let waypoint = Waypoint {
+            index: u64::MAX,
+            x: longest,
+            y: longest,
+        };
+        let mut line = Vec::new();
+        push_waypoint(&mut line, &waypoint, Some([longest; 2]), Some(longest));
+        assert_eq!(line.len() + 1, 182);
+        assert!(line.len() < WAYPOINT_RECORD_BYTES);
     }
 
     #[test]

@@ -107,6 +107,107 @@ impl<'a> Writer<'a> {
     }
 }
 
+impl Writer<'_> {
+    /// One record of up to `N` bytes made of many short pieces (a waypoint
+    /// is seven), assembled on the stack by `fill` and put into the sink in
+    /// one piece: the sink is called once, not once per piece, and the
+    /// pieces of known length are copied as fixed moves.
+    ///
+    /// # Panics
+    /// If `fill` writes more than `N` bytes; callers size `N` for their
+    /// longest record.
+    #[inline]
+    pub(crate) fn record<const N: usize>(&mut self, fill: impl FnOnce(&mut Record<'_, N>)) {
+        let Self {
+            out,
+            integers,
+            floats,
+        } = self;
+        let mut record = Record {
+            bytes: [0; N],
+            len: 0,
+            integers,
+            floats,
+        };
+        fill(&mut record);
+        // Put from where it was assembled: moving the array out first
+        // would copy all `N` bytes.
+        out.put(&record.bytes[..record.len]);
+    }
+}
+
+/// A record being assembled by [`Writer::record`], with the writer's
+/// formatting.
+pub(crate) struct Record<'a, const N: usize> {
+    bytes: [u8; N],
+    len: usize,
+    integers: &'a mut itoa::Buffer,
+    floats: &'a mut zmij::Buffer,
+}
+
+impl<const N: usize> Record<'_, N> {
+    /// Bytes as they are.
+    #[inline(always)]
+    pub(crate) fn raw(&mut self, text: &[u8]) {
+        self.append(text);
+    }
+
+    /// An integer, as JSON writes it ([`Writer::integer`]).
+    #[inline(always)]
+    pub(crate) fn integer(&mut self, value: u64) {
+        let text = self.integers.format(value).as_bytes();
+        append_short(&mut self.bytes, &mut self.len, text);
+    }
+
+    /// A number, as JSON writes it ([`Writer::number`]).
+    #[inline(always)]
+    pub(crate) fn number(&mut self, value: f64) {
+        if value.is_finite() {
+            let text = self.floats.format_finite(value).as_bytes();
+            append_short(&mut self.bytes, &mut self.len, text);
+        } else {
+            self.append(b"null");
+        }
+    }
+
+    #[inline(always)]
+    fn append(&mut self, text: &[u8]) {
+        append_short(&mut self.bytes, &mut self.len, text);
+    }
+}
+
+/// Appends `text` to `bytes[..*len]`. A formatted number's length is known
+/// only at run time, and a copy of unknown length is a call to `memcpy`;
+/// up to 32 bytes, two copies of a fixed length that overlap in the middle
+/// write the same bytes without one.
+#[inline(always)]
+fn append_short(bytes: &mut [u8], len: &mut usize, text: &[u8]) {
+    let n = text.len();
+    let to = &mut bytes[*len..*len + n];
+    match n {
+        0 => {}
+        1..4 => {
+            to[0] = text[0];
+            to[n / 2] = text[n / 2];
+            to[n - 1] = text[n - 1];
+        }
+        4..8 => {
+            to[..4].copy_from_slice(&text[..4]);
+            to[n - 4..].copy_from_slice(&text[n - 4..]);
+        }
+        8..16 => {
+            to[..8].copy_from_slice(&text[..8]);
+            to[n - 8..].copy_from_slice(&text[n - 8..]);
+        }
+        16..=32 => {
+            to[..16].copy_from_slice(&text[..16]);
+            to[n - 16..].copy_from_slice(&text[n - 16..]);
+        }
+        _ => to.copy_from_slice(text),
+    }
+    *len += n;
+}
+
 impl fmt::Write for Writer<'_> {
     fn write_str(&mut self, s: &str) -> fmt::Result {
         self.out.put(s.as_bytes());
@@ -206,6 +307,46 @@ mod tests {
             r#"[18446744073709551615,-0.1,null,[1e+21,5e-324],"a \"cursor\"\n\u0007é",1000000000000000000000]"#
         );
         assert_eq!(body.capacity(), body.len());
+    }
+
+    #[test]
+    fn a_record_puts_what_its_pieces_would() {
+        let pieces = |w: &mut Writer<'_>| {
+            w.raw(b"{\"n\":");
+            w.integer(u64::MAX);
+            w.raw(b",\"v\":");
+            w.number(-2.2250738585072014e-308);
+            w.raw(b",");
+            w.number(f64::NEG_INFINITY);
+            w.raw(b"}");
+        };
+        let record = exact(|w| {
+            w.record::<64>(|r| {
+                r.raw(b"{\"n\":");
+                r.integer(u64::MAX);
+                r.raw(b",\"v\":");
+                r.number(-2.2250738585072014e-308);
+                r.raw(b",");
+                r.number(f64::NEG_INFINITY);
+                r.raw(b"}");
+            })
+        });
+        assert_eq!(record, exact(pieces));
+        assert_eq!(record.len(), 60);
+    }
+
+    #[test]
+    fn short_appends_copy_every_length() {
+        let text: Vec<u8> = (1..=40).collect();
+        for n in 0..=text.len() {
+            let mut bytes = [0u8; 48];
+            let mut len = 3;
+            append_short(&mut bytes, &mut len, &text[..n]);
+            assert_eq!(len, 3 + n);
+            assert_eq!(&bytes[..3], &[0; 3]);
+            assert_eq!(&bytes[3..len], &text[..n], "{n} bytes");
+            assert!(bytes[len..].iter().all(|&b| b == 0), "{n} bytes");
+        }
     }
 
     #[test]
