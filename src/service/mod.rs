@@ -24,6 +24,7 @@
 pub mod admission;
 pub mod analyses;
 pub mod budget;
+pub mod contours;
 pub mod cost;
 pub mod exec;
 pub mod fleets;

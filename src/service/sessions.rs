@@ -125,14 +125,16 @@ pub struct OpenSession {
 
 impl OpenSession {
     fn new(
+        state: &AppState,
         spec: &PlanSpec,
         cursor: SessionCursor,
         opening: Opening,
         orders: Option<SessionOrders>,
         permit: OwnedSemaphorePermit,
     ) -> Self {
+        let plan = state.contours().share(spec.plan.clone());
         Self {
-            session: Session::new(&spec.plan, cursor, opening.window),
+            session: Session::new(&plan, cursor, opening.window),
             opening,
             frame: spec.frame,
             headings: spec.headings,
@@ -292,7 +294,9 @@ pub async fn start(
         plan: session::plan_bytes(&wire),
         orders: None,
     };
-    Ok(OpenSession::new(&spec, cursor, opening, orders, permit))
+    Ok(OpenSession::new(
+        state, &spec, cursor, opening, orders, permit,
+    ))
 }
 
 /// Opens a session from the cursor of a `resume` message.
@@ -335,7 +339,9 @@ pub async fn resume(
         }
         None => None,
     };
-    Ok(OpenSession::new(&spec, cursor, opening, orders, permit))
+    Ok(OpenSession::new(
+        state, &spec, cursor, opening, orders, permit,
+    ))
 }
 
 /// Refuses a window too small for order updates: each needs `window +

@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::admission::{Admission, Call, ConnectionAdmission, StreamPermit};
 use super::budget::WorkBudget;
+use super::contours::SharedContours;
 use super::settings::Settings;
 use crate::auth::ApiKeys;
 use crate::config::Config;
@@ -43,6 +44,8 @@ struct Shared {
     budget: WorkBudget,
     keys: Arc<KeyRing>,
     api_keys: Option<Arc<ApiKeys>>,
+    /// One copy of each contour among the sessions patrolling it.
+    contours: SharedContours,
     /// Shutdown phase, for tasks that wait on it rather than poll.
     phase: tokio::sync::watch::Sender<Phase>,
     openapi: String,
@@ -78,6 +81,7 @@ impl AppState {
                 budget: WorkBudget::new(config.heavy_workers(), config.heavy_queue()),
                 keys: Arc::new(cursor_keys),
                 api_keys: api_keys.map(Arc::new),
+                contours: SharedContours::default(),
                 phase: tokio::sync::watch::Sender::new(Phase::Serving),
                 config,
                 openapi,
@@ -88,6 +92,11 @@ impl AppState {
     /// The API keys, when authentication is on.
     pub fn api_keys(&self) -> Option<&ApiKeys> {
         self.shared.api_keys.as_deref()
+    }
+
+    /// The contours live sessions share.
+    pub fn contours(&self) -> &SharedContours {
+        &self.shared.contours
     }
 
     /// The cursor keys.

@@ -114,6 +114,18 @@ impl Plan {
         &self.contour
     }
 
+    /// This plan on `contour` instead of its own copy, when the two have
+    /// the same bits ([`SampledContour::same_bits`]): plans made apart (the
+    /// sessions of robots on one boundary) can then share one set of
+    /// samples, and give the same waypoints as before. Unchanged otherwise.
+    #[must_use]
+    pub fn sharing(mut self, contour: &Arc<SampledContour>) -> Self {
+        if !Arc::ptr_eq(&self.contour, contour) && self.contour.same_bits(contour) {
+            self.contour = Arc::clone(contour);
+        }
+        self
+    }
+
     /// The vicinity.
     pub fn vicinity(&self) -> Vicinity {
         self.vicinity

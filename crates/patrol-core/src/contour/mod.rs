@@ -185,6 +185,31 @@ impl SampledContour {
     pub fn perimeter(&self) -> f64 {
         self.perimeter
     }
+
+    /// The bits of every number of the contour (each sample's point,
+    /// tangent and arc position, then the perimeter), in order: two
+    /// contours with the same bits give the same waypoints, signs of zero
+    /// included, which `==` on the numbers does not promise.
+    pub fn bits(&self) -> impl Iterator<Item = u64> + '_ {
+        self.samples
+            .iter()
+            .flat_map(|s| {
+                [
+                    s.point.x,
+                    s.point.y,
+                    s.tangent.x,
+                    s.tangent.y,
+                    s.arc_position,
+                ]
+            })
+            .chain([self.perimeter])
+            .map(f64::to_bits)
+    }
+
+    /// Whether `other` has the same [`bits`](Self::bits).
+    pub fn same_bits(&self, other: &Self) -> bool {
+        self.samples.len() == other.samples.len() && self.bits().eq(other.bits())
+    }
 }
 
 /// A tangent is degenerate where the curve's derivative vanishes (a cusp);
