@@ -22,7 +22,7 @@ use patrol_core::Waypoint;
 /// typically some 62.
 const WAYPOINT_BYTES: usize = 85;
 
-/// The longest waypoint object [`write_waypoint`] writes, with the comma
+/// The longest waypoint object [`waypoint_object`] writes, with the comma
 /// before it in a plan: a 20-digit index, five 24-character numbers and the
 /// members' names and punctuation (182 bytes).
 const WAYPOINT_RECORD_BYTES: usize = 192;
@@ -123,19 +123,10 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
 }
 
 /// One waypoint's object, `{"index":…,"x":…,"y":…}` with `lon`, `lat` and
-/// `yaw` when given: the bytes serde_json writes for its [`WaypointWire`].
+/// `yaw` when given, into a record: the bytes serde_json writes for its
+/// [`WaypointWire`].
 ///
 /// [`WaypointWire`]: crate::wire::plan::WaypointWire
-pub(crate) fn write_waypoint(
-    w: &mut Writer<'_>,
-    waypoint: &Waypoint,
-    lon_lat: Option<[f64; 2]>,
-    yaw: Option<f64>,
-) {
-    w.record::<WAYPOINT_RECORD_BYTES>(|r| waypoint_object(r, waypoint, lon_lat, yaw));
-}
-
-/// [`write_waypoint`]'s bytes, into a record.
 #[inline(always)]
 fn waypoint_object(
     r: &mut Record<'_, WAYPOINT_RECORD_BYTES>,
@@ -162,14 +153,15 @@ fn waypoint_object(
     r.raw(b"}");
 }
 
-/// [`write_waypoint`] into `out`, for the NDJSON stream's lines.
+/// [`waypoint_object`] into `out`, for the NDJSON stream's lines.
 pub(crate) fn push_waypoint(
     out: &mut Vec<u8>,
     waypoint: &Waypoint,
     lon_lat: Option<[f64; 2]>,
     yaw: Option<f64>,
 ) {
-    write_waypoint(&mut Writer::new(out), waypoint, lon_lat, yaw);
+    Writer::new(out)
+        .record::<WAYPOINT_RECORD_BYTES>(|r| waypoint_object(r, waypoint, lon_lat, yaw));
 }
 
 #[cfg(test)]

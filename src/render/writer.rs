@@ -149,7 +149,7 @@ impl<const N: usize> Record<'_, N> {
     /// Bytes as they are.
     #[inline(always)]
     pub(crate) fn raw(&mut self, text: &[u8]) {
-        self.append(text);
+        append_short(&mut self.bytes, &mut self.len, text);
     }
 
     /// An integer, as JSON writes it ([`Writer::integer`]).
@@ -166,13 +166,8 @@ impl<const N: usize> Record<'_, N> {
             let text = self.floats.format_finite(value).as_bytes();
             append_short(&mut self.bytes, &mut self.len, text);
         } else {
-            self.append(b"null");
+            self.raw(b"null");
         }
-    }
-
-    #[inline(always)]
-    fn append(&mut self, text: &[u8]) {
-        append_short(&mut self.bytes, &mut self.len, text);
     }
 }
 
