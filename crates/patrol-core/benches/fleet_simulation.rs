@@ -2,11 +2,13 @@
 //! of the same plans, in one run: RK4 steps/s in all. The fleet steps its
 //! robots together on one clock and measures every pair at every step (the
 //! closest approach), and with a keeper also proposes and checks each step
-//! before taking it.
+//! before taking it. Without a keeper its robots may also be spread over two
+//! threads (`FleetSimulation::run_to_end_on`), measured in turn.
 //!
 //! `cargo bench -p patrol-core --bench fleet_simulation`
 
 use std::hint::black_box;
+use std::num::NonZeroUsize;
 use std::sync::Arc;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -15,7 +17,9 @@ use patrol_core::fleet::{default_offset, robot_chaos, start_index};
 use patrol_core::robot::{
     EndCondition, FleetSimulation, RobotParams, RunConfig, SeparationConfig, Simulation,
 };
-use patrol_core::{Adaptation, Orientation, Plan, Planner, ValidatedSeeds, Vicinity, paper};
+use patrol_core::{
+    Adaptation, NoProgress, Orientation, Plan, Planner, ValidatedSeeds, Vicinity, paper,
+};
 
 /// Robots in the fleet.
 const ROBOTS: usize = 8;
@@ -59,16 +63,16 @@ fn fleet_simulation(c: &mut Criterion) {
                 .sum::<u64>()
         })
     });
-    for (name, separation) in [
-        ("fleet_of_eight", None),
-        (
-            "fleet_of_eight_kept_apart",
-            Some(SeparationConfig {
-                min_separation: 0.5,
-                keep: true,
-            }),
-        ),
+    let kept_apart = Some(SeparationConfig {
+        min_separation: 0.5,
+        keep: true,
+    });
+    for (name, separation, threads) in [
+        ("fleet_of_eight", None, 1),
+        ("fleet_of_eight_on_two_threads", None, 2),
+        ("fleet_of_eight_kept_apart", kept_apart, 1),
     ] {
+        let threads = NonZeroUsize::new(threads).unwrap();
         group.bench_function(name, |b| {
             b.iter(|| {
                 let mut fleet = FleetSimulation::new(
@@ -82,7 +86,7 @@ fn fleet_simulation(c: &mut Criterion) {
                     black_box(separation),
                 )
                 .unwrap();
-                fleet.run_to_end().unwrap().steps
+                fleet.run_to_end_on(threads, &mut NoProgress).unwrap().steps
             })
         });
     }

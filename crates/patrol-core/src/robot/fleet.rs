@@ -65,8 +65,18 @@
 //! [`Simulation::following`] with its planner alone, bit for bit. The step
 //! budget `max_steps` is shared: each of k robots may take
 //! `max_steps / k` steps.
+//!
+//! # On several threads
+//!
+//! Without a keeper and without drop-outs no robot's step depends on
+//! another's, only the measures of step 4 join them.
+//! [`FleetSimulation::run_to_end_on`] then lets groups of robots take
+//! [`BLOCK`] steps each on their own threads, recording where every step
+//! ends, and measures the block's steps in order from those positions: the
+//! same figures, bit for bit, as the robots stepped together.
 
 use std::collections::VecDeque;
+use std::num::NonZeroUsize;
 
 use nalgebra::Point2;
 use thiserror::Error;
@@ -93,6 +103,12 @@ const SLOWER: [f64; 2] = [0.5, 0.25];
 const YIELD_FACTOR: f64 = 2.0;
 /// The level at which a robot holds: past every scale of [`SLOWER`].
 const HELD: u8 = SLOWER.len() as u8 + 1;
+/// Fleet steps each robot takes on its own between two rounds of measures,
+/// when robots are spread over threads
+/// ([`FleetSimulation::run_to_end_on`]): a divisor of [`REPORT_EVERY`], so
+/// that progress is asked at the same steps.
+pub const BLOCK: u64 = 2048;
+const _: () = assert!(REPORT_EVERY % BLOCK == 0);
 
 /// How closely the fleet's robots may come.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -370,6 +386,11 @@ pub struct FleetSimulation {
     /// Per robot: the command it applies this step and the step itself.
     chosen: Vec<Option<(Command, Rk4Step)>>,
     scratch: Scratch,
+    /// Per robot, during a block stepped on several threads: where its
+    /// steps ended.
+    tracks: Vec<Track>,
+    /// Where each robot stands, for the measures (none once it has ended).
+    positions: Vec<Option<Point2<f64>>>,
     done: bool,
     failure: Option<FleetSimulationError>,
     /// Drop-outs still to come, by step, the earliest first.
@@ -457,6 +478,8 @@ impl FleetSimulation {
             pending: VecDeque::new(),
             chosen: vec![None; k],
             scratch: Scratch::default(),
+            tracks: Vec::new(),
+            positions: Vec::with_capacity(k),
             done: false,
             failure: None,
             dropouts: VecDeque::new(),
@@ -666,9 +689,33 @@ impl FleetSimulation {
         &mut self,
         progress: &mut dyn Progress,
     ) -> Result<FleetReport, FleetSimulationError> {
+        self.run_to_end_on(NonZeroUsize::MIN, progress)
+    }
+
+    /// [`FleetSimulation::run_to_end_with_progress`] on up to `threads`
+    /// threads (the caller's and `threads − 1` more), with the same result
+    /// bit for bit. Only robots that are independent of one another are
+    /// spread: without a keeper and without drop-outs, each robot takes
+    /// [`BLOCK`] steps on its own, then the fleet measures every step of the
+    /// block in order from the positions they recorded. Otherwise, or with
+    /// one thread, the robots are stepped together as always.
+    ///
+    /// # Errors
+    /// As [`FleetSimulation::run_to_end_with_progress`].
+    pub fn run_to_end_on(
+        &mut self,
+        threads: NonZeroUsize,
+        progress: &mut dyn Progress,
+    ) -> Result<FleetReport, FleetSimulationError> {
+        let threads = threads.get().min(self.robots.len());
+        let spread = threads > 1 && self.robots_are_independent();
         while !self.done {
-            self.advance()?;
-            self.pending.clear();
+            if spread {
+                self.advance_block(threads)?;
+            } else {
+                self.advance()?;
+                self.pending.clear();
+            }
             if self.step % REPORT_EVERY == 0 && !self.done {
                 let (done, total) = self.progress();
                 checkpoint(progress, done, total)?;
@@ -730,6 +777,91 @@ impl FleetSimulation {
         self.done = true;
         self.pending.clear();
         self.failure = Some(e);
+    }
+
+    /// Whether each robot's steps depend on its own state only: no keeper
+    /// chooses them and no drop-out holds anyone for the team.
+    fn robots_are_independent(&self) -> bool {
+        !self.separation.is_some_and(|s| s.keep)
+            && self.dropouts.is_empty()
+            && self.phase.is_none()
+            && self.respreading.is_none()
+    }
+
+    /// Fleet steps up to the next multiple of [`BLOCK`] for robots that are
+    /// independent: each group of robots on its own thread takes its steps
+    /// exactly as [`FleetSimulation::advance`] would (arrive, propose,
+    /// take), recording where each step ends; then every step of the block
+    /// is measured in order. A robot that fails sends the fleet back to the
+    /// block's start, to step it together up to the failure, so that the
+    /// error and the state it leaves are the sequential run's.
+    fn advance_block(&mut self, threads: usize) -> Result<(), FleetSimulationError> {
+        debug_assert!(self.robots_are_independent());
+        let steps = (BLOCK - self.step % BLOCK) as usize;
+        let start = self.robots.clone();
+        let mut tracks = std::mem::take(&mut self.tracks);
+        tracks.resize_with(self.robots.len(), Track::default);
+        // Every other thread's robots and tracks are moved into vectors of
+        // their own: robots side by side in one would share the cache lines
+        // between them, written at every step.
+        let k = self.robots.len();
+        let per_thread = k.div_ceil(threads);
+        let mut groups = Vec::with_capacity(threads - 1);
+        for first in (per_thread..k).step_by(per_thread).rev() {
+            groups.push((self.robots.split_off(first), tracks.split_off(first)));
+        }
+        let groups = std::thread::scope(|scope| {
+            let others: Vec<_> = groups
+                .into_iter()
+                .rev()
+                .map(|(mut robots, mut tracks)| {
+                    scope.spawn(move || {
+                        step_alone(&mut robots, &mut tracks, steps);
+                        (robots, tracks)
+                    })
+                })
+                .collect();
+            step_alone(&mut self.robots, &mut tracks, steps);
+            others
+                .into_iter()
+                .map(|other| {
+                    other
+                        .join()
+                        .unwrap_or_else(|p| std::panic::resume_unwind(p))
+                })
+                .collect::<Vec<_>>()
+        });
+        for (robots, group_tracks) in groups {
+            self.robots.extend(robots);
+            tracks.extend(group_tracks);
+        }
+        if tracks.iter().any(|t| t.failed) {
+            self.tracks = tracks;
+            self.robots = start;
+            for _ in 0..steps {
+                self.advance()?;
+                self.pending.clear();
+                if self.done {
+                    break;
+                }
+            }
+            return Ok(());
+        }
+        let mut positions = std::mem::take(&mut self.positions);
+        for s in 0..steps {
+            positions.clear();
+            positions.extend(tracks.iter().map(|t| t.positions.get(s).copied()));
+            if positions.iter().all(Option::is_none) {
+                // Every robot has ended: the run ends at this step.
+                self.done = true;
+                break;
+            }
+            self.step += 1;
+            self.measure_at(&positions);
+        }
+        self.positions = positions;
+        self.tracks = tracks;
+        Ok(())
     }
 
     /// One fleet step: arrive, keep apart, sample, integrate, measure.
@@ -1155,31 +1287,44 @@ impl FleetSimulation {
 
     /// Step 4 at the current time.
     fn measure(&mut self) {
+        let mut positions = std::mem::take(&mut self.positions);
+        positions.clear();
+        positions.extend(
+            self.robots
+                .iter()
+                .map(|r| (!r.is_done()).then(|| r.position())),
+        );
+        self.measure_at(&positions);
+        self.positions = positions;
+    }
+
+    /// Step 4 at the current time, the robots at `positions` (none for a
+    /// robot that has ended).
+    fn measure_at(&mut self, positions: &[Option<Point2<f64>>]) {
         let t = self.time();
         if let Some(m) = &mut self.monitor {
-            for sim in self.robots.iter().filter(|r| !r.is_done()) {
-                m.observe(t, sim.position());
+            for &p in positions.iter().flatten() {
+                m.observe(t, p);
             }
         }
         if let Some(m) = self.phase.as_mut().and_then(|p| p.monitor.as_mut()) {
-            for sim in self.robots.iter().filter(|r| !r.is_done()) {
-                m.observe(t, sim.position());
+            for &p in positions.iter().flatten() {
+                m.observe(t, p);
             }
         }
-        let k = self.robots.len();
+        let k = positions.len();
         let min2 = self.separation.map(|s| s.min_separation * s.min_separation);
         let mut pair = 0;
         for i in 0..k {
-            let p = self.robots[i].position();
             for j in i + 1..k {
-                if self.robots[i].is_done() || self.robots[j].is_done() {
+                let (Some(p), Some(q)) = (positions[i], positions[j]) else {
                     // A robot that has ended has left the boundary: its
                     // pairs' violations under way end now.
                     self.track_violation(pair, (i, j), f64::INFINITY, 0.0, t);
                     pair += 1;
                     continue;
-                }
-                let d2 = (p - self.robots[j].position()).norm_squared();
+                };
+                let d2 = (p - q).norm_squared();
                 if self.closest.is_none_or(|c| d2 < c.distance * c.distance) {
                     self.closest = Some(Approach {
                         distance: d2.sqrt(),
@@ -1260,6 +1405,49 @@ fn first_pair_within(points: &[Option<Point2<f64>>], min2: f64) -> Option<(usize
         }
     }
     None
+}
+
+/// Where one robot's steps of a block ended, in order: as many as it took
+/// before it ended (none if it had already), and whether it failed.
+#[derive(Debug, Clone, Default)]
+struct Track {
+    positions: Vec<Point2<f64>>,
+    failed: bool,
+}
+
+/// Up to `steps` steps of each robot of `robots`, as
+/// [`FleetSimulation::advance`] takes them for robots that do not depend on
+/// one another, recorded in `tracks`. The robots still take their steps in
+/// turn, a step each: one robot's step is a chain of dependent operations
+/// (the law's arctangents), which the processor overlaps with the next
+/// robot's. A robot stops at its end or its first error (marked, and
+/// retaken by the caller).
+fn step_alone(robots: &mut [Simulation], tracks: &mut [Track], steps: usize) {
+    for track in tracks.iter_mut() {
+        track.positions.clear();
+        track.failed = false;
+    }
+    for _ in 0..steps {
+        let mut running = false;
+        for (sim, track) in robots.iter_mut().zip(tracks.iter_mut()) {
+            if sim.is_done() {
+                continue;
+            }
+            match sim.arrive_in_fleet() {
+                Ok(false) => {
+                    let step = sim.propose();
+                    sim.take_in_fleet(step);
+                    track.positions.push(Simulation::position(sim));
+                    running = true;
+                }
+                Ok(true) => {}
+                Err(_) => track.failed = true,
+            }
+        }
+        if !running {
+            break;
+        }
+    }
 }
 
 /// The keeper's working state for one step, per robot: how much it is
@@ -1370,6 +1558,7 @@ impl std::iter::FusedIterator for FleetSimulation {}
 mod tests {
     use super::*;
     use crate::contour::{Circle, Direction, Sampling};
+    use crate::progress::{NoProgress, Stopped};
     use crate::robot::EndCondition;
     use crate::{ChaosSpec, Plan, Vicinity};
     use std::sync::Arc;
@@ -1460,6 +1649,108 @@ mod tests {
         let report = fleet.report();
         assert_eq!(report.time, fleet.time());
         assert!(report.closest.is_some());
+    }
+
+    /// A fleet of robots on different vicinities and starts, so that they
+    /// end at different steps, with the team watching and violations
+    /// reported.
+    fn spread_fleet(run: RunConfig) -> FleetSimulation {
+        let c = circle(5.0);
+        let mut fleet_planners = planners(&c, 40, &[0, 7, 13, 22, 27], 1.2);
+        fleet_planners.extend(planners(&c, 40, &[3, 31], 0.4));
+        let run = RunConfig {
+            surveillance: Some(crate::robot::SurveillanceConfig {
+                sensor_range: 0.8,
+                spacing: None,
+            }),
+            ..run
+        };
+        let violations = Some(SeparationConfig {
+            min_separation: 1.5,
+            keep: false,
+        });
+        FleetSimulation::new(fleet_planners, &c, RobotParams::default(), run, violations).unwrap()
+    }
+
+    fn stepped_on(
+        threads: usize,
+        mut fleet: FleetSimulation,
+        progress: &mut dyn Progress,
+    ) -> (Result<FleetReport, FleetSimulationError>, FleetSimulation) {
+        let threads = NonZeroUsize::new(threads).unwrap();
+        (fleet.run_to_end_on(threads, progress), fleet)
+    }
+
+    #[test]
+    fn robots_spread_over_threads_give_the_fleet_stepped_together() {
+        let fleet = spread_fleet(RunConfig::new(EndCondition::Laps(2)));
+        let (together, alone) = stepped_on(1, fleet.clone(), &mut NoProgress);
+        let together = together.unwrap();
+        assert!(
+            together.steps > 3 * BLOCK,
+            "several blocks: {}",
+            together.steps
+        );
+        let ends: std::collections::BTreeSet<u64> =
+            together.robots.iter().map(|r| r.steps).collect();
+        assert!(ends.len() > 1, "robots end at different steps");
+        assert!(together.separation.as_ref().unwrap().violation_count > 0);
+        for threads in [2, 3, 7, 64] {
+            let (spread, fleet) = stepped_on(threads, fleet.clone(), &mut NoProgress);
+            assert_eq!(spread.unwrap(), together, "{threads} threads");
+            for i in 0..7 {
+                assert_eq!(fleet.laps(i), alone.laps(i), "robot {i}");
+            }
+            assert_eq!(fleet.surveillance_profile(), alone.surveillance_profile());
+        }
+    }
+
+    #[test]
+    fn a_robot_failing_on_a_thread_fails_the_fleet_where_it_would_together() {
+        // Each robot may take 2,500 steps: every one runs out in the second
+        // block.
+        let run = RunConfig {
+            max_steps: 7 * 2_500,
+            ..RunConfig::new(EndCondition::Laps(2))
+        };
+        let (together, alone) = stepped_on(1, spread_fleet(run), &mut NoProgress);
+        let error = together.unwrap_err();
+        assert!(
+            matches!(error, FleetSimulationError::Robot { robot: 0, .. }),
+            "{error:?}"
+        );
+        let (spread, fleet) = stepped_on(2, spread_fleet(run), &mut NoProgress);
+        assert_eq!(spread.unwrap_err(), error);
+        assert_eq!(fleet.report(), alone.report());
+    }
+
+    #[test]
+    fn a_spread_fleet_is_asked_whether_to_stop_at_the_same_steps() {
+        struct StopAfter {
+            asked: Vec<(u64, u64)>,
+            answers: usize,
+        }
+        impl Progress for StopAfter {
+            fn report(&mut self, done: u64, total: u64) {
+                self.asked.push((done, total));
+            }
+            fn should_stop(&self) -> bool {
+                self.asked.len() > self.answers
+            }
+        }
+        let run = RunConfig::new(EndCondition::Laps(8));
+        let mut reports = Vec::new();
+        for threads in [1, 2] {
+            let mut progress = StopAfter {
+                asked: Vec::new(),
+                answers: 2,
+            };
+            let (result, fleet) = stepped_on(threads, spread_fleet(run), &mut progress);
+            assert_eq!(result.unwrap_err(), FleetSimulationError::Stopped(Stopped));
+            assert_eq!(fleet.steps(), 3 * REPORT_EVERY);
+            reports.push((progress.asked, fleet.report()));
+        }
+        assert_eq!(reports[0], reports[1]);
     }
 
     #[test]
