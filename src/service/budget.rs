@@ -10,6 +10,12 @@
 //! seconds a unit took in the work of that kind completed so far (a moving
 //! average, [`WorkBudget::finish`]). The first request of a kind is
 //! admitted on the slots and the queue alone, and teaches the estimate.
+//!
+//! A worker no request waits for may be lent to work already running
+//! ([`WorkBudget::lend`]): a fleet of independent robots then steps on two
+//! threads, and gives the worker back at its next block of steps once a
+//! request waits. The estimates learn from such runs as from any other; under
+//! load nothing is lent, and the moving average follows the slower runs.
 
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
@@ -133,6 +139,14 @@ impl Drop for Worker {
     }
 }
 
+/// A worker lent by [`WorkBudget::lend`]; dropping it gives it back. It
+/// carries no estimate: the work it speeds up was admitted on its own
+/// worker.
+#[derive(Debug)]
+pub struct Loan {
+    _permit: OwnedSemaphorePermit,
+}
+
 /// A request's place in the queue. Leaving it for a worker, the request no
 /// longer waits and its estimate stays in the backlog, carried by the
 /// [`Worker`]; dropped (at the deadline, or with the caller's request), its
@@ -247,6 +261,31 @@ impl WorkBudget {
             }
             _ => Err(ServiceError::Timeout { after: budget }),
         }
+    }
+
+    /// A free worker lent to work already running on one, for as long as
+    /// no request waits: `None` when none is free, when a request waits,
+    /// or when there is no queue (a request finding every worker taken
+    /// would then be refused, not served once the loan is returned). The
+    /// borrower gives it back as soon as [`WorkBudget::is_wanted`].
+    pub fn lend(&self) -> Option<Loan> {
+        if self.queue == 0 {
+            return None;
+        }
+        // Under the ledger's lock, so that a request that found no worker
+        // free is counted as waiting before the next loan is considered.
+        let ledger = self.ledger();
+        if ledger.waiting > 0 {
+            return None;
+        }
+        let permit = Arc::clone(&self.slots).try_acquire_owned().ok()?;
+        drop(ledger);
+        Some(Loan { _permit: permit })
+    }
+
+    /// Whether a request waits for a worker: a lent one is to be returned.
+    pub fn is_wanted(&self) -> bool {
+        self.ledger().waiting > 0
     }
 
     fn worker(&self, permit: OwnedSemaphorePermit, cost: Cost, expected: f64) -> Worker {
@@ -375,6 +414,34 @@ mod tests {
         let _ = queued.await;
         assert_eq!(budget.ledger().waiting, 0);
         assert_eq!(budget.ledger().backlog, 0.0);
+    }
+
+    #[tokio::test]
+    async fn a_free_worker_is_lent_until_a_request_waits() {
+        let budget = Arc::new(WorkBudget::new(2, 1));
+        let running = budget.enter(cost(1.0), DEADLINE, DEADLINE).await.unwrap();
+        let loan = budget.lend().expect("one worker is free");
+        assert!(budget.lend().is_none(), "and only one");
+        assert!(!budget.is_wanted());
+        let waiting = {
+            let budget = Arc::clone(&budget);
+            tokio::spawn(async move { budget.enter(cost(1.0), DEADLINE, DEADLINE).await })
+        };
+        while !budget.is_wanted() {
+            tokio::task::yield_now().await;
+        }
+        assert!(
+            budget.lend().is_none(),
+            "nothing is lent while a request waits"
+        );
+        drop(loan);
+        let served = waiting.await.unwrap().unwrap();
+        assert!(!budget.is_wanted());
+        drop((running, served));
+        assert!(
+            WorkBudget::new(2, 0).lend().is_none(),
+            "without a queue a loan would turn requests away"
+        );
     }
 
     #[test]

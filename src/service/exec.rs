@@ -7,10 +7,13 @@
 //! a timeout, a cancelled gRPC call, a client that hung up). The work holds
 //! a clone of the call, and with it the request permit, until it returns.
 
+use std::num::NonZeroUsize;
+
+use patrol_core::Progress;
 use tracing::Span;
 
 use super::admission::Call;
-use super::budget::Cost;
+use super::budget::{Cost, Loan, WorkBudget};
 use super::cost::Estimate;
 use super::state::AppState;
 use crate::domain::Limits;
@@ -166,13 +169,56 @@ where
     let cost = request.cost(state.limits());
     let shared = state.clone();
     on_worker(state, call, cost, move |call| {
-        let output = use_case(&request, shared.limits(), call)?;
+        let mut progress = Spreading {
+            call,
+            budget: shared.budget(),
+            loan: None,
+        };
+        let output = use_case(&request, shared.limits(), &mut progress)?;
+        drop(progress);
         shared
             .metrics()
             .add_simulation_steps(output.simulated_steps());
         present(&output)
     })
     .await
+}
+
+/// A heavy use case's progress: its call, and a second thread while the
+/// [heavy-work budget](super::budget) has a worker no request waits for
+/// (borrowed when the computation asks, [`Progress::threads`], and given
+/// back at its next question once a request waits, or when it ends).
+struct Spreading<'a> {
+    call: &'a mut Call,
+    budget: &'a WorkBudget,
+    loan: Option<Loan>,
+}
+
+impl Progress for Spreading<'_> {
+    fn stage(&mut self, name: &str) {
+        self.call.stage(name);
+    }
+
+    fn report(&mut self, done: u64, total: u64) {
+        self.call.report(done, total);
+    }
+
+    fn should_stop(&self) -> bool {
+        self.call.should_stop()
+    }
+
+    fn threads(&mut self) -> NonZeroUsize {
+        if self.loan.is_some() && self.budget.is_wanted() {
+            self.loan = None;
+        } else if self.loan.is_none() {
+            self.loan = self.budget.lend();
+        }
+        if self.loan.is_some() {
+            NonZeroUsize::new(2).expect("two is not zero")
+        } else {
+            NonZeroUsize::MIN
+        }
+    }
 }
 
 #[cfg(test)]

@@ -10,6 +10,8 @@
 //! the computation early with its error type's `Stopped` (a service stops
 //! work whose caller has gone or whose deadline has passed).
 
+use std::num::NonZeroUsize;
+
 /// Steps of an inner loop between two reports: rare enough to cost nothing
 /// measurable, frequent enough for a bar that moves several times a second.
 pub const REPORT_EVERY: u64 = 1 << 14;
@@ -33,6 +35,15 @@ pub trait Progress {
     /// finished returns its result.
     fn should_stop(&self) -> bool {
         false
+    }
+
+    /// How many threads the computation may spread its next part over (the
+    /// caller's own included), asked between parts by computations that
+    /// can (a fleet of independent robots: every
+    /// [`BLOCK`](crate::robot::fleet::BLOCK) steps). The answer never
+    /// changes a result, only how fast it comes; one by default.
+    fn threads(&mut self) -> NonZeroUsize {
+        NonZeroUsize::MIN
     }
 }
 
@@ -74,6 +85,10 @@ impl Progress for Offset<'_> {
 
     fn should_stop(&self) -> bool {
         self.inner.should_stop()
+    }
+
+    fn threads(&mut self) -> NonZeroUsize {
+        self.inner.threads()
     }
 }
 

@@ -689,16 +689,17 @@ impl FleetSimulation {
         &mut self,
         progress: &mut dyn Progress,
     ) -> Result<FleetReport, FleetSimulationError> {
-        self.run_to_end_on(NonZeroUsize::MIN, progress)
+        self.run_blocks(None, progress)
     }
 
     /// [`FleetSimulation::run_to_end_with_progress`] on up to `threads`
-    /// threads (the caller's and `threads − 1` more), with the same result
-    /// bit for bit. Only robots that are independent of one another are
-    /// spread: without a keeper and without drop-outs, each robot takes
-    /// [`BLOCK`] steps on its own, then the fleet measures every step of the
-    /// block in order from the positions they recorded. Otherwise, or with
-    /// one thread, the robots are stepped together as always.
+    /// threads (the caller's and `threads − 1` more) whatever
+    /// [`Progress::threads`] answers, with the same result bit for bit.
+    /// Only robots that are independent of one another are spread: without
+    /// a keeper and without drop-outs, each robot takes [`BLOCK`] steps on
+    /// its own, then the fleet measures every step of the block in order
+    /// from the positions they recorded. Otherwise, or with one thread, the
+    /// robots are stepped together.
     ///
     /// # Errors
     /// As [`FleetSimulation::run_to_end_with_progress`].
@@ -707,14 +708,27 @@ impl FleetSimulation {
         threads: NonZeroUsize,
         progress: &mut dyn Progress,
     ) -> Result<FleetReport, FleetSimulationError> {
-        let threads = threads.get().min(self.robots.len());
-        let spread = threads > 1 && self.robots_are_independent();
+        self.run_blocks(Some(threads), progress)
+    }
+
+    /// Runs to the end a block at a time, each block on `threads` threads,
+    /// or on as many as `progress` allows before it.
+    fn run_blocks(
+        &mut self,
+        threads: Option<NonZeroUsize>,
+        progress: &mut dyn Progress,
+    ) -> Result<FleetReport, FleetSimulationError> {
+        let independent = self.robots_are_independent();
         while !self.done {
-            if spread {
-                self.advance_block(threads)?;
+            let threads = if independent {
+                threads.unwrap_or_else(|| progress.threads()).get()
             } else {
-                self.advance()?;
-                self.pending.clear();
+                1
+            };
+            if threads > 1 {
+                self.advance_block(threads.min(self.robots.len()))?;
+            } else {
+                self.advance_steps(BLOCK - self.step % BLOCK)?;
             }
             if self.step % REPORT_EVERY == 0 && !self.done {
                 let (done, total) = self.progress();
@@ -838,14 +852,7 @@ impl FleetSimulation {
         if tracks.iter().any(|t| t.failed) {
             self.tracks = tracks;
             self.robots = start;
-            for _ in 0..steps {
-                self.advance()?;
-                self.pending.clear();
-                if self.done {
-                    break;
-                }
-            }
-            return Ok(());
+            return self.advance_steps(steps as u64);
         }
         let mut positions = std::mem::take(&mut self.positions);
         for s in 0..steps {
@@ -861,6 +868,19 @@ impl FleetSimulation {
         }
         self.positions = positions;
         self.tracks = tracks;
+        Ok(())
+    }
+
+    /// Up to `steps` fleet steps together, fewer if the run ends, without
+    /// keeping their samples.
+    fn advance_steps(&mut self, steps: u64) -> Result<(), FleetSimulationError> {
+        for _ in 0..steps {
+            self.advance()?;
+            self.pending.clear();
+            if self.done {
+                break;
+            }
+        }
         Ok(())
     }
 
@@ -1703,6 +1723,20 @@ mod tests {
             }
             assert_eq!(fleet.surveillance_profile(), alone.surveillance_profile());
         }
+        // Threads as the progress allows them, changing from block to block.
+        struct Varying(Vec<usize>);
+        impl Progress for Varying {
+            fn report(&mut self, _: u64, _: u64) {}
+            fn threads(&mut self) -> NonZeroUsize {
+                let n = [2, 1, 3][self.0.len() % 3];
+                self.0.push(n);
+                NonZeroUsize::new(n).unwrap()
+            }
+        }
+        let mut varying = Varying(Vec::new());
+        let mut fleet = fleet.clone();
+        assert_eq!(fleet.run_to_end_with_progress(&mut varying), Ok(together));
+        assert_eq!(varying.0.len() as u64, alone.steps().div_ceil(BLOCK));
     }
 
     #[test]
