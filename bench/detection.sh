@@ -2,7 +2,8 @@
 # Wall time of a detection-probability estimate over 256 secrets for the
 # paper's polygon (Figs. 8-9: p = 100, d = 1.6): eight robots of a keyed
 # fleet spread L/8 apart, two laps each, sensors of 0.8 m, the trials and
-# the sweep on one worker of the service. The release build serves on free
+# the sweep on one worker of the service (and on a second one it lends while
+# no other request waits). The release build serves on free
 # loopback ports; each request's wall time is curl's, REPEAT times (default
 # 3). See BENCHMARKS.md.
 #

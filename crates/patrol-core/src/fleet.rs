@@ -226,14 +226,9 @@ impl FleetPlanner {
         out: &mut [Vec<Waypoint>],
     ) -> Result<(), (usize, PlanError)> {
         assert!(out.len() >= self.planners.len(), "one row per planner");
-        const UNSET: Waypoint = Waypoint {
-            index: 0,
-            x: 0.0,
-            y: 0.0,
-        };
         for row in out.iter_mut() {
             row.clear();
-            row.resize(count, UNSET);
+            row.reserve(count);
         }
         let mut failed = None;
         for (chunk, (planners, rows)) in self
@@ -242,11 +237,7 @@ impl FleetPlanner {
             .zip(out.chunks_mut(LANES))
             .enumerate()
         {
-            let (ends, failure) = step_lanes(planners, count, rows);
-            for (row, &end) in rows.iter_mut().zip(&ends) {
-                row.truncate(end);
-            }
-            if let Some((r, e)) = failure {
+            if let Some((r, e)) = step_lanes(planners, count, rows) {
                 failed.get_or_insert((chunk * LANES + r, e));
             }
         }
@@ -332,14 +323,17 @@ mod tests {
                 .sample(Sampling::Count(paper::POLYGON_SAMPLES))
                 .unwrap(),
         );
-        let fleet_chaos = paper::chaos();
-        let keyed = ChaosSpec::keyed(
-            HenonParams::CLASSICAL,
-            Reseeding::new(ChaosSecret::from_hex(SECRET).unwrap(), 16).unwrap(),
-        )
-        .unwrap();
+        let keyed = |every| {
+            ChaosSpec::keyed(
+                HenonParams::CLASSICAL,
+                Reseeding::new(ChaosSecret::from_hex(SECRET).unwrap(), every).unwrap(),
+            )
+            .unwrap()
+        };
         let seeds = ValidatedSeeds::default();
-        for fleet in [&fleet_chaos, &keyed] {
+        // Epochs of every length against the planner's blocks of steps: a
+        // restart at every step, several per block, one across blocks.
+        for fleet in &[paper::chaos(), keyed(1), keyed(16), keyed(300)] {
             // 11 robots: a full lane of 8 and a partial one.
             let ids: Vec<String> = (0..11).map(|i| format!("robot-{i}")).collect();
             let plans: Vec<Plan> = ids

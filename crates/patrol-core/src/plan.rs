@@ -6,12 +6,14 @@
 
 use std::sync::Arc;
 
+use nalgebra::Vector2;
+
 use crate::chaos::ChaosSpec;
-use crate::contour::SampledContour;
+use crate::contour::{ContourSample, SampledContour};
 use crate::error::PlanError;
 use crate::henon::{HenonParams, HenonState};
 use crate::keyed::{EPOCH_BATCH, EpochSeeder, plan_identity};
-use crate::vicinity::{Vicinity, VicinityTransform};
+use crate::vicinity::{OffsetKernel, Vicinity, VicinityTransform};
 
 /// Largest index [`Plan::state_at`] seeks to by iterating from the seed
 /// (about five seconds of work).
@@ -331,12 +333,13 @@ impl Iterator for Planner {
 /// Most planners [`step_lanes`] steps side by side.
 pub(crate) const LANES: usize = 8;
 
-/// Steps up to [`LANES`] planners `count` times each, side by side, into
-/// `rows[l][0..count]` (already that long): bit for bit each planner's own
-/// [`Planner::next`], the same operations in the same order, with the
-/// planners' states in local arrays so that their independent chains of
-/// eq. (1) overlap in the processor. Returns how many waypoints each lane
-/// wrote and the first lane that failed, with its error.
+/// Steps up to [`LANES`] planners `count` times each, side by side,
+/// pushing each planner's waypoints onto its row of `rows`: bit for bit each
+/// planner's own [`Planner::next`], the same operations in the same order,
+/// with the planners' states in local arrays so that their independent
+/// chains of eq. (1) overlap in the processor. Returns the first lane that
+/// failed, with its error; every lane before it then holds one waypoint
+/// more than the lanes from it on.
 ///
 /// The fast path needs what a fleet's planners share: one sampled contour,
 /// one vicinity transform, one map with a proven bound. Other planners are
@@ -345,7 +348,7 @@ pub(crate) fn step_lanes(
     planners: &mut [Planner],
     count: usize,
     rows: &mut [Vec<Waypoint>],
-) -> ([usize; LANES], Option<(usize, PlanError)>) {
+) -> Option<(usize, PlanError)> {
     debug_assert!(planners.len() <= LANES && rows.len() >= planners.len());
     let shared = planners.first().is_some_and(|first| {
         planners.iter().all(|p| {
@@ -360,7 +363,7 @@ pub(crate) fn step_lanes(
     });
     if shared {
         step_shared(planners, count, rows);
-        return ([count; LANES], None);
+        return None;
     }
     step_in_turn(planners, count, rows)
 }
@@ -370,26 +373,17 @@ fn step_in_turn(
     planners: &mut [Planner],
     count: usize,
     rows: &mut [Vec<Waypoint>],
-) -> ([usize; LANES], Option<(usize, PlanError)>) {
-    let mut ends = [count; LANES];
-    for step in 0..count {
+) -> Option<(usize, PlanError)> {
+    for _ in 0..count {
         for (r, (planner, row)) in planners.iter_mut().zip(rows.iter_mut()).enumerate() {
-            let failure = match planner.next() {
-                Some(Ok(w)) => {
-                    row[step] = w;
-                    continue;
-                }
-                Some(Err(e)) => Some((r, e)),
-                None => None,
-            };
-            // The lanes before this one have their waypoint `step`.
-            for (l, end) in ends.iter_mut().enumerate() {
-                *end = if l < r { step + 1 } else { step };
+            match planner.next() {
+                Some(Ok(w)) => row.push(w),
+                Some(Err(e)) => return Some((r, e)),
+                None => return None,
             }
-            return (ends, failure);
         }
     }
-    (ends, None)
+    None
 }
 
 /// [`step_lanes`] for up to [`LANES`] planners of one contour, transform
@@ -410,8 +404,18 @@ fn step_shared(planners: &mut [Planner], count: usize, rows: &mut [Vec<Waypoint>
     }
 }
 
-/// Steps the first `N` of `planners` `count` times into the first `N`
+/// Steps of the lanes' orbits [`step_group`] computes before turning them
+/// into waypoints: one block's orbits (`128 × N` states, 16 KiB for eight
+/// lanes) stay in the first-level cache between the two passes.
+const ORBIT_BLOCK: usize = 128;
+
+/// Steps the first `N` of `planners` `count` times onto the first `N`
 /// rows, as [`step_shared`]; returns `N`.
+///
+/// In blocks of [`ORBIT_BLOCK`] steps, two passes: the orbits of eq. (1),
+/// all lanes' chains side by side and nothing else on them, then each
+/// lane's waypoints from its orbit (eq. 13), whose steps do not depend on
+/// each other. Per waypoint the operations are [`Planner::next`]'s.
 // Indexed loops: each step walks the lanes' arrays side by side.
 #[allow(clippy::needless_range_loop)]
 #[inline(never)]
@@ -422,10 +426,8 @@ fn step_group<const N: usize>(
 ) -> usize {
     let lanes = &mut planners[..N];
     let plan = lanes[0].plan.clone();
-    let params = plan.chaos.params();
-    let transform = plan.transform;
+    let HenonParams { a, b } = plan.chaos.params();
     let samples = plan.contour.samples();
-    let p = samples.len();
     let every = lanes[0].epochs.as_ref().map(|e| e.seeder.every());
     let mut xs: [f64; N] = std::array::from_fn(|l| lanes[l].state.henon.x);
     let mut ys: [f64; N] = std::array::from_fn(|l| lanes[l].state.henon.y);
@@ -437,50 +439,68 @@ fn step_group<const N: usize>(
             .as_ref()
             .map_or(u64::MAX, |e| e.until_reseed)
     });
-    let outs: Vec<&mut [Waypoint]> = rows[..N].iter_mut().map(|r| &mut r[..count]).collect();
-    let Ok::<[&mut [Waypoint]; N], _>(outs) = outs.try_into() else {
-        unreachable!("N rows")
-    };
-    let HenonParams { a, b } = params;
-    for step in 0..count {
-        // Planner::next, term for term, in three passes over the lanes: the
-        // map (the lanes' dependency chains, side by side), the waypoints,
-        // and the epochs.
-        let mut hx = [0.0; N];
-        let mut hy = [0.0; N];
-        for l in 0..N {
-            // Eq. (1) in the contract's order, as `HenonParams::step`.
-            hx[l] = (ys[l] + 1.0) - (a * xs[l]) * xs[l];
-            hy[l] = b * xs[l];
-        }
-        for l in 0..N {
-            let c = &samples[at[l]];
-            let offset = transform.offset_in_world(HenonState::new(hx[l], hy[l]), c.tangent);
-            outs[l][step] = Waypoint {
-                index: next[l],
-                x: c.point.x + offset.x,
-                y: c.point.y + offset.y,
-            };
-            at[l] += 1;
-            if at[l] == p {
-                at[l] = 0;
-            }
-            next[l] += 1;
-        }
-        xs = hx;
-        ys = hy;
-        // EpochCursor::advance, with the count kept here.
-        if let Some(every) = every {
-            for l in 0..N {
-                until[l] -= 1;
-                if until[l] == 0 {
-                    until[l] = every;
-                    let epochs = lanes[l].epochs.as_mut().expect("every lane is keyed");
-                    let start = epochs.epoch_start(next[l] / every);
-                    (xs[l], ys[l]) = (start.x, start.y);
+    let mut orbit_x = [[0.0; N]; ORBIT_BLOCK];
+    let mut orbit_y = [[0.0; N]; ORBIT_BLOCK];
+    // Keyed lanes only: the epochs' starts a block needs.
+    let mut restarts = every.map(|_| [[HenonState::new(0.0, 0.0); ORBIT_BLOCK]; N]);
+    let mut done = 0;
+    while done < count {
+        let block = ORBIT_BLOCK.min(count - done);
+        // The orbits: eq. (1) in the contract's order, as
+        // `HenonParams::step`, then `EpochCursor::advance` with the count
+        // kept here (the waypoint is the state before an epoch's restart).
+        let (orbit_x, orbit_y) = (&mut orbit_x[..block], &mut orbit_y[..block]);
+        match every {
+            None => {
+                for (ox, oy) in orbit_x.iter_mut().zip(orbit_y.iter_mut()) {
+                    (xs, ys) = henon_lanes(a, b, xs, ys);
+                    (*ox, *oy) = (xs, ys);
                 }
             }
+            Some(every) => {
+                // The epochs' starts this block needs, looked up before the
+                // chains run so that no call interrupts them.
+                let restarts = restarts.as_mut().expect("keyed lanes");
+                let mut taken = [0; N];
+                for l in 0..N {
+                    let epochs = lanes[l].epochs.as_mut().expect("every lane is keyed");
+                    let mut step = until[l] - 1;
+                    while step < block as u64 {
+                        let index = next[l] + step + 1;
+                        restarts[l][taken[l]] = epochs.epoch_start(index / every);
+                        taken[l] += 1;
+                        step += every;
+                    }
+                }
+                let mut used = [0; N];
+                for (ox, oy) in orbit_x.iter_mut().zip(orbit_y.iter_mut()) {
+                    (xs, ys) = henon_lanes(a, b, xs, ys);
+                    (*ox, *oy) = (xs, ys);
+                    for l in 0..N {
+                        until[l] -= 1;
+                        if until[l] == 0 {
+                            until[l] = every;
+                            let start = restarts[l][used[l]];
+                            used[l] += 1;
+                            (xs[l], ys[l]) = (start.x, start.y);
+                        }
+                    }
+                }
+                debug_assert_eq!(used, taken);
+            }
         }
+        for l in 0..N {
+            plan.transform.specialised(LaneWaypoints {
+                orbit_x: &orbit_x[..block],
+                orbit_y: &orbit_y[..block],
+                lane: l,
+                samples,
+                at: &mut at[l],
+                next: &mut next[l],
+                out: &mut rows[l],
+            });
+        }
+        done += block;
     }
     for (l, planner) in lanes.iter_mut().enumerate() {
         planner.state = PlanState {
@@ -493,4 +513,72 @@ fn step_group<const N: usize>(
         }
     }
     N
+}
+
+/// One step of eq. (1) for every lane, in the contract's order (as
+/// `HenonParams::step`).
+#[inline(always)]
+fn henon_lanes<const N: usize>(a: f64, b: f64, xs: [f64; N], ys: [f64; N]) -> ([f64; N], [f64; N]) {
+    (
+        std::array::from_fn(|l| (ys[l] + 1.0) - (a * xs[l]) * xs[l]),
+        std::array::from_fn(|l| b * xs[l]),
+    )
+}
+
+/// One lane's waypoints from a block of its orbit (eq. 13), pushed onto
+/// its row: the lane's samples in turn from `at`, its indices from `next`
+/// (both left after the block).
+struct LaneWaypoints<'a, const N: usize> {
+    orbit_x: &'a [[f64; N]],
+    orbit_y: &'a [[f64; N]],
+    lane: usize,
+    samples: &'a [ContourSample],
+    at: &'a mut usize,
+    next: &'a mut u64,
+    out: &'a mut Vec<Waypoint>,
+}
+
+impl<const N: usize> OffsetKernel for LaneWaypoints<'_, N> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self, offset: impl Fn(HenonState, Vector2<f64>) -> Vector2<f64> + Copy) {
+        let Self {
+            orbit_x,
+            orbit_y,
+            lane,
+            samples,
+            at,
+            next,
+            out,
+        } = self;
+        assert!(lane < N && orbit_x.len() == orbit_y.len());
+        let p = samples.len();
+        let mut done = 0;
+        // In runs up to the lap's end, the samples' slice walked beside the
+        // orbit's.
+        while done < orbit_x.len() {
+            let run = (orbit_x.len() - done).min(p - *at);
+            let first = *next;
+            let orbit = orbit_x[done..done + run]
+                .iter()
+                .zip(&orbit_y[done..done + run]);
+            out.extend(orbit.zip(&samples[*at..*at + run]).zip(0..).map(
+                move |(((x, y), c), i): ((_, &ContourSample), u64)| {
+                    let o = offset(HenonState::new(x[lane], y[lane]), c.tangent);
+                    Waypoint {
+                        index: first + i,
+                        x: c.point.x + o.x,
+                        y: c.point.y + o.y,
+                    }
+                },
+            ));
+            done += run;
+            *next += run as u64;
+            *at += run;
+            if *at == p {
+                *at = 0;
+            }
+        }
+    }
 }

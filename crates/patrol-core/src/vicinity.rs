@@ -157,6 +157,16 @@ struct Affine {
     kind: AffineKind,
 }
 
+/// A computation over many offsets, given [`VicinityTransform::offset_in_world`]
+/// as a function of the state and the sample's unit tangent specialised to
+/// one adaptation and orientation ([`VicinityTransform::specialised`]).
+pub(crate) trait OffsetKernel {
+    /// What the computation returns.
+    type Output;
+    /// Runs the computation with `offset`.
+    fn run(self, offset: impl Fn(HenonState, Vector2<f64>) -> Vector2<f64> + Copy) -> Self::Output;
+}
+
 /// The vicinity map T with its constants folded, ready for the planner's hot
 /// loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -172,8 +182,42 @@ impl VicinityTransform {
     /// `s * (x - c.x)` and `s * (y - c.y)` with `s = d / (2.0 * r)`.
     #[inline(always)]
     pub fn offset_in_mobile_frame(&self, h: HenonState) -> Vector2<f64> {
+        self.mobile_as(self.affine.kind, h)
+    }
+
+    /// The offset in the world frame: the mobile-frame offset, rotated by the
+    /// contour tangent `(t_x, t_y)` when the orientation is `tangent`
+    /// (`(t_x·o_x − t_y·o_y, t_y·o_x + t_x·o_y)`).
+    #[inline(always)]
+    pub fn offset_in_world(&self, h: HenonState, tangent: Vector2<f64>) -> Vector2<f64> {
+        self.world_as(self.affine.kind, self.orientation, h, tangent)
+    }
+
+    /// Runs `kernel` with [`VicinityTransform::offset_in_world`] for this
+    /// transform's adaptation and orientation known at compile time, so
+    /// that a loop over many waypoints carries no test of either: the
+    /// offsets are the same operations, bit for bit.
+    #[inline(always)]
+    pub(crate) fn specialised<K: OffsetKernel>(&self, kernel: K) -> K::Output {
+        use AffineKind::{Fit, Identity, Paper};
+        use Orientation::{Fixed, Tangent};
+        let t = *self;
+        match (self.affine.kind, self.orientation) {
+            (Identity, Fixed) => kernel.run(move |h, c| t.world_as(Identity, Fixed, h, c)),
+            (Identity, Tangent) => kernel.run(move |h, c| t.world_as(Identity, Tangent, h, c)),
+            (Paper, Fixed) => kernel.run(move |h, c| t.world_as(Paper, Fixed, h, c)),
+            (Paper, Tangent) => kernel.run(move |h, c| t.world_as(Paper, Tangent, h, c)),
+            (Fit, Fixed) => kernel.run(move |h, c| t.world_as(Fit, Fixed, h, c)),
+            (Fit, Tangent) => kernel.run(move |h, c| t.world_as(Fit, Tangent, h, c)),
+        }
+    }
+
+    /// [`VicinityTransform::offset_in_mobile_frame`] as if the adaptation
+    /// were `kind`.
+    #[inline(always)]
+    fn mobile_as(&self, kind: AffineKind, h: HenonState) -> Vector2<f64> {
         let a = &self.affine;
-        match a.kind {
+        match kind {
             AffineKind::Identity => Vector2::new(h.x, h.y),
             AffineKind::Paper => Vector2::new(a.scale_x * h.x + a.shift_x, h.y),
             AffineKind::Fit => {
@@ -182,13 +226,18 @@ impl VicinityTransform {
         }
     }
 
-    /// The offset in the world frame: the mobile-frame offset, rotated by the
-    /// contour tangent `(t_x, t_y)` when the orientation is `tangent`
-    /// (`(t_x·o_x − t_y·o_y, t_y·o_x + t_x·o_y)`).
+    /// [`VicinityTransform::offset_in_world`] as if the adaptation were
+    /// `kind` and the orientation `orientation`.
     #[inline(always)]
-    pub fn offset_in_world(&self, h: HenonState, tangent: Vector2<f64>) -> Vector2<f64> {
-        let o = self.offset_in_mobile_frame(h);
-        match self.orientation {
+    fn world_as(
+        &self,
+        kind: AffineKind,
+        orientation: Orientation,
+        h: HenonState,
+        tangent: Vector2<f64>,
+    ) -> Vector2<f64> {
+        let o = self.mobile_as(kind, h);
+        match orientation {
             Orientation::Fixed => o,
             Orientation::Tangent => Vector2::new(
                 tangent.x * o.x - tangent.y * o.y,
