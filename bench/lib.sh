@@ -15,7 +15,8 @@ loadavg() {
 # start_server LOG LISTENERS COMMAND [ARG...] runs COMMAND in the background
 # with its standard error in LOG, waits until it has logged
 # "serving gRPC ... local_addr=ADDR" (and "serving HTTP ..." when LISTENERS
-# is `http+grpc`), and sets SERVER_PID, GRPC_ADDR and HTTP_ADDR.
+# is `http+grpc`), and sets SERVER_PID, GRPC_ADDR and HTTP_ADDR; it waits
+# BIND_SECONDS (default 10).
 start_server() {
   local log=$1 listeners=$2
   shift 2
@@ -24,7 +25,8 @@ start_server() {
   : >"$log"
   "$@" 2>"$log" &
   SERVER_PID=$!
-  for _ in $(seq 200); do
+  local bind_seconds=${BIND_SECONDS:-10}
+  for _ in $(seq $((bind_seconds * 20))); do
     HTTP_ADDR=$(sed -n 's/.*serving HTTP.*local_addr=\([0-9.:]*\).*/\1/p' "$log")
     GRPC_ADDR=$(sed -n 's/.*serving gRPC.*local_addr=\([0-9.:]*\).*/\1/p' "$log")
     if [ -n "$GRPC_ADDR" ] && { [ "$listeners" = grpc ] || [ -n "$HTTP_ADDR" ]; }; then
@@ -37,7 +39,7 @@ start_server() {
     fi
     sleep 0.05
   done
-  echo "the server did not bind within 10 s; its log is $log" >&2
+  echo "the server did not bind within $bind_seconds s; its log is $log" >&2
   return 1
 }
 

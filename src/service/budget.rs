@@ -14,9 +14,14 @@
 //! A worker no request waits for may be lent to work already running
 //! ([`WorkBudget::lend`]): a fleet of independent robots then steps on two
 //! threads, and gives the worker back at its next block of steps once a
-//! request waits. The estimates learn from such runs as from any other; under
-//! load nothing is lent, and the moving average follows the slower runs.
+//! request waits. While it is lent, a request that arrives finds no worker
+//! free and waits for that block in the queue (or is refused when the queue
+//! is full). The estimates count the lent worker's time as the work's own
+//! ([`Worker::returned`]): one worker's seconds, or somewhat more where two
+//! threads were less than twice as fast, so that a loan never makes work
+//! look cheaper than it is on the one worker it has under load.
 
+use std::cell::Cell;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
@@ -130,6 +135,16 @@ pub struct Worker {
     cost: Cost,
     expected: f64,
     started: Instant,
+    /// The time workers lent to this work were held, returned so far.
+    lent: Cell<Duration>,
+}
+
+impl Worker {
+    /// Gives back a worker lent to this work, counting the time it was held
+    /// as this work's own when the estimate learns from it.
+    pub fn returned(&self, loan: Loan) {
+        self.lent.set(self.lent.get() + loan.since.elapsed());
+    }
 }
 
 impl Drop for Worker {
@@ -139,12 +154,13 @@ impl Drop for Worker {
     }
 }
 
-/// A worker lent by [`WorkBudget::lend`]; dropping it gives it back. It
-/// carries no estimate: the work it speeds up was admitted on its own
-/// worker.
+/// A worker lent by [`WorkBudget::lend`]; [`Worker::returned`] (or dropping
+/// it) gives it back. It carries no estimate: the work it speeds up was
+/// admitted on its own worker.
 #[derive(Debug)]
 pub struct Loan {
     _permit: OwnedSemaphorePermit,
+    since: Instant,
 }
 
 /// A request's place in the queue. Leaving it for a worker, the request no
@@ -272,15 +288,17 @@ impl WorkBudget {
         if self.queue == 0 {
             return None;
         }
-        // Under the ledger's lock, so that a request that found no worker
-        // free is counted as waiting before the next loan is considered.
-        let ledger = self.ledger();
-        if ledger.waiting > 0 {
+        // A request counts as waiting only once it found every worker taken,
+        // so one may take the last free worker here and wait for a block:
+        // the borrower returns it at its next question.
+        if self.is_wanted() {
             return None;
         }
         let permit = Arc::clone(&self.slots).try_acquire_owned().ok()?;
-        drop(ledger);
-        Some(Loan { _permit: permit })
+        Some(Loan {
+            _permit: permit,
+            since: Instant::now(),
+        })
     }
 
     /// Whether a request waits for a worker: a lent one is to be returned.
@@ -295,13 +313,14 @@ impl WorkBudget {
             cost,
             expected,
             started: Instant::now(),
+            lent: Cell::new(Duration::ZERO),
         }
     }
 
     /// Frees `worker` and, when its work `completed`, learns from the time
-    /// it took.
+    /// it took, with the time of the workers lent to it and returned.
     pub fn finish(&self, worker: Worker, completed: bool) {
-        let took = worker.started.elapsed().as_secs_f64();
+        let took = (worker.started.elapsed() + worker.lent.get()).as_secs_f64();
         let mut ledger = self.ledger();
         if completed {
             let observed = took / worker.cost.units;
@@ -434,13 +453,31 @@ mod tests {
             budget.lend().is_none(),
             "nothing is lent while a request waits"
         );
-        drop(loan);
+        running.returned(loan);
         let served = waiting.await.unwrap().unwrap();
         assert!(!budget.is_wanted());
         drop((running, served));
         assert!(
             WorkBudget::new(2, 0).lend().is_none(),
             "without a queue a loan would turn requests away"
+        );
+    }
+
+    #[tokio::test]
+    async fn a_lent_worker_s_time_counts_as_the_work_s_own() {
+        let budget = WorkBudget::new(2, 1);
+        let units = cost(1_000.0);
+        let worker = budget.enter(units, DEADLINE, DEADLINE).await.unwrap();
+        let loan = budget.lend().expect("one worker is free");
+        let held = Duration::from_millis(30);
+        std::thread::sleep(held);
+        worker.returned(loan);
+        budget.finish(worker, true);
+        // 30 ms on the worker and 30 ms on the loan, at the least.
+        assert!(
+            budget.expected_seconds(units) >= 2.0 * held.as_secs_f64(),
+            "{} s",
+            budget.expected_seconds(units)
         );
     }
 

@@ -13,7 +13,7 @@ use patrol_core::Progress;
 use tracing::Span;
 
 use super::admission::Call;
-use super::budget::{Cost, Loan, WorkBudget};
+use super::budget::{Cost, Loan, WorkBudget, Worker};
 use super::cost::Estimate;
 use super::state::AppState;
 use crate::domain::Limits;
@@ -104,14 +104,15 @@ pub async fn plan_work<T: Send + 'static>(
     work: impl FnOnce(&mut Call) -> Result<T, ServiceError> + Send + 'static,
 ) -> Result<T, ServiceError> {
     match cost {
-        Some(cost) => on_worker(state, call, cost, work).await,
+        Some(cost) => on_worker(state, call, cost, |call, _| work(call)).await,
         None => blocking_unless(light, call, work).await,
     }
 }
 
 /// Runs `work` of `cost` on the blocking pool under the call, once a worker
 /// of the [heavy-work budget](super::budget) is free; the worker is held
-/// until `work` has stopped, and learns from it when it succeeded.
+/// until `work` has stopped (which may return workers lent to it,
+/// [`Worker::returned`]), and learns from it when it succeeded.
 ///
 /// # Errors
 /// The budget's refusals ([`ServiceError::Overloaded`],
@@ -120,7 +121,7 @@ async fn on_worker<T: Send + 'static>(
     state: &AppState,
     call: &Call,
     cost: Cost,
-    work: impl FnOnce(&mut Call) -> Result<T, ServiceError> + Send + 'static,
+    work: impl FnOnce(&mut Call, &Worker) -> Result<T, ServiceError> + Send + 'static,
 ) -> Result<T, ServiceError> {
     let worker = state
         .budget()
@@ -128,7 +129,7 @@ async fn on_worker<T: Send + 'static>(
         .await?;
     let state = state.clone();
     blocking(call, move |call| {
-        let done = work(call);
+        let done = work(call, &worker);
         state.budget().finish(worker, done.is_ok());
         done
     })
@@ -168,10 +169,11 @@ where
 {
     let cost = request.cost(state.limits());
     let shared = state.clone();
-    on_worker(state, call, cost, move |call| {
+    on_worker(state, call, cost, move |call, worker| {
         let mut progress = Spreading {
             call,
             budget: shared.budget(),
+            worker,
             loan: None,
         };
         let output = use_case(&request, shared.limits(), &mut progress)?;
@@ -187,11 +189,28 @@ where
 /// A heavy use case's progress: its call, and a second thread while the
 /// [heavy-work budget](super::budget) has a worker no request waits for
 /// (borrowed when the computation asks, [`Progress::threads`], and given
-/// back at its next question once a request waits, or when it ends).
+/// back to the budget through the work's own `worker`, whose estimate
+/// counts its time, at the next question once a request waits, or when the
+/// work ends).
 struct Spreading<'a> {
     call: &'a mut Call,
     budget: &'a WorkBudget,
+    worker: &'a Worker,
     loan: Option<Loan>,
+}
+
+impl Spreading<'_> {
+    fn give_back(&mut self) {
+        if let Some(loan) = self.loan.take() {
+            self.worker.returned(loan);
+        }
+    }
+}
+
+impl Drop for Spreading<'_> {
+    fn drop(&mut self) {
+        self.give_back();
+    }
 }
 
 impl Progress for Spreading<'_> {
@@ -209,7 +228,7 @@ impl Progress for Spreading<'_> {
 
     fn threads(&mut self) -> NonZeroUsize {
         if self.loan.is_some() && self.budget.is_wanted() {
-            self.loan = None;
+            self.give_back();
         } else if self.loan.is_none() {
             self.loan = self.budget.lend();
         }
@@ -290,5 +309,40 @@ mod tests {
             "a second step of the same request may run"
         );
         assert_eq!(blocking_unless(true, &call, |_| Ok(8)).await.unwrap(), 8);
+    }
+
+    #[tokio::test]
+    async fn spreading_borrows_a_free_worker_and_gives_it_back_to_a_waiting_request() {
+        use crate::service::budget::WorkKind;
+        let metrics = Arc::new(Metrics::default());
+        let admission = Admission::new(4, 1, 1, Duration::from_secs(60));
+        let mut call = admission.admit(None, &metrics).unwrap();
+        let budget = Arc::new(WorkBudget::new(2, 1));
+        let cost = Cost::new(WorkKind::Simulation, 1.0);
+        let deadline = Duration::from_secs(10);
+        let worker = budget.enter(cost, deadline, deadline).await.unwrap();
+        let mut progress = Spreading {
+            call: &mut call,
+            budget: &budget,
+            worker: &worker,
+            loan: None,
+        };
+        assert_eq!(progress.threads().get(), 2, "the other worker is free");
+        assert_eq!(progress.threads().get(), 2, "and stays lent");
+        let waiting = {
+            let budget = Arc::clone(&budget);
+            tokio::spawn(async move { budget.enter(cost, deadline, deadline).await })
+        };
+        while !budget.is_wanted() {
+            tokio::task::yield_now().await;
+        }
+        assert_eq!(progress.threads().get(), 1, "a request waits");
+        let served = waiting.await.unwrap();
+        assert!(served.is_ok(), "the request has the worker given back");
+        assert_eq!(progress.threads().get(), 1, "none is free");
+        drop(served);
+        assert_eq!(progress.threads().get(), 2, "one is free again");
+        drop(progress);
+        assert!(budget.lend().is_some(), "the loan ended with the work");
     }
 }

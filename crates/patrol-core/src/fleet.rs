@@ -331,9 +331,30 @@ mod tests {
             .unwrap()
         };
         let seeds = ValidatedSeeds::default();
-        // Epochs of every length against the planner's blocks of steps: a
-        // restart at every step, several per block, one across blocks.
-        for fleet in &[paper::chaos(), keyed(1), keyed(16), keyed(300)] {
+        // Every adaptation and orientation the planner is specialised for,
+        // each with its chaos in the paper's mode, and with the fit:
+        // epochs of every length against the planner's blocks of steps (a
+        // restart at every step, several per block, one across blocks).
+        let d = 1.6;
+        let mut cases = Vec::new();
+        for adaptation in [
+            Adaptation::None,
+            Adaptation::Paper { diameter: d },
+            Adaptation::Fit { diameter: d },
+        ] {
+            for orientation in [Orientation::Fixed, Orientation::Tangent] {
+                cases.push((adaptation, orientation, paper::chaos()));
+            }
+        }
+        for every in [1, 16, 300] {
+            cases.push((
+                Adaptation::Fit { diameter: d },
+                Orientation::Fixed,
+                keyed(every),
+            ));
+        }
+        for (adaptation, orientation, fleet) in &cases {
+            let vicinity = || Vicinity::new(*adaptation, *orientation).unwrap();
             // 11 robots: a full lane of 8 and a partial one.
             let ids: Vec<String> = (0..11).map(|i| format!("robot-{i}")).collect();
             let plans: Vec<Plan> = ids
@@ -355,18 +376,19 @@ mod tests {
                 .map(|(plan, &s)| plan.waypoints_from(plan.state_at(s).unwrap()))
                 .collect();
             let mut fleet_planner = FleetPlanner::new(planners);
-            let mut out = vec![Vec::new(); ids.len()];
-            fleet_planner.fill(300, &mut out).unwrap();
-            fleet_planner.fill(77, &mut out).unwrap();
-            for ((plan, &s), row) in plans.iter().zip(&starts).zip(&out) {
+            let mut first = vec![Vec::new(); ids.len()];
+            let mut then = vec![Vec::new(); ids.len()];
+            fleet_planner.fill(300, &mut first).unwrap();
+            fleet_planner.fill(77, &mut then).unwrap();
+            for (((plan, &s), first), then) in plans.iter().zip(&starts).zip(&first).zip(&then) {
                 let alone: Vec<Waypoint> = plan
                     .waypoints_from(plan.state_at(s).unwrap())
-                    .skip(300)
-                    .take(77)
+                    .take(377)
                     .map(Result::unwrap)
                     .collect();
-                assert_eq!(row, &alone);
-                assert_eq!(row[0].index, s + 300);
+                assert_eq!(first[..], alone[..300], "{adaptation:?} {orientation:?}");
+                assert_eq!(then[..], alone[300..], "{adaptation:?} {orientation:?}");
+                assert_eq!(then[0].index, s + 300);
             }
         }
     }

@@ -69,14 +69,19 @@
 //! # On several threads
 //!
 //! Without a keeper and without drop-outs no robot's step depends on
-//! another's, only the measures of step 4 join them.
-//! [`FleetSimulation::run_to_end_on`] then lets groups of robots take
-//! [`BLOCK`] steps each on their own threads, recording where every step
-//! ends, and measures the block's steps in order from those positions: the
-//! same figures, bit for bit, as the robots stepped together.
+//! another's, only the measures of step 4 join them. The fleet then runs in
+//! blocks of [`BLOCK`] steps, and before each asks how many threads it may
+//! use: [`FleetSimulation::run_to_end_on`] is given a number,
+//! [`FleetSimulation::run_to_end_with_progress`] asks its
+//! [`Progress::threads`] (one, unless the caller lends more). On more than
+//! one, groups of robots take the block's steps each on their own thread,
+//! recording where every step ends, and the block's steps are measured in
+//! order from those positions: the same figures, bit for bit, as the robots
+//! stepped together.
 
 use std::collections::VecDeque;
 use std::num::NonZeroUsize;
+use std::sync::{Mutex, PoisonError};
 
 use nalgebra::Point2;
 use thiserror::Error;
@@ -104,9 +109,9 @@ const YIELD_FACTOR: f64 = 2.0;
 /// The level at which a robot holds: past every scale of [`SLOWER`].
 const HELD: u8 = SLOWER.len() as u8 + 1;
 /// Fleet steps each robot takes on its own between two rounds of measures,
-/// when robots are spread over threads
-/// ([`FleetSimulation::run_to_end_on`]): a divisor of [`REPORT_EVERY`], so
-/// that progress is asked at the same steps.
+/// when robots are spread over threads, and the steps between two questions
+/// of how many threads to use: a divisor of [`REPORT_EVERY`], so that
+/// progress is asked at the same steps.
 pub const BLOCK: u64 = 2048;
 const _: () = assert!(REPORT_EVERY % BLOCK == 0);
 
@@ -718,7 +723,9 @@ impl FleetSimulation {
         threads: Option<NonZeroUsize>,
         progress: &mut dyn Progress,
     ) -> Result<FleetReport, FleetSimulationError> {
-        let independent = self.robots_are_independent();
+        // One robot has nothing to share a thread with: no worker is asked
+        // for.
+        let independent = self.robots_are_independent() && self.robots.len() > 1;
         while !self.done {
             let threads = if independent {
                 threads.unwrap_or_else(|| progress.threads()).get()
@@ -824,28 +831,30 @@ impl FleetSimulation {
         for first in (per_thread..k).step_by(per_thread).rev() {
             groups.push((self.robots.split_off(first), tracks.split_off(first)));
         }
-        let groups = std::thread::scope(|scope| {
-            let others: Vec<_> = groups
-                .into_iter()
-                .rev()
-                .map(|(mut robots, mut tracks)| {
-                    scope.spawn(move || {
-                        step_alone(&mut robots, &mut tracks, steps);
-                        (robots, tracks)
-                    })
-                })
-                .collect();
+        let groups: Vec<_> = groups.into_iter().rev().map(Mutex::new).collect();
+        std::thread::scope(|scope| {
+            let mut others = Vec::with_capacity(groups.len());
+            for group in &groups {
+                let step_group = move || {
+                    let mut group = group.lock().unwrap_or_else(PoisonError::into_inner);
+                    let (robots, tracks) = &mut *group;
+                    step_alone(robots, tracks, steps);
+                };
+                match std::thread::Builder::new().spawn_scoped(scope, step_group) {
+                    Ok(other) => others.push(other),
+                    // No thread to be had: the group steps on this one.
+                    Err(_) => step_group(),
+                }
+            }
             step_alone(&mut self.robots, &mut tracks, steps);
-            others
-                .into_iter()
-                .map(|other| {
-                    other
-                        .join()
-                        .unwrap_or_else(|p| std::panic::resume_unwind(p))
-                })
-                .collect::<Vec<_>>()
+            for other in others {
+                other
+                    .join()
+                    .unwrap_or_else(|p| std::panic::resume_unwind(p));
+            }
         });
-        for (robots, group_tracks) in groups {
+        for group in groups {
+            let (robots, group_tracks) = group.into_inner().unwrap_or_else(PoisonError::into_inner);
             self.robots.extend(robots);
             tracks.extend(group_tracks);
         }
