@@ -14,7 +14,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         out_dir.join("patrol_descriptor.bin"),
         descriptors.encode_to_vec(),
     )?;
+    // Prost's codec with buffers sized per call (src/grpc/codec.rs).
     tonic_prost_build::configure()
+        .codec_path("crate::grpc::codec::SizedProstCodec")
         .build_client(true)
         .build_server(true)
         .compile_fds(descriptors)?;

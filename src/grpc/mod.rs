@@ -13,6 +13,7 @@
 //! service's, when `auth_exempt_health` exempts it.
 
 pub mod admit;
+pub mod codec;
 pub mod convert;
 pub mod patrol;
 pub mod pb;

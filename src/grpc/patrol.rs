@@ -87,16 +87,20 @@ pub async fn start(
     let open = open_session(state, call, permit, first)
         .await
         .map_err(Status::from)?;
-    let placement = convert::Placement {
+    // The session's task holds the session, its robot's messages and how
+    // its batches are placed through boxes: a few words a session, instead
+    // of copies of each in the task's future.
+    let placement = Box::new(convert::Placement {
         frame: open.frame(),
         headings: open.headings(),
-    };
+    });
+    let inbound = Box::new(inbound.map(robot_message));
+    let open = Box::new(open);
     let (tx, rx) = mpsc::channel::<Outbound>(OUTBOUND_BUFFER);
     let state = state.clone();
     let span = tracing::info_span!("patrol.session", robot_id = %open.robot_id());
     tokio::spawn(
         async move {
-            let inbound = inbound.map(robot_message);
             let response = |batch: SessionBatch<'_>| {
                 Box::new(Ok(pb::PatrolResponse {
                     batch: Some(placement.batch(batch.waypoints, || batch.following)),

@@ -397,21 +397,24 @@ pub enum RobotMessage {
 /// resumes the session elsewhere); [`ServiceError::ProgressOutOfRange`] and
 /// [`ServiceError::SessionProtocol`] for a robot that breaks the protocol;
 /// a plan that can go no further, at the chaos member of the first message.
+///
+/// The session stays where `open` put it, on the heap, for the whole run:
+/// an idle session is mostly this future, waiting for its robot, and every
+/// byte of it counts ten thousand times on a busy replica.
 pub async fn run<T>(
     state: &AppState,
-    open: OpenSession,
+    mut open: Box<OpenSession>,
     mut inbound: impl Stream<Item = RobotMessage> + Unpin,
     tx: &mpsc::Sender<T>,
     message: impl Fn(SessionBatch<'_>) -> T,
 ) -> Result<(), ServiceError> {
     let OpenSession {
-        mut session,
+        session,
         opening,
         headings,
-        mut orders,
-        _permit,
+        orders,
         ..
-    } = open;
+    } = &mut *open;
     let _open = state.metrics().open_session();
     let mut phase = state.phase();
     loop {
@@ -431,8 +434,8 @@ pub async fn run<T>(
                     ..cursor
                 },
                 Some(o) => {
-                    let resumes = o.cursor(&session);
-                    orders = Some(o);
+                    let resumes = o.cursor(session);
+                    *orders = Some(o);
                     resumes
                 }
             };
@@ -445,7 +448,7 @@ pub async fn run<T>(
             state.metrics().add_waypoints(batch.len() as u64);
             let batch = SessionBatch {
                 waypoints: &batch,
-                following: if headings { session.following() } else { None },
+                following: if *headings { session.following() } else { None },
                 cursor: sealed,
                 order_updates,
             };
