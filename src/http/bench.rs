@@ -12,14 +12,16 @@
 //!   lines `POST /v1/plans/stream` gives for [`PLAN_REQUEST`] without its
 //!   count, in the service's own chunks, formatted once on the first
 //!   request: the same bytes through the same stream machinery (permit,
-//!   channel, blocking producer), without planning or formatting them.
+//!   write timeout, chunks made on the transport's task as it asks for
+//!   them), without planning or formatting them.
 //!
 //! The benchmark loads the three routes in the same run, so their ratios are
 //! what planning costs over the framework and over the handler a user would
 //! write. Mounted only when `bench_routes` is set; not part of the API and
 //! not in the OpenAPI document.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::collections::VecDeque;
+use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, SystemTime};
 
@@ -35,7 +37,7 @@ use crate::domain::plan::{Finiteness, PlanSpec};
 use crate::error::ServiceError;
 use crate::metrics::Metrics;
 use crate::render::{self, Format};
-use crate::service::stream::Outbox;
+use crate::service::stream::{BatchSource, Ending, Gone, Inline, Outbox, Queued, Sink};
 use crate::wire::plan::{PlanRequest, PlanResponse};
 
 /// Waypoints of the NDJSON stream's baseline: what `bench/http.sh` reads of
@@ -118,7 +120,7 @@ fn stream_chunks(state: &AppState) -> Result<Arc<Vec<Bytes>>, ServiceError> {
 }
 
 /// `POST /bench/stream`: the stream's chunks, sent as the stream sends its
-/// own.
+/// own: one a turn of the same engine, on the transport's task.
 async fn stream_baseline(
     State(state): State<AppState>,
     Extension(call): Extension<Call>,
@@ -128,13 +130,52 @@ async fn stream_baseline(
     let chunks = tokio::task::spawn_blocking(move || stream_chunks(&formatting))
         .await
         .map_err(|e| ServiceError::Internal(format!("the stream baseline: {e}")))??;
-    super::ndjson_stream(&state, &call, Format::Ndjson, move |out, closing, _| {
-        for chunk in chunks.iter() {
-            if closing.load(Ordering::Relaxed) || out.send(chunk.clone()).is_err() {
-                return;
-            }
-        }
+    super::ndjson_inline(&state, &call, Format::Ndjson, |closing, watch| {
+        Inline::new(
+            PreFormatted { chunks, next: 0 },
+            Queue(VecDeque::new()),
+            1,
+            closing,
+            watch,
+        )
     })
+}
+
+/// The baseline's chunks, one after the other.
+struct PreFormatted {
+    chunks: Arc<Vec<Bytes>>,
+    next: usize,
+}
+
+impl BatchSource for PreFormatted {
+    type Item = Bytes;
+
+    fn fill(&mut self, batch: &mut Vec<Bytes>, max: usize) -> Option<Ending> {
+        let end = (self.next + max).min(self.chunks.len());
+        batch.extend_from_slice(&self.chunks[self.next..end]);
+        self.next = end;
+        (end == self.chunks.len()).then_some(Ending::Finished)
+    }
+}
+
+/// The chunks queued for the transport as they are.
+struct Queue(VecDeque<Bytes>);
+
+impl Sink<PreFormatted> for Queue {
+    fn batch(&mut self, _: &PreFormatted, items: &[Bytes], _: Option<&Ending>) -> Result<(), Gone> {
+        self.0.extend(items.iter().cloned());
+        Ok(())
+    }
+
+    fn closing(&mut self, _: &PreFormatted) {}
+}
+
+impl Queued for Queue {
+    type Message = Bytes;
+
+    fn take(&mut self) -> Option<Bytes> {
+        self.0.pop_front()
+    }
 }
 
 /// The benchmark's routes.

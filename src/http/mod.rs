@@ -52,7 +52,7 @@ use utoipa_axum::routes;
 
 use crate::error::ServiceError;
 use crate::metrics::Metrics;
-use crate::service::stream::Outbox;
+use crate::service::stream::{Outbox, ReadWatch};
 use crate::service::{AppState, Call, Settings};
 
 /// The request-id header.
@@ -373,6 +373,38 @@ pub(crate) fn ndjson_stream(
     let body = Body::from_stream(
         tokio_stream::wrappers::ReceiverStream::new(rx).map(Ok::<_, std::convert::Infallible>),
     );
+    Ok((
+        [
+            (axum::http::header::CONTENT_TYPE, format.content_type()),
+            (axum::http::header::CACHE_CONTROL, "no-store"),
+        ],
+        body,
+    )
+        .into_response())
+}
+
+/// An NDJSON response whose chunks are made on the transport's task: the
+/// stream `make` builds from the service's closing flag and a [`ReadWatch`]
+/// holding the stream's permit and gauge (freed once the client has taken
+/// nothing for the write timeout).
+///
+/// # Errors
+/// The stream admission's refusals.
+pub(crate) fn ndjson_inline<S>(
+    state: &AppState,
+    call: &Call,
+    format: crate::render::Format,
+    make: impl FnOnce(Arc<AtomicBool>, ReadWatch) -> S,
+) -> Result<Response, ServiceError>
+where
+    S: tokio_stream::Stream<Item = Bytes> + Send + 'static,
+{
+    let permit = state.admit_stream(call)?;
+    let metrics = Arc::clone(state.metrics());
+    let held = (permit, metrics.open_stream());
+    let watch = ReadWatch::start(held, state.config().write_timeout(), metrics);
+    let stream = make(state.closing_flag(), watch);
+    let body = Body::from_stream(stream.map(Ok::<_, std::convert::Infallible>));
     Ok((
         [
             (axum::http::header::CONTENT_TYPE, format.content_type()),

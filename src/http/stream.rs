@@ -1,13 +1,22 @@
 //! `POST /v1/plans/stream`: waypoints as NDJSON, endless without a count.
 //!
-//! A producer on the blocking pool computes chunks of [`CHUNK`] waypoints and
-//! feeds them to a bounded channel of `stream_buffer` chunks; the response
-//! body drains the channel. A slow client fills the channel and parks the
-//! producer (backpressure); a client that goes away drops the receiver and
-//! the producer stops at its next send, as it does when the client has
-//! taken nothing for `write_timeout_ms`. Each stream holds one chunk being
-//! built plus the channel: O(1) memory, whatever its length.
+//! Waypoint lines are made on the transport's task, a chunk of [`CHUNK`]
+//! waypoints each time the response body is asked for more
+//! ([`Inline`]): nothing waits in a channel and no thread is woken, and a
+//! client that reads slowly is asked for nothing more until it reads (its
+//! stream slot is freed once it has taken nothing for `write_timeout_ms`).
+//! VDA 5050 order updates, heavier per waypoint, are made by a producer on
+//! the blocking pool instead, into a bounded channel of `stream_buffer`
+//! chunks that the response body drains: a slow client fills the channel
+//! and parks the producer (backpressure); a client that goes away drops
+//! the receiver and the producer stops at its next send, as it does when
+//! the client has taken nothing for `write_timeout_ms`. Either way a
+//! stream holds one chunk being built plus what waits to be sent: O(1)
+//! memory, whatever its length.
 
+use std::collections::VecDeque;
+use std::ops::Deref;
+use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use axum::Extension;
@@ -26,7 +35,9 @@ use crate::render::export::headings;
 use crate::render::plan_json::push_waypoint;
 use crate::render::vda5050::OrderUpdates;
 use crate::service::exec::parse_plan;
-use crate::service::stream::{EndReason, Ending, Gone, Outbox, PlanSource, Sink, drive};
+use crate::service::stream::{
+    EndReason, Ending, Gone, Inline, Outbox, Outlet, PlanSource, Queued, Sink, drive,
+};
 use crate::wire::plan::{NextWire, PlanRequest, WaypointWire};
 use patrol_core::Waypoint;
 
@@ -86,38 +97,67 @@ pub async fn create(
         Finiteness::MayBeEndless,
     )
     .await?;
+    if format == Format::Ndjson {
+        let sink =
+            NdjsonWaypoints::new(&spec, format, VecDeque::new(), Arc::clone(state.metrics()));
+        let source = PlanSource::new(&spec);
+        return super::ndjson_inline(&state, &call, format, |closing, watch| {
+            Inline::new(source, sink, CHUNK, closing, watch)
+        });
+    }
     super::ndjson_stream(&state, &call, format, move |out, closing, metrics| {
         produce(&spec, format, out, closing, metrics);
     })
 }
 
-/// Turns waypoint batches into NDJSON chunks on the response's channel.
-struct NdjsonWaypoints<'a> {
-    spec: &'a PlanSpec,
-    out: &'a Outbox<Bytes>,
-    metrics: &'a Metrics,
+/// Turns waypoint batches into NDJSON chunks for `out`: the response's
+/// channel, or the queue the transport takes them from.
+struct NdjsonWaypoints<O, M> {
+    plan: patrol_core::Plan,
+    frame: Option<crate::geo::LocalFrame>,
+    headings: bool,
+    out: O,
+    metrics: M,
     chunk: Vec<u8>,
     /// For `application/vnd.vda5050.order+x-ndjson`: the order updates the
     /// waypoints are gathered into, one a line.
     orders: Option<OrderUpdates>,
 }
 
-impl NdjsonWaypoints<'_> {
+impl<O: Outlet<Bytes>, M: Deref<Target = Metrics>> NdjsonWaypoints<O, M> {
+    /// The lines of `spec`'s waypoints in `format`, into `out`, counted in
+    /// `metrics`.
+    fn new(spec: &PlanSpec, format: Format, out: O, metrics: M) -> Self {
+        let orders = (format == Format::Vda5050OrderUpdates).then(|| {
+            OrderUpdates::new(
+                spec.export.clone(),
+                spec.export.window,
+                spec.export.horizon,
+                spec.plan.vicinity().diameter(),
+            )
+        });
+        Self {
+            plan: spec.plan.clone(),
+            frame: spec.frame,
+            headings: spec.headings,
+            out,
+            metrics,
+            chunk: Vec::with_capacity(CHUNK * 64),
+            orders,
+        }
+    }
+
     /// One waypoint's line, with its longitude and latitude when the plan
     /// is placed on the Earth, and its heading when asked.
     fn waypoint_line(&mut self, w: &Waypoint, yaw: Option<f64>) {
-        let lon_lat = self
-            .spec
-            .frame
-            .as_ref()
-            .map(|f| f.to_geographic([w.x, w.y]));
+        let lon_lat = self.frame.as_ref().map(|f| f.to_geographic([w.x, w.y]));
         // The bytes serde_json writes for the waypoint's `WaypointWire`.
         push_waypoint(&mut self.chunk, w, lon_lat, yaw);
         self.chunk.push(b'\n');
     }
 }
 
-impl Sink<PlanSource> for NdjsonWaypoints<'_> {
+impl<O: Outlet<Bytes>, M: Deref<Target = Metrics>> Sink<PlanSource> for NdjsonWaypoints<O, M> {
     fn batch(
         &mut self,
         source: &PlanSource,
@@ -126,7 +166,7 @@ impl Sink<PlanSource> for NdjsonWaypoints<'_> {
     ) -> Result<(), Gone> {
         self.chunk.clear();
         // The last waypoint's heading faces the next batch's first.
-        let yaws = (self.spec.headings && self.orders.is_none())
+        let yaws = (self.headings && self.orders.is_none())
             .then(|| headings(waypoints, source.following().as_ref()));
         for (i, w) in waypoints.iter().enumerate() {
             match self.orders.as_mut() {
@@ -164,10 +204,20 @@ impl Sink<PlanSource> for NdjsonWaypoints<'_> {
         let state = source.planner().state();
         let end = StreamEnd {
             problem: ServiceError::ShuttingDown.problem(),
-            next: Some(NextWire::new(state, &self.spec.plan)),
+            next: Some(NextWire::new(state, &self.plan)),
         };
-        send_line(self.out, &end);
+        let _ = self.out.send(line(&end));
         tracing::info!(next_index = state.next_index, "stream ended: shutting down");
+    }
+}
+
+/// The transport takes the chunks as it asks for them; a client that took
+/// nothing for the write timeout has its slot freed, and reads no more.
+impl<M: Deref<Target = Metrics>> Queued for NdjsonWaypoints<VecDeque<Bytes>, M> {
+    type Message = Bytes;
+
+    fn take(&mut self) -> Option<Bytes> {
+        self.out.pop_front()
     }
 }
 
@@ -181,21 +231,7 @@ pub fn produce(
     closing: &AtomicBool,
     metrics: &Metrics,
 ) -> EndReason {
-    let orders = (format == Format::Vda5050OrderUpdates).then(|| {
-        OrderUpdates::new(
-            spec.export.clone(),
-            spec.export.window,
-            spec.export.horizon,
-            spec.plan.vicinity().diameter(),
-        )
-    });
-    let mut sink = NdjsonWaypoints {
-        spec,
-        out,
-        metrics,
-        chunk: Vec::with_capacity(CHUNK * 64),
-        orders,
-    };
+    let mut sink = NdjsonWaypoints::new(spec, format, out, metrics);
     let end = drive(&mut PlanSource::new(spec), &mut sink, CHUNK, closing);
     if end == EndReason::ClientGone {
         tracing::debug!("stream ended: client gone");
@@ -203,11 +239,16 @@ pub fn produce(
     end
 }
 
-/// Sends `value` as one NDJSON line, if the client still takes it.
-pub(crate) fn send_line<T: Serialize>(out: &Outbox<Bytes>, value: &T) {
+/// `value` as one NDJSON line.
+fn line<T: Serialize>(value: &T) -> Bytes {
     let mut line = serde_json::to_vec(value).unwrap_or_default();
     line.push(b'\n');
-    let _ = out.send(Bytes::from(line));
+    Bytes::from(line)
+}
+
+/// Sends `value` as one NDJSON line, if the client still takes it.
+pub(crate) fn send_line<T: Serialize>(out: &Outbox<Bytes>, value: &T) {
+    let _ = out.send(line(value));
 }
 
 #[cfg(test)]
