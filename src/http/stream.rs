@@ -211,8 +211,10 @@ impl<O: Outlet<Bytes>, M: Deref<Target = Metrics>> Sink<PlanSource> for NdjsonWa
     }
 }
 
-/// The transport takes the chunks as it asks for them; a client that took
-/// nothing for the write timeout has its slot freed, and reads no more.
+/// The transport takes the chunks as it asks for them. A client that took
+/// nothing for the write timeout has its slot freed; if it reads again, it
+/// gets what was queued and the body ends there, as a stream whose producer
+/// stalled ends.
 impl<M: Deref<Target = Metrics>> Queued for NdjsonWaypoints<VecDeque<Bytes>, M> {
     type Message = Bytes;
 

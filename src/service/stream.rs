@@ -269,7 +269,10 @@ pub trait Queued {
 ///
 /// The transport asks only while its client makes room for more, so a
 /// client that stops reading stops the stream without a send failing; the
-/// [`ReadWatch`] the stream holds frees its slot then.
+/// [`ReadWatch`] the stream holds frees its slot then. A client that reads
+/// as fast as the stream is made would keep the transport's task asking:
+/// each batch spends a unit of the task's Tokio budget, so that the task
+/// yields to the others on its worker once its budget is spent.
 pub struct Inline<S: BatchSource, K> {
     source: S,
     sink: K,
@@ -310,7 +313,7 @@ where
 {
     type Item = K::Message;
 
-    fn poll_next(self: Pin<&mut Self>, _: &mut Context<'_>) -> Poll<Option<K::Message>> {
+    fn poll_next(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<Option<K::Message>> {
         let this = self.get_mut();
         this.watch.read();
         loop {
@@ -328,6 +331,7 @@ where
                 this.sink.abandoned();
                 continue;
             }
+            let budget = std::task::ready!(tokio::task::coop::poll_proceed(cx));
             let end = turn(
                 &mut this.source,
                 &mut this.sink,
@@ -335,6 +339,7 @@ where
                 this.batch_size,
                 &this.closing,
             );
+            budget.made_progress();
             this.ended = end.is_some();
         }
     }
@@ -379,34 +384,40 @@ impl ReadWatch {
         });
         let (stop, mut stopped) = tokio::sync::oneshot::channel::<()>();
         let watched = Arc::clone(&shared);
-        tokio::spawn(async move {
-            let period = write_timeout / WATCH_CHECKS;
-            let mut ticks = tokio::time::interval_at(tokio::time::Instant::now() + period, period);
-            ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-            let (mut seen, mut still) = (watched.reads.load(Ordering::Relaxed), 0);
-            loop {
-                tokio::select! {
-                    _ = &mut stopped => return,
-                    _ = ticks.tick() => {}
+        // In the stream's span, so that a give-up is logged with its request.
+        let span = tracing::Span::current();
+        tokio::spawn(tracing::Instrument::instrument(
+            async move {
+                let period = write_timeout / WATCH_CHECKS;
+                let mut ticks =
+                    tokio::time::interval_at(tokio::time::Instant::now() + period, period);
+                ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+                let (mut seen, mut still) = (watched.reads.load(Ordering::Relaxed), 0);
+                loop {
+                    tokio::select! {
+                        _ = &mut stopped => return,
+                        _ = ticks.tick() => {}
+                    }
+                    let reads = watched.reads.load(Ordering::Relaxed);
+                    if reads != seen {
+                        (seen, still) = (reads, 0);
+                        continue;
+                    }
+                    still += 1;
+                    if still == WATCH_CHECKS {
+                        watched.given_up.store(true, Ordering::Relaxed);
+                        watched.take_held();
+                        metrics.add_write_timeout(Stalled::Stream);
+                        tracing::info!(
+                            write_timeout_ms = write_timeout.as_millis() as u64,
+                            "stream ended: the client took nothing for write_timeout_ms"
+                        );
+                        return;
+                    }
                 }
-                let reads = watched.reads.load(Ordering::Relaxed);
-                if reads != seen {
-                    (seen, still) = (reads, 0);
-                    continue;
-                }
-                still += 1;
-                if still == WATCH_CHECKS {
-                    watched.given_up.store(true, Ordering::Relaxed);
-                    watched.take_held();
-                    metrics.add_write_timeout(Stalled::Stream);
-                    tracing::info!(
-                        write_timeout_ms = write_timeout.as_millis() as u64,
-                        "stream ended: the client took nothing for write_timeout_ms"
-                    );
-                    return;
-                }
-            }
-        });
+            },
+            span,
+        ));
         Self {
             shared,
             _stop: stop,
