@@ -370,17 +370,10 @@ pub(crate) fn ndjson_stream(
         let _open = open;
         span.in_scope(|| produce(&out, &closing, &metrics));
     });
-    let body = Body::from_stream(
-        tokio_stream::wrappers::ReceiverStream::new(rx).map(Ok::<_, std::convert::Infallible>),
-    );
-    Ok((
-        [
-            (axum::http::header::CONTENT_TYPE, format.content_type()),
-            (axum::http::header::CACHE_CONTROL, "no-store"),
-        ],
-        body,
-    )
-        .into_response())
+    Ok(ndjson_response(
+        format,
+        tokio_stream::wrappers::ReceiverStream::new(rx),
+    ))
 }
 
 /// An NDJSON response whose chunks are made on the transport's task: the
@@ -403,16 +396,23 @@ where
     let metrics = Arc::clone(state.metrics());
     let held = (permit, metrics.open_stream());
     let watch = ReadWatch::start(held, state.config().write_timeout(), metrics);
-    let stream = make(state.closing_flag(), watch);
-    let body = Body::from_stream(stream.map(Ok::<_, std::convert::Infallible>));
-    Ok((
+    Ok(ndjson_response(format, make(state.closing_flag(), watch)))
+}
+
+/// A streamed response of `format`'s chunks, never cached.
+fn ndjson_response(
+    format: crate::render::Format,
+    chunks: impl tokio_stream::Stream<Item = Bytes> + Send + 'static,
+) -> Response {
+    let body = Body::from_stream(chunks.map(Ok::<_, std::convert::Infallible>));
+    (
         [
             (axum::http::header::CONTENT_TYPE, format.content_type()),
             (axum::http::header::CACHE_CONTROL, "no-store"),
         ],
         body,
     )
-        .into_response())
+        .into_response()
 }
 
 /// A rendered result as a response.

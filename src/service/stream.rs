@@ -32,6 +32,7 @@ use std::time::{Duration, Instant};
 use patrol_core::Planner;
 use tokio::sync::mpsc;
 use tokio::sync::mpsc::error::TrySendError;
+use tracing::Instrument as _;
 
 use crate::domain::MAX_INDEX;
 use crate::domain::plan::{Length, PlanSpec};
@@ -386,7 +387,7 @@ impl ReadWatch {
         let watched = Arc::clone(&shared);
         // In the stream's span, so that a give-up is logged with its request.
         let span = tracing::Span::current();
-        tokio::spawn(tracing::Instrument::instrument(
+        tokio::spawn(
             async move {
                 let period = write_timeout / WATCH_CHECKS;
                 let mut ticks =
@@ -415,9 +416,9 @@ impl ReadWatch {
                         return;
                     }
                 }
-            },
-            span,
-        ));
+            }
+            .instrument(span),
+        );
         Self {
             shared,
             _stop: stop,
