@@ -134,9 +134,9 @@ impl PlanSpec {
         };
         let mut planner = self.plan.waypoints_from(self.start);
         let mut waypoints = Vec::with_capacity(count as usize);
-        for w in planner.by_ref().take(count as usize) {
-            waypoints.push(w.map_err(|e| ServiceError::invalid("/chaos", e.to_string()))?);
-        }
+        planner
+            .extend_into(count as usize, &mut waypoints)
+            .map_err(|e| ServiceError::invalid("/chaos", e.to_string()))?;
         // Measured on the waypoints just computed, not on a second pass.
         let containment = containment_of(&self.plan, &self.curve, &waypoints)
             .map_err(|e| ServiceError::Internal(format!("containment settings: {e}")))?;

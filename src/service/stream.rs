@@ -500,28 +500,31 @@ impl BatchSource for PlanSource {
     type Item = Waypoint;
 
     fn fill(&mut self, batch: &mut Vec<Waypoint>, max: usize) -> Option<Ending> {
-        let n = self
+        let wanted = self
             .remaining
             .map_or(max, |left| left.min(max as u64) as usize);
-        for _ in 0..n {
-            if self.planner.state().next_index > MAX_INDEX {
+        // Waypoints up to MAX_INDEX (included) may still be numbered.
+        let numbered = (MAX_INDEX + 1).saturating_sub(self.planner.state().next_index);
+        let n = wanted.min(usize::try_from(numbered).unwrap_or(usize::MAX));
+        let produced = match self.planner.extend_into(n, batch) {
+            Ok(produced) => produced,
+            Err(e) => {
                 return Some(Ending::Failed(ServiceError::invalid(
-                    "/start_index",
-                    format!(
-                        "the stream reached waypoint index {MAX_INDEX}, the largest a plan numbers exactly; start a new plan"
-                    ),
+                    "/chaos",
+                    e.to_string(),
                 )));
             }
-            match self.planner.next() {
-                Some(Ok(w)) => batch.push(w),
-                Some(Err(e)) => {
-                    return Some(Ending::Failed(ServiceError::invalid(
-                        "/chaos",
-                        e.to_string(),
-                    )));
-                }
-                None => return Some(Ending::Finished),
-            }
+        };
+        if produced < n {
+            return Some(Ending::Finished);
+        }
+        if n < wanted {
+            return Some(Ending::Failed(ServiceError::invalid(
+                "/start_index",
+                format!(
+                    "the stream reached waypoint index {MAX_INDEX}, the largest a plan numbers exactly; start a new plan"
+                ),
+            )));
         }
         if let Some(left) = self.remaining.as_mut() {
             *left -= batch.len() as u64;

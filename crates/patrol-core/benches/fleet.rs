@@ -54,9 +54,7 @@ fn one_robot(planner: &Planner, total: usize, plan: usize) -> f64 {
     let mut sum = 0.0;
     for _ in 0..total / plan {
         let mut waypoints = Vec::with_capacity(plan);
-        for w in planner.by_ref().take(plan) {
-            waypoints.push(w.unwrap());
-        }
+        planner.extend_into(plan, &mut waypoints).unwrap();
         sum += waypoints[plan - 1].x;
     }
     sum

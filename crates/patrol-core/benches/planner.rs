@@ -49,6 +49,22 @@ fn drain(plan: &Plan, steps: u64) -> f64 {
     sum
 }
 
+/// As [`drain`], the waypoints pushed in batches of 1,024 by
+/// `Planner::extend_into`, as a stream fills its batches.
+fn drain_extended(plan: &Plan, steps: u64) -> f64 {
+    let mut planner = plan.waypoints();
+    let mut batch = Vec::with_capacity(1024);
+    let mut sum = 0.0;
+    let mut left = steps as usize;
+    while left > 0 {
+        batch.clear();
+        let n = planner.extend_into(left.min(1024), &mut batch).unwrap();
+        sum += batch.iter().map(|w| w.x + w.y).sum::<f64>();
+        left -= n;
+    }
+    sum
+}
+
 fn planner(c: &mut Criterion) {
     let plans = [
         (
@@ -76,6 +92,9 @@ fn planner(c: &mut Criterion) {
     });
     for (name, plan) in &plans {
         group.bench_function(*name, |b| b.iter(|| drain(plan, black_box(STEPS))));
+        group.bench_function(format!("{name}_extended"), |b| {
+            b.iter(|| drain_extended(plan, black_box(STEPS)))
+        });
     }
     group.finish();
 

@@ -289,7 +289,124 @@ impl Planner {
     pub fn following(&self) -> Option<Waypoint> {
         self.clone().next().and_then(Result::ok)
     }
+
+    /// Pushes the next `count` waypoints onto `out`: bit for bit what
+    /// `count` calls of [`Iterator::next`] yield, the same operations in the
+    /// same order, made faster for a map with a proven bound by a loop with
+    /// the vicinity transform's adaptation and orientation fixed at compile
+    /// time, the contour's samples walked as a slice up to each lap's end,
+    /// and nothing but eq. (1) on the orbit's dependency chain (the
+    /// waypoints of eq. 13 hang off it). Returns how many were pushed:
+    /// fewer than `count` only when the planner had stopped.
+    ///
+    /// `out` is any [`Extend`] of waypoints: a `Vec<Waypoint>`, or columns
+    /// of a batch message.
+    ///
+    /// # Errors
+    /// The orbit left its validated region (non-classical maps only): `out`
+    /// then holds the waypoints before it and the planner is stopped.
+    pub fn extend_into<R: Extend<Waypoint>>(
+        &mut self,
+        count: usize,
+        out: &mut R,
+    ) -> Result<usize, PlanError> {
+        if count >= BLOCKED_MIN && !self.stopped && self.plan.chaos.bound_is_proven() {
+            if self.epochs.is_none() {
+                self.step_fused(count, out);
+            } else {
+                step_group::<1, R>(std::slice::from_mut(self), count, std::slice::from_mut(out));
+            }
+            return Ok(count);
+        }
+        for done in 0..count {
+            match self.next() {
+                Some(Ok(w)) => out.extend(std::iter::once(w)),
+                Some(Err(e)) => return Err(e),
+                None => return Ok(done),
+            }
+        }
+        Ok(count)
+    }
+
+    /// [`Planner::extend_into`] for a plan in the paper's mode (no epochs)
+    /// with a proven bound: never fails.
+    fn step_fused<R: Extend<Waypoint>>(&mut self, count: usize, out: &mut R) {
+        let plan = self.plan.clone();
+        let HenonParams { a, b } = plan.chaos.params();
+        plan.transform.specialised(FusedWaypoints {
+            a,
+            b,
+            samples: plan.contour.samples(),
+            count,
+            planner: self,
+            out,
+        });
+    }
 }
+
+/// A run of one planner's waypoints in one loop: each step of eq. (1), in
+/// the contract's order (as `HenonParams::step`), then its waypoint
+/// (eq. 13) from the lane's next sample.
+struct FusedWaypoints<'a, R> {
+    a: f64,
+    b: f64,
+    samples: &'a [ContourSample],
+    count: usize,
+    planner: &'a mut Planner,
+    out: &'a mut R,
+}
+
+impl<R: Extend<Waypoint>> OffsetKernel for FusedWaypoints<'_, R> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self, offset: impl Fn(HenonState, Vector2<f64>) -> Vector2<f64> + Copy) {
+        let Self {
+            a,
+            b,
+            samples,
+            count,
+            planner,
+            out,
+        } = self;
+        let p = samples.len();
+        let (mut x, mut y) = (planner.state.henon.x, planner.state.henon.y);
+        let mut at = planner.sample;
+        let mut next = planner.state.next_index;
+        let mut done = 0;
+        // In runs up to the lap's end, the samples' slice walked in turn.
+        while done < count {
+            let run = (count - done).min(p - at);
+            let first = next;
+            out.extend(samples[at..at + run].iter().zip(0..).map(
+                |(c, i): (&ContourSample, u64)| {
+                    (x, y) = ((y + 1.0) - (a * x) * x, b * x);
+                    let o = offset(HenonState::new(x, y), c.tangent);
+                    Waypoint {
+                        index: first + i,
+                        x: c.point.x + o.x,
+                        y: c.point.y + o.y,
+                    }
+                },
+            ));
+            done += run;
+            next += run as u64;
+            at += run;
+            if at == p {
+                at = 0;
+            }
+        }
+        planner.state = PlanState {
+            next_index: next,
+            henon: HenonState::new(x, y),
+        };
+        planner.sample = at;
+    }
+}
+
+/// Fewest waypoints [`Planner::extend_into`] makes in its fast loops: below
+/// it, their set-up costs more than they save.
+const BLOCKED_MIN: usize = 16;
 
 impl Iterator for Planner {
     type Item = Result<Waypoint, PlanError>;
@@ -396,10 +513,10 @@ fn step_shared(planners: &mut [Planner], count: usize, rows: &mut [Vec<Waypoint>
         let left = planners.len() - first;
         let (lanes, rows) = (&mut planners[first..], &mut rows[first..]);
         first += match left {
-            8.. => step_group::<8>(lanes, count, rows),
-            4.. => step_group::<4>(lanes, count, rows),
-            2.. => step_group::<2>(lanes, count, rows),
-            _ => step_group::<1>(lanes, count, rows),
+            8.. => step_group::<8, _>(lanes, count, rows),
+            4.. => step_group::<4, _>(lanes, count, rows),
+            2.. => step_group::<2, _>(lanes, count, rows),
+            _ => step_group::<1, _>(lanes, count, rows),
         };
     }
 }
@@ -419,10 +536,10 @@ const ORBIT_BLOCK: usize = 128;
 // Indexed loops: each step walks the lanes' arrays side by side.
 #[allow(clippy::needless_range_loop)]
 #[inline(never)]
-fn step_group<const N: usize>(
+fn step_group<const N: usize, R: Extend<Waypoint>>(
     planners: &mut [Planner],
     count: usize,
-    rows: &mut [Vec<Waypoint>],
+    rows: &mut [R],
 ) -> usize {
     let lanes = &mut planners[..N];
     let plan = lanes[0].plan.clone();
@@ -528,17 +645,17 @@ fn henon_lanes<const N: usize>(a: f64, b: f64, xs: [f64; N], ys: [f64; N]) -> ([
 /// One lane's waypoints from a block of its orbit (eq. 13), pushed onto
 /// its row: the lane's samples in turn from `at`, its indices from `next`
 /// (both left after the block).
-struct LaneWaypoints<'a, const N: usize> {
+struct LaneWaypoints<'a, const N: usize, R> {
     orbit_x: &'a [[f64; N]],
     orbit_y: &'a [[f64; N]],
     lane: usize,
     samples: &'a [ContourSample],
     at: &'a mut usize,
     next: &'a mut u64,
-    out: &'a mut Vec<Waypoint>,
+    out: &'a mut R,
 }
 
-impl<const N: usize> OffsetKernel for LaneWaypoints<'_, N> {
+impl<const N: usize, R: Extend<Waypoint>> OffsetKernel for LaneWaypoints<'_, N, R> {
     type Output = ();
 
     #[inline(always)]

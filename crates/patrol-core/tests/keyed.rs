@@ -87,6 +87,29 @@ proptest! {
     }
 
     #[test]
+    fn keyed_waypoints_extended_in_chunks_are_the_iterator_s(
+        secret in any_secret(),
+        m in prop_oneof![Just(1u64), 2u64..300, Just(4096u64)],
+        tangent in any::<bool>(),
+        start in 0u64..1_000,
+        chunks in prop::collection::vec(0usize..700, 1..8),
+    ) {
+        let orientation = if tangent { Orientation::Tangent } else { Orientation::Fixed };
+        let plan = keyed(&circle(), 40, fit(1.6, orientation), secret, m);
+        let total: usize = chunks.iter().sum();
+        let mut planner = plan.waypoints_from(plan.state_at(start).unwrap());
+        let mut extended = Vec::new();
+        for &count in &chunks {
+            prop_assert_eq!(planner.extend_into(count, &mut extended).unwrap(), count);
+        }
+        let extended: Vec<_> = extended.iter().map(|w| (w.index, w.x.to_bits(), w.y.to_bits())).collect();
+        prop_assert_eq!(extended, bits(&plan, start, total));
+        let mut reference = plan.waypoints_from(plan.state_at(start).unwrap());
+        reference.by_ref().take(total).for_each(drop);
+        prop_assert_eq!(planner.state(), reference.state());
+    }
+
+    #[test]
     fn a_keyed_plan_resumes_bit_identically_from_any_index_or_state(
         secret in any_secret(),
         m in 1u64..300,

@@ -131,6 +131,46 @@ proptest! {
     }
 
     #[test]
+    fn waypoints_extended_in_chunks_are_the_iterator_s(
+        contour in any_contour(),
+        samples in 2u64..500,
+        d in diameter(),
+        kind in 0u8..3,
+        orientation in orientation(),
+        seed in seed_in_omega(),
+        start in 0u64..1_000,
+        chunks in prop::collection::vec(0usize..700, 1..8),
+    ) {
+        let adaptation = match kind {
+            0 => Adaptation::None,
+            1 => Adaptation::Paper { diameter: d },
+            _ => Adaptation::Fit { diameter: d },
+        };
+        let plan = plan(&contour, samples, adaptation, orientation, seed);
+        let total: usize = chunks.iter().sum();
+        let one_by_one: Vec<_> = plan
+            .waypoints_from(plan.state_at(start).unwrap())
+            .take(total)
+            .map(Result::unwrap)
+            .collect();
+        let mut planner = plan.waypoints_from(plan.state_at(start).unwrap());
+        let mut extended = Vec::new();
+        for &count in &chunks {
+            prop_assert_eq!(planner.extend_into(count, &mut extended).unwrap(), count);
+        }
+        prop_assert_eq!(extended.len(), total);
+        for (a, b) in one_by_one.iter().zip(&extended) {
+            prop_assert_eq!(a.index, b.index);
+            prop_assert_eq!(a.x.to_bits(), b.x.to_bits());
+            prop_assert_eq!(a.y.to_bits(), b.y.to_bits());
+        }
+        let mut reference = plan.waypoints_from(plan.state_at(start).unwrap());
+        reference.by_ref().take(total).for_each(drop);
+        prop_assert_eq!(planner.state(), reference.state());
+        prop_assert_eq!(planner.next().map(Result::unwrap), reference.next().map(Result::unwrap));
+    }
+
+    #[test]
     fn resuming_from_any_saved_state_reproduces_the_sequence(
         contour in any_contour(),
         samples in 2u64..500,

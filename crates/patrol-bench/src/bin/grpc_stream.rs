@@ -35,6 +35,7 @@ use patrol::grpc::pb::patrol_planner_client::PatrolPlannerClient;
 use patrol::grpc::pb::patrol_planner_server::{PatrolPlanner, PatrolPlannerServer};
 use patrol::grpc::service::BoxStream;
 use patrol::grpc::{convert, pb};
+use patrol::service::stream::{BatchSource as _, PlanSource};
 use patrol::{Application, Config, session};
 use tokio::net::TcpListener;
 use tokio::sync::mpsc;
@@ -354,7 +355,7 @@ fn time_per_call(mut f: impl FnMut()) -> Duration {
 }
 
 /// The producer's parts, without transport: per batch of `batch_size`, the
-/// planner's waypoints, the batch message, and the sealed cursor.
+/// planner's waypoints (as the stream's source fills a batch), the batch message, and the sealed cursor.
 fn producer_parts(config: &Config, batch_size: usize) -> anyhow::Result<[Duration; 3]> {
     let keys = config.cursor_key_ring()?.context("a cursor key")?;
     let (wire, _) = convert::plan_request(&plan())?;
@@ -364,17 +365,20 @@ fn producer_parts(config: &Config, batch_size: usize) -> anyhow::Result<[Duratio
         Finiteness::MayBeEndless,
     )?;
     let plan_bytes = session::plan_bytes(&wire);
-    let mut planner = spec.plan.waypoints_from(spec.start);
+    let mut source = PlanSource::new(&spec);
     let mut waypoints = Vec::with_capacity(batch_size);
     let plan = time_per_call(|| {
         waypoints.clear();
-        waypoints.extend(planner.by_ref().take(batch_size).map(Result::unwrap));
+        assert!(
+            source.fill(&mut waypoints, batch_size).is_none(),
+            "an endless plan"
+        );
         black_box(&waypoints);
     });
     let message = time_per_call(|| {
         black_box(convert::batch(black_box(&waypoints)));
     });
-    let state = planner.state();
+    let state = source.planner().state();
     let now = SystemTime::now();
     let seal = time_per_call(|| {
         black_box(session::seal_plan_cursor(&keys, ROBOT, &plan_bytes, state, None, now).unwrap());
