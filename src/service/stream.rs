@@ -77,7 +77,8 @@ pub enum Gone {
 }
 
 /// The sending end of a stream: a bounded channel to the transport, and
-/// how long the client may take to make room in it.
+/// how long the client may take to make room in it. The channel's only
+/// sender.
 #[derive(Debug)]
 pub struct Outbox<T> {
     tx: mpsc::Sender<T>,
@@ -97,8 +98,15 @@ impl<T> Outbox<T> {
     }
 
     /// Sends `item`, waiting while the channel is full until the client
-    /// takes an earlier item, for at most the write timeout. Blocks the
+    /// takes earlier items, for at most the write timeout. Blocks the
     /// thread: for producers on the blocking pool.
+    ///
+    /// A full channel is waited on until the client has taken half of it,
+    /// not one item: a producer faster than its client then sleeps and is
+    /// woken once per half channel instead of once per item, while the
+    /// client still has the other half to read. A client that took less
+    /// than that within the write timeout, but something, is not stalled:
+    /// the item goes into the room it made.
     ///
     /// # Errors
     /// [`Gone::Left`] when the receiver is gone; [`Gone::Stalled`] (logged
@@ -109,10 +117,19 @@ impl<T> Outbox<T> {
             Err(TrySendError::Closed(_)) => return Err(Gone::Left),
             Err(TrySendError::Full(item)) => item,
         };
-        match block_on_within(self.tx.send(item), self.write_timeout) {
-            Some(Ok(())) => Ok(()),
-            Some(Err(_)) => Err(Gone::Left),
-            None => {
+        let half = (self.tx.max_capacity() / 2).max(1);
+        // The room is reserved only to wait for it: released at once, it
+        // stays free for this, the channel's only producer.
+        match block_on_within(self.tx.reserve_many(half), self.write_timeout) {
+            Some(Ok(room)) => drop(room),
+            Some(Err(_)) => return Err(Gone::Left),
+            // Less than half taken: the try below tells whether any was.
+            None => {}
+        }
+        match self.tx.try_send(item) {
+            Ok(()) => Ok(()),
+            Err(TrySendError::Closed(_)) => Err(Gone::Left),
+            Err(TrySendError::Full(_)) => {
                 self.metrics.add_write_timeout(Stalled::Stream);
                 tracing::info!(
                     write_timeout_ms = self.write_timeout.as_millis() as u64,
@@ -714,6 +731,64 @@ mod tests {
         drop(out);
         assert_eq!(reader.join().unwrap(), (0..50).collect::<Vec<_>>());
         assert_eq!(metrics.write_timeouts(Stalled::Stream), 0);
+    }
+
+    #[test]
+    fn a_full_outbox_waits_for_its_client_to_take_half_of_it() {
+        let (out, mut rx, metrics) = outbox(4, Duration::from_secs(60));
+        for n in 0..4 {
+            out.send(n).unwrap();
+        }
+        // How many items the reader has started to take.
+        let taking = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let reader = {
+            let taking = Arc::clone(&taking);
+            std::thread::spawn(move || {
+                let mut got = Vec::new();
+                loop {
+                    taking.fetch_add(1, Ordering::SeqCst);
+                    let Some(n) = rx.blocking_recv() else {
+                        return got;
+                    };
+                    got.push(n);
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+            })
+        };
+        assert_eq!(out.send(4), Ok(()));
+        // Woken once two items (half the channel) were taken, not one.
+        assert!(taking.load(Ordering::SeqCst) >= 2);
+        drop(out);
+        assert_eq!(reader.join().unwrap(), (0..5).collect::<Vec<_>>());
+        assert_eq!(metrics.write_timeouts(Stalled::Stream), 0);
+    }
+
+    #[test]
+    fn a_client_that_took_less_than_half_is_not_stalled() {
+        let (out, mut rx, metrics) = outbox(4, Duration::from_millis(300));
+        for n in 0..4 {
+            out.send(n).unwrap();
+        }
+        // The reader takes one item, then nothing until told.
+        let (go_on, wait) = std::sync::mpsc::channel::<()>();
+        let reader = std::thread::spawn(move || {
+            // Most likely while the producer already waits.
+            std::thread::sleep(Duration::from_millis(50));
+            let mut got = vec![rx.blocking_recv().unwrap()];
+            wait.recv().unwrap();
+            while let Some(n) = rx.blocking_recv() {
+                got.push(n);
+            }
+            got
+        });
+        // Room for one item came within the write timeout, not for two.
+        assert_eq!(out.send(4), Ok(()));
+        assert_eq!(metrics.write_timeouts(Stalled::Stream), 0);
+        // Nothing more taken: the next send stalls.
+        assert_eq!(out.send(5), Err(Gone::Stalled));
+        go_on.send(()).unwrap();
+        drop(out);
+        assert_eq!(reader.join().unwrap(), (0..5).collect::<Vec<_>>());
     }
 
     #[test]
