@@ -70,6 +70,15 @@ fn diameter() -> impl Strategy<Value = f64> {
     (-2.0f64..=3.0).prop_map(|e| 10f64.powf(e))
 }
 
+/// Each adaptation, with a diameter from [`diameter`].
+fn adaptation() -> impl Strategy<Value = Adaptation> {
+    prop_oneof![
+        Just(Adaptation::None),
+        diameter().prop_map(|d| Adaptation::Paper { diameter: d }),
+        diameter().prop_map(|d| Adaptation::Fit { diameter: d }),
+    ]
+}
+
 fn orientation() -> impl Strategy<Value = Orientation> {
     prop_oneof![Just(Orientation::Fixed), Just(Orientation::Tangent)]
 }
@@ -113,16 +122,10 @@ proptest! {
     fn every_adaptation_gives_finite_waypoints(
         contour in any_contour(),
         samples in 2u64..500,
-        d in diameter(),
-        kind in 0u8..3,
+        adaptation in adaptation(),
         orientation in orientation(),
         seed in seed_in_omega(),
     ) {
-        let adaptation = match kind {
-            0 => Adaptation::None,
-            1 => Adaptation::Paper { diameter: d },
-            _ => Adaptation::Fit { diameter: d },
-        };
         let plan = plan(&contour, samples, adaptation, orientation, seed);
         for w in plan.waypoints().take(STEPS) {
             let w = w.unwrap();
@@ -134,18 +137,12 @@ proptest! {
     fn waypoints_extended_in_chunks_are_the_iterator_s(
         contour in any_contour(),
         samples in 2u64..500,
-        d in diameter(),
-        kind in 0u8..3,
+        adaptation in adaptation(),
         orientation in orientation(),
         seed in seed_in_omega(),
         start in 0u64..1_000,
         chunks in prop::collection::vec(0usize..700, 1..8),
     ) {
-        let adaptation = match kind {
-            0 => Adaptation::None,
-            1 => Adaptation::Paper { diameter: d },
-            _ => Adaptation::Fit { diameter: d },
-        };
         let plan = plan(&contour, samples, adaptation, orientation, seed);
         let total: usize = chunks.iter().sum();
         let one_by_one: Vec<_> = plan
