@@ -397,7 +397,7 @@ settings! {
     max_streams_per_client: usize = 16, "16", "max-streams-per-client", "PATROL_MAX_STREAMS_PER_CLIENT";
     /// Most HTTP connections open at once from one client address; a connection beyond it is answered 429 and closed (beyond twice it, closed unanswered). Behind a proxy or NAT, its clients share one address.
     max_connections_per_client: usize = 256, "256", "max-connections-per-client", "PATROL_MAX_CONNECTIONS_PER_CLIENT";
-    /// Messages a producer thread may have ready ahead of a slow client, per stream: chunks of 64 robot states or VDA 5050 order updates, or gRPC batches above 512 waypoints (64 for a plan placed on the Earth); a plan's NDJSON waypoints and smaller gRPC batches are made as the transport asks for them, without a producer.
+    /// Messages a producer thread may have ready ahead of a slow client, per stream: chunks of 64 robot states or VDA 5050 order updates, or gRPC batches above 512 waypoints (64 for a plan placed on the Earth); a plan's NDJSON waypoints and smaller gRPC batches are made as the transport asks for them, without a producer. A producer that finds the buffer full waits until its client has taken half of it.
     stream_buffer: usize = 16, "16", "stream-buffer", "PATROL_STREAM_BUFFER";
     /// On shutdown, time spent reporting not-ready while still serving, in milliseconds, so load balancers stop routing here first.
     drain_delay_ms: u64 = 0, "0", "drain-delay-ms", "PATROL_DRAIN_DELAY_MS";
