@@ -299,28 +299,25 @@ impl Planner {
     /// waypoints of eq. 13 hang off it). Returns how many were pushed:
     /// fewer than `count` only when the planner had stopped.
     ///
-    /// `out` is any [`Extend`] of waypoints: a `Vec<Waypoint>`, or columns
-    /// of a batch message.
-    ///
     /// # Errors
     /// The orbit left its validated region (non-classical maps only): `out`
     /// then holds the waypoints before it and the planner is stopped.
-    pub fn extend_into<R: Extend<Waypoint>>(
+    pub fn extend_into(
         &mut self,
         count: usize,
-        out: &mut R,
+        out: &mut Vec<Waypoint>,
     ) -> Result<usize, PlanError> {
         if count >= BLOCKED_MIN && !self.stopped && self.plan.chaos.bound_is_proven() {
             if self.epochs.is_none() {
                 self.step_fused(count, out);
             } else {
-                step_group::<1, R>(std::slice::from_mut(self), count, std::slice::from_mut(out));
+                step_group::<1>(std::slice::from_mut(self), count, std::slice::from_mut(out));
             }
             return Ok(count);
         }
         for done in 0..count {
             match self.next() {
-                Some(Ok(w)) => out.extend(std::iter::once(w)),
+                Some(Ok(w)) => out.push(w),
                 Some(Err(e)) => return Err(e),
                 None => return Ok(done),
             }
@@ -330,15 +327,21 @@ impl Planner {
 
     /// [`Planner::extend_into`] for a plan in the paper's mode (no epochs)
     /// with a proven bound: never fails.
-    fn step_fused<R: Extend<Waypoint>>(&mut self, count: usize, out: &mut R) {
-        let plan = self.plan.clone();
+    fn step_fused(&mut self, count: usize, out: &mut Vec<Waypoint>) {
+        let Planner {
+            plan,
+            state,
+            sample,
+            ..
+        } = self;
         let HenonParams { a, b } = plan.chaos.params();
         plan.transform.specialised(FusedWaypoints {
             a,
             b,
             samples: plan.contour.samples(),
             count,
-            planner: self,
+            state,
+            sample,
             out,
         });
     }
@@ -347,16 +350,18 @@ impl Planner {
 /// A run of one planner's waypoints in one loop: each step of eq. (1), in
 /// the contract's order (as `HenonParams::step`), then its waypoint
 /// (eq. 13) from the lane's next sample.
-struct FusedWaypoints<'a, R> {
+struct FusedWaypoints<'a> {
     a: f64,
     b: f64,
     samples: &'a [ContourSample],
     count: usize,
-    planner: &'a mut Planner,
-    out: &'a mut R,
+    /// The planner's state and `next_index mod p`, left after the run.
+    state: &'a mut PlanState,
+    sample: &'a mut usize,
+    out: &'a mut Vec<Waypoint>,
 }
 
-impl<R: Extend<Waypoint>> OffsetKernel for FusedWaypoints<'_, R> {
+impl OffsetKernel for FusedWaypoints<'_> {
     type Output = ();
 
     #[inline(always)]
@@ -366,13 +371,14 @@ impl<R: Extend<Waypoint>> OffsetKernel for FusedWaypoints<'_, R> {
             b,
             samples,
             count,
-            planner,
+            state,
+            sample,
             out,
         } = self;
         let p = samples.len();
-        let (mut x, mut y) = (planner.state.henon.x, planner.state.henon.y);
-        let mut at = planner.sample;
-        let mut next = planner.state.next_index;
+        let (mut x, mut y) = (state.henon.x, state.henon.y);
+        let mut at = *sample;
+        let mut next = state.next_index;
         let mut done = 0;
         // In runs up to the lap's end, the samples' slice walked in turn.
         while done < count {
@@ -396,11 +402,11 @@ impl<R: Extend<Waypoint>> OffsetKernel for FusedWaypoints<'_, R> {
                 at = 0;
             }
         }
-        planner.state = PlanState {
+        *state = PlanState {
             next_index: next,
             henon: HenonState::new(x, y),
         };
-        planner.sample = at;
+        *sample = at;
     }
 }
 
@@ -513,10 +519,10 @@ fn step_shared(planners: &mut [Planner], count: usize, rows: &mut [Vec<Waypoint>
         let left = planners.len() - first;
         let (lanes, rows) = (&mut planners[first..], &mut rows[first..]);
         first += match left {
-            8.. => step_group::<8, _>(lanes, count, rows),
-            4.. => step_group::<4, _>(lanes, count, rows),
-            2.. => step_group::<2, _>(lanes, count, rows),
-            _ => step_group::<1, _>(lanes, count, rows),
+            8.. => step_group::<8>(lanes, count, rows),
+            4.. => step_group::<4>(lanes, count, rows),
+            2.. => step_group::<2>(lanes, count, rows),
+            _ => step_group::<1>(lanes, count, rows),
         };
     }
 }
@@ -536,10 +542,10 @@ const ORBIT_BLOCK: usize = 128;
 // Indexed loops: each step walks the lanes' arrays side by side.
 #[allow(clippy::needless_range_loop)]
 #[inline(never)]
-fn step_group<const N: usize, R: Extend<Waypoint>>(
+fn step_group<const N: usize>(
     planners: &mut [Planner],
     count: usize,
-    rows: &mut [R],
+    rows: &mut [Vec<Waypoint>],
 ) -> usize {
     let lanes = &mut planners[..N];
     let plan = lanes[0].plan.clone();
@@ -645,17 +651,17 @@ fn henon_lanes<const N: usize>(a: f64, b: f64, xs: [f64; N], ys: [f64; N]) -> ([
 /// One lane's waypoints from a block of its orbit (eq. 13), pushed onto
 /// its row: the lane's samples in turn from `at`, its indices from `next`
 /// (both left after the block).
-struct LaneWaypoints<'a, const N: usize, R> {
+struct LaneWaypoints<'a, const N: usize> {
     orbit_x: &'a [[f64; N]],
     orbit_y: &'a [[f64; N]],
     lane: usize,
     samples: &'a [ContourSample],
     at: &'a mut usize,
     next: &'a mut u64,
-    out: &'a mut R,
+    out: &'a mut Vec<Waypoint>,
 }
 
-impl<const N: usize, R: Extend<Waypoint>> OffsetKernel for LaneWaypoints<'_, N, R> {
+impl<const N: usize> OffsetKernel for LaneWaypoints<'_, N> {
     type Output = ();
 
     #[inline(always)]
