@@ -32,7 +32,7 @@ use crate::error::{Problem, ServiceError};
 use crate::metrics::Metrics;
 use crate::render::Format;
 use crate::render::export::headings;
-use crate::render::plan_json::push_waypoint;
+use crate::render::plan_json::push_waypoint_lines;
 use crate::render::vda5050::OrderUpdates;
 use crate::service::exec::parse_plan;
 use crate::service::stream::{
@@ -146,15 +146,6 @@ impl<O: Outlet<Bytes>, M: Deref<Target = Metrics>> NdjsonWaypoints<O, M> {
             orders,
         }
     }
-
-    /// One waypoint's line, with its longitude and latitude when the plan
-    /// is placed on the Earth, and its heading when asked.
-    fn waypoint_line(&mut self, w: &Waypoint, yaw: Option<f64>) {
-        let lon_lat = self.frame.as_ref().map(|f| f.to_geographic([w.x, w.y]));
-        // The bytes serde_json writes for the waypoint's `WaypointWire`.
-        push_waypoint(&mut self.chunk, w, lon_lat, yaw);
-        self.chunk.push(b'\n');
-    }
 }
 
 impl<O: Outlet<Bytes>, M: Deref<Target = Metrics>> Sink<PlanSource> for NdjsonWaypoints<O, M> {
@@ -168,15 +159,25 @@ impl<O: Outlet<Bytes>, M: Deref<Target = Metrics>> Sink<PlanSource> for NdjsonWa
         // The last waypoint's heading faces the next batch's first.
         let yaws = (self.headings && self.orders.is_none())
             .then(|| headings(waypoints, source.following().as_ref()));
-        for (i, w) in waypoints.iter().enumerate() {
-            match self.orders.as_mut() {
-                Some(orders) => {
+        match self.orders.as_mut() {
+            Some(orders) => {
+                for w in waypoints {
                     if let Some(update) = orders.push(*w) {
                         self.chunk.extend_from_slice(&update);
                         self.chunk.push(b'\n');
                     }
                 }
-                None => self.waypoint_line(w, yaws.as_ref().map(|y| y[i])),
+            }
+            // The bytes serde_json writes for each waypoint's
+            // `WaypointWire`, with its longitude and latitude when the plan
+            // is placed on the Earth, and its heading when asked.
+            None => {
+                push_waypoint_lines(
+                    &mut self.chunk,
+                    waypoints,
+                    self.frame.as_ref(),
+                    yaws.as_deref(),
+                );
             }
         }
         if matches!(ending, Some(Ending::Finished))

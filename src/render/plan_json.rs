@@ -15,6 +15,7 @@
 
 use super::writer::{Record, Writer};
 use crate::domain::plan::{PlanOutput, PlanSpec};
+use crate::geo::LocalFrame;
 use patrol_core::Waypoint;
 
 /// Bytes reserved per waypoint: the longest `{"index":…,"x":…,"y":…},`, a
@@ -153,15 +154,24 @@ fn waypoint_object(
     r.raw(b"}");
 }
 
-/// [`waypoint_object`] into `out`, for the NDJSON stream's lines.
-pub(crate) fn push_waypoint(
+/// Each of `waypoints` as a line of the NDJSON stream, its object
+/// ([`waypoint_object`]) and a newline: with its longitude and latitude when
+/// `frame` places the plan on the Earth, and its heading from `yaws` when
+/// given.
+pub(crate) fn push_waypoint_lines(
     out: &mut Vec<u8>,
-    waypoint: &Waypoint,
-    lon_lat: Option<[f64; 2]>,
-    yaw: Option<f64>,
+    waypoints: &[Waypoint],
+    frame: Option<&LocalFrame>,
+    yaws: Option<&[f64]>,
 ) {
-    Writer::new(out)
-        .record::<WAYPOINT_RECORD_BYTES>(|r| waypoint_object(r, waypoint, lon_lat, yaw));
+    let mut w = Writer::new(out);
+    for (i, waypoint) in waypoints.iter().enumerate() {
+        let lon_lat = frame.map(|f| f.to_geographic([waypoint.x, waypoint.y]));
+        w.record::<WAYPOINT_RECORD_BYTES>(|r| {
+            waypoint_object(r, waypoint, lon_lat, yaws.map(|y| y[i]));
+            r.raw(b"\n");
+        });
+    }
 }
 
 #[cfg(test)]
@@ -193,10 +203,14 @@ mod tests {
             x: longest,
             y: longest,
         };
+        // With the newline of a stream's line (or a plan's comma).
         let mut line = Vec::new();
-        push_waypoint(&mut line, &waypoint, Some([longest; 2]), Some(longest));
-        assert_eq!(line.len() + 1, 182);
-        assert!(line.len() < WAYPOINT_RECORD_BYTES);
+        Writer::new(&mut line).record::<WAYPOINT_RECORD_BYTES>(|r| {
+            waypoint_object(r, &waypoint, Some([longest; 2]), Some(longest));
+            r.raw(b"\n");
+        });
+        assert_eq!(line.len(), 182);
+        assert!(line.len() <= WAYPOINT_RECORD_BYTES);
     }
 
     #[test]

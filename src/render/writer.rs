@@ -49,7 +49,12 @@ pub(crate) struct Writer<'a> {
     out: &'a mut dyn Sink,
     integers: itoa::Buffer,
     floats: zmij::Buffer,
+    /// Where [`Writer::record`] assembles its records, reused by each.
+    scratch: [u8; MAX_RECORD_BYTES],
 }
+
+/// The longest record [`Writer::record`] assembles.
+const MAX_RECORD_BYTES: usize = 256;
 
 impl<'a> Writer<'a> {
     /// A writer into `out`.
@@ -58,6 +63,7 @@ impl<'a> Writer<'a> {
             out,
             integers: itoa::Buffer::new(),
             floats: zmij::Buffer::new(),
+            scratch: [0; MAX_RECORD_BYTES],
         }
     }
 
@@ -109,37 +115,47 @@ impl<'a> Writer<'a> {
 
 impl Writer<'_> {
     /// One record of up to `N` bytes made of many short pieces (a waypoint
-    /// is seven), assembled on the stack by `fill` and put into the sink in
-    /// one piece: the sink is called once, not once per piece, and the
-    /// pieces of known length are copied as fixed moves.
+    /// is seven), assembled by `fill` in the writer's scratch and put into
+    /// the sink in one piece: the sink is called once, not once per piece,
+    /// and the pieces of known length are copied as fixed moves. The
+    /// scratch is kept from record to record, where an array made for each
+    /// would be cleared each time (a dozen stores a waypoint, some 4 % of
+    /// writing a plan's JSON).
     ///
     /// # Panics
     /// If `fill` writes more than `N` bytes; callers size `N` for their
-    /// longest record.
+    /// longest record, at most [`MAX_RECORD_BYTES`].
     #[inline]
     pub(crate) fn record<const N: usize>(&mut self, fill: impl FnOnce(&mut Record<'_, N>)) {
+        const { assert!(N <= MAX_RECORD_BYTES) };
         let Self {
             out,
             integers,
             floats,
+            scratch,
         } = self;
+        // The scratch is reused as it is: a record's pieces overwrite every
+        // byte of it that is put, so clearing it first would only cost
+        // stores.
+        let bytes: &mut [u8; N] = (&mut scratch[..N])
+            .try_into()
+            .expect("a record of at most MAX_RECORD_BYTES");
         let mut record = Record {
-            bytes: [0; N],
+            bytes,
             len: 0,
             integers,
             floats,
         };
         fill(&mut record);
-        // Put from where it was assembled: moving the array out first
-        // would copy all `N` bytes.
-        out.put(&record.bytes[..record.len]);
+        let len = record.len;
+        out.put(&scratch[..len]);
     }
 }
 
 /// A record being assembled by [`Writer::record`], with the writer's
 /// formatting.
 pub(crate) struct Record<'a, const N: usize> {
-    bytes: [u8; N],
+    bytes: &'a mut [u8; N],
     len: usize,
     integers: &'a mut itoa::Buffer,
     floats: &'a mut zmij::Buffer,
@@ -149,14 +165,14 @@ impl<const N: usize> Record<'_, N> {
     /// Bytes as they are.
     #[inline(always)]
     pub(crate) fn raw(&mut self, text: &[u8]) {
-        append_short(&mut self.bytes, &mut self.len, text);
+        append_short(self.bytes, &mut self.len, text);
     }
 
     /// An integer, as JSON writes it ([`Writer::integer`]).
     #[inline(always)]
     pub(crate) fn integer(&mut self, value: u64) {
         let text = self.integers.format(value).as_bytes();
-        append_short(&mut self.bytes, &mut self.len, text);
+        append_short(self.bytes, &mut self.len, text);
     }
 
     /// A number, as JSON writes it ([`Writer::number`]).
@@ -164,7 +180,7 @@ impl<const N: usize> Record<'_, N> {
     pub(crate) fn number(&mut self, value: f64) {
         if value.is_finite() {
             let text = self.floats.format_finite(value).as_bytes();
-            append_short(&mut self.bytes, &mut self.len, text);
+            append_short(self.bytes, &mut self.len, text);
         } else {
             self.raw(b"null");
         }
