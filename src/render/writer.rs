@@ -134,9 +134,8 @@ impl Writer<'_> {
             floats,
             scratch,
         } = self;
-        // The scratch is reused as it is: a record's pieces overwrite every
-        // byte of it that is put, so clearing it first would only cost
-        // stores.
+        // Nothing of an earlier record is put: a record's pieces write
+        // every byte up to its length.
         let bytes: &mut [u8; N] = (&mut scratch[..N])
             .try_into()
             .expect("a record of at most MAX_RECORD_BYTES");
