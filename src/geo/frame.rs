@@ -45,8 +45,11 @@ pub const MAX_EXTENT: f64 = 50_000.0;
 /// say little.
 pub const MAX_LATITUDE: f64 = 89.0;
 
-/// Largest |t| whose arctangent [`atan_near_zero`] takes from its series.
+/// Largest |t| whose arctangent the way back takes from its series.
 const SERIES_LIMIT: f64 = 0.02;
+
+/// Points [`LocalFrame::to_geographic_all`] takes side by side.
+const LANES: usize = 4;
 
 /// A local east-north-up frame on the WGS 84 ellipsoid.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -108,69 +111,101 @@ impl LocalFrame {
     /// `[lon, lat]` in degrees of the point of the ellipsoid under `local`
     /// (metres east and north of the origin), longitude in [−180, 180].
     pub fn to_geographic(&self, local: [f64; 2]) -> [f64; 2] {
-        // P(h) = c + e·E + n·N + h·U on the ellipsoid x²/a² + y²/a² + z²/b² = 1.
-        let base = [
-            self.centre[0] + local[0] * self.east[0] + local[1] * self.north[0],
-            self.centre[1] + local[0] * self.east[1] + local[1] * self.north[1],
-            self.centre[2] + local[0] * self.east[2] + local[1] * self.north[2],
-        ];
+        self.inverse([local])[0]
+    }
+
+    /// [`LocalFrame::to_geographic`] of each of `local`, in one pass,
+    /// [`LANES`] points at a time: the inverse is a chain of divisions and
+    /// square roots, and the points' chains side by side, free of branches,
+    /// fill the processor's vector lanes. The same operations on each point
+    /// as [`LocalFrame::to_geographic`], so the same bits.
+    pub fn to_geographic_all(&self, local: impl Iterator<Item = [f64; 2]>) -> Vec<[f64; 2]> {
+        let local: Vec<[f64; 2]> = local.collect();
+        let mut out = Vec::with_capacity(local.len());
+        let mut chunks = local.chunks_exact(LANES);
+        for chunk in &mut chunks {
+            let lanes: [[f64; 2]; LANES] = std::array::from_fn(|i| chunk[i]);
+            out.extend_from_slice(&self.inverse(lanes));
+        }
+        out.extend(chunks.remainder().iter().map(|&p| self.to_geographic(p)));
+        out
+    }
+
+    /// The way back for `N` points side by side, lane by lane the same
+    /// operations. P(h) = c + e·E + n·N + h·U on the ellipsoid
+    /// x²/a² + y²/a² + z²/b² = 1 is a quadratic in the height h, whose root
+    /// nearest the plane is taken in the form that keeps its precision when
+    /// h is small against the Earth's radius; then [`LocalFrame::geodetic`].
+    fn inverse<const N: usize>(&self, local: [[f64; 2]; N]) -> [[f64; 2]; N] {
+        let base: [[f64; N]; 3] = std::array::from_fn(|k| {
+            lanes(|i| self.centre[k] + local[i][0] * self.east[k] + local[i][1] * self.north[k])
+        });
         let qa = self.up_weight;
-        let qb = 2.0 * dot(self.weighted_up, base);
-        let qc = (0..3)
-            .map(|i| ELLIPSOID_WEIGHTS[i] * base[i] * base[i])
-            .sum::<f64>()
-            - 1.0;
-        // The root nearest the plane; written to keep precision when the
-        // height is small against the Earth's radius.
-        let disc = (qb * qb - 4.0 * qa * qc).max(0.0).sqrt();
-        let h = if qb >= 0.0 {
-            (-2.0 * qc) / (qb + disc)
-        } else {
-            (-qb + disc) / (2.0 * qa)
-        };
-        let p = [
-            base[0] + h * self.up[0],
-            base[1] + h * self.up[1],
-            base[2] + h * self.up[2],
-        ];
+        let qb: [f64; N] = lanes(|i| {
+            2.0 * (self.weighted_up[0] * base[0][i]
+                + self.weighted_up[1] * base[1][i]
+                + self.weighted_up[2] * base[2][i])
+        });
+        let qc: [f64; N] = lanes(|i| {
+            ELLIPSOID_WEIGHTS[0] * base[0][i] * base[0][i]
+                + ELLIPSOID_WEIGHTS[1] * base[1][i] * base[1][i]
+                + ELLIPSOID_WEIGHTS[2] * base[2][i] * base[2][i]
+                - 1.0
+        });
+        let h: [f64; N] = lanes(|i| {
+            let disc = (qb[i] * qb[i] - 4.0 * qa * qc[i]).max(0.0).sqrt();
+            // One division for either form of the root, chosen by a select.
+            let (num, den) = if qb[i] >= 0.0 {
+                (-2.0 * qc[i], qb[i] + disc)
+            } else {
+                (-qb[i] + disc, 2.0 * qa)
+            };
+            num / den
+        });
+        let p: [[f64; N]; 3] = std::array::from_fn(|k| lanes(|i| base[k][i] + h[i] * self.up[k]));
         self.geodetic(p)
     }
 
-    /// `[lon, lat]` in degrees of an ECEF point on the ellipsoid, each angle
-    /// measured from the origin's. A point at latitude φ is
+    /// `[lon, lat]` in degrees of ECEF points on the ellipsoid (`p[axis][lane]`),
+    /// each angle measured from the origin's. A point at latitude φ is
     /// `(N cos φ cos λ, N cos φ sin λ, N (1 − e²) sin φ)`, so with ρ its
     /// distance from the axis, tan φ = z / w where w = (1 − e²) ρ, and
     /// tan(φ − φ₀) = (z cos φ₀ − w sin φ₀) / (w cos φ₀ + z sin φ₀); in the
     /// origin's meridian frame, u toward it and v east of it,
     /// tan(λ − λ₀) = v / u, with u > 0 within [`MAX_EXTENT`].
-    fn geodetic(&self, p: [f64; 3]) -> [f64; 2] {
+    fn geodetic<const N: usize>(&self, p: [[f64; N]; 3]) -> [[f64; 2]; N] {
         let (sl, cl) = self.lon_sin_cos;
         let (sp, cp) = self.lat_sin_cos;
-        let u = p[0] * cl + p[1] * sl;
-        let v = p[1] * cl - p[0] * sl;
+        let u: [f64; N] = lanes(|i| p[0][i] * cl + p[1][i] * sl);
+        let v: [f64; N] = lanes(|i| p[1][i] * cl - p[0][i] * sl);
         // ρ never comes near overflow or underflow here (it is at most the
         // semi-major axis), so the plain square root serves for `hypot`.
-        let w = (1.0 - E2) * (u * u + v * v).sqrt();
-        let d_lon = atan_near_zero(v / u).to_degrees();
-        let d_lat = atan_near_zero((p[2] * cp - w * sp) / (w * cp + p[2] * sp)).to_degrees();
-        let lon = self.origin[0] + d_lon;
-        // Back into [−180, 180] past the antimeridian.
-        let lon = if lon > 180.0 {
-            lon - 360.0
-        } else if lon < -180.0 {
-            lon + 360.0
-        } else {
-            lon
-        };
-        [lon, self.origin[1] + d_lat]
-    }
-
-    /// [`LocalFrame::to_geographic`] of each of `local`, in one pass: the
-    /// inverse is a chain of divisions and square roots, whose latency a
-    /// tight loop overlaps across points where a writer's branches between
-    /// them would not.
-    pub fn to_geographic_all(&self, local: impl Iterator<Item = [f64; 2]>) -> Vec<[f64; 2]> {
-        local.map(|p| self.to_geographic(p)).collect()
+        let w: [f64; N] = lanes(|i| (1.0 - E2) * (u[i] * u[i] + v[i] * v[i]).sqrt());
+        let t_lon: [f64; N] = lanes(|i| v[i] / u[i]);
+        let t_lat: [f64; N] = lanes(|i| (p[2][i] * cp - w[i] * sp) / (w[i] * cp + p[2][i] * sp));
+        let mut d_lon: [f64; N] = lanes(|i| atan_series(t_lon[i]));
+        let mut d_lat: [f64; N] = lanes(|i| atan_series(t_lat[i]));
+        // Near a pole the series' range is left: the library's arctangent.
+        for i in 0..N {
+            if t_lon[i].abs() > SERIES_LIMIT {
+                d_lon[i] = t_lon[i].atan();
+            }
+            if t_lat[i].abs() > SERIES_LIMIT {
+                d_lat[i] = t_lat[i].atan();
+            }
+        }
+        std::array::from_fn(|i| {
+            let lon = self.origin[0] + d_lon[i].to_degrees();
+            // Back into [−180, 180] past the antimeridian.
+            let lon = if lon > 180.0 {
+                lon - 360.0
+            } else if lon < -180.0 {
+                lon + 360.0
+            } else {
+                lon
+            };
+            [lon, self.origin[1] + d_lat[i].to_degrees()]
+        })
     }
 
     /// The straight-line distance, metres, from the origin to the point at
@@ -212,16 +247,19 @@ const ELLIPSOID_WEIGHTS: [f64; 3] = [
     1.0 / (WGS84_B * WGS84_B),
 ];
 
-/// arctan t, radians: the series t − t³/3 + t⁵/5 − t⁷/7 + t⁹/9 for
-/// |t| ≤ [`SERIES_LIMIT`], where the first term left out, t¹¹/11, is below
-/// 2 × 10⁻¹⁸ |t| (a hundredth of an ulp); the library's arctangent beyond.
-fn atan_near_zero(t: f64) -> f64 {
-    if t.abs() > SERIES_LIMIT {
-        return t.atan();
-    }
+/// arctan t, radians, for |t| ≤ [`SERIES_LIMIT`]: the series
+/// t − t³/3 + t⁵/5 − t⁷/7 + t⁹/9, where the first term left out, t¹¹/11, is
+/// below 2 × 10⁻¹⁸ |t| (a hundredth of an ulp). The way back takes the
+/// library's arctangent beyond.
+fn atan_series(t: f64) -> f64 {
     let s = t * t;
     let tail = s * (-1.0 / 3.0 + s * (1.0 / 5.0 + s * (-1.0 / 7.0 + s * (1.0 / 9.0))));
     t + t * tail
+}
+
+/// `N` lanes, the `i`-th `f(i)`.
+fn lanes<const N: usize>(f: impl Fn(usize) -> f64) -> [f64; N] {
+    std::array::from_fn(f)
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -269,15 +307,45 @@ mod tests {
     fn the_arctangent_series_agrees_with_the_library_to_an_ulp() {
         let mut t = -SERIES_LIMIT;
         while t <= SERIES_LIMIT {
-            let (series, library) = (atan_near_zero(t), t.atan());
+            let (series, library) = (atan_series(t), t.atan());
             assert!(
                 (series - library).abs() <= 2.0 * f64::EPSILON * library.abs(),
                 "{t}: {series} against {library}"
             );
             t += 1.3e-5;
         }
-        assert_eq!(atan_near_zero(0.0), 0.0);
-        assert_eq!(atan_near_zero(0.5), 0.5f64.atan());
+        assert_eq!(atan_series(0.0), 0.0);
+    }
+
+    #[test]
+    fn points_side_by_side_go_back_as_each_alone_to_the_bit() {
+        // At 88.9° the longitude's arctangent leaves the series' range some
+        // way out from the origin, so lanes of one pass take both forms.
+        for origin in [[21.2265, 45.747], [-179.99, -10.0], [10.0, 88.9]] {
+            let frame = LocalFrame::new(origin);
+            for count in [0, 1, 3, 4, 5, 37] {
+                let local: Vec<[f64; 2]> = (0..count)
+                    .map(|k| {
+                        let angle = f64::from(k) * 2.4;
+                        let radius = MAX_EXTENT * f64::from(k % 7) / 6.0;
+                        [radius * angle.cos(), radius * angle.sin()]
+                    })
+                    .collect();
+                let all = frame.to_geographic_all(local.iter().copied());
+                assert_eq!(all.len(), local.len());
+                for (p, q) in local.iter().zip(&all) {
+                    let alone = frame.to_geographic(*p);
+                    assert_eq!(
+                        alone.map(f64::to_bits),
+                        q.map(f64::to_bits),
+                        "{origin:?} {p:?}"
+                    );
+                }
+            }
+        }
+        let frame = LocalFrame::new([10.0, 88.9]);
+        let [lon, _] = frame.to_geographic([MAX_EXTENT, 0.0]);
+        assert!((lon - 10.0).abs() > SERIES_LIMIT.to_degrees(), "{lon}");
     }
 
     #[test]
