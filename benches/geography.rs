@@ -5,6 +5,9 @@
 //!   response) beside the same polygon in metres (planned, written), 10,000
 //!   waypoints each, from the request's bytes to the response's. The ratio of
 //!   their waypoints/s is the cost of the projection both ways.
+//! - `geography/planning`: the same two plans without the response: from
+//!   the request's bytes to the waypoints, and for the polygon in WGS 84 to
+//!   every waypoint's lon/lat beside them (projection both ways, no writing).
 //! - `geography/projection`: the local frame's two directions alone.
 //! - `geography/export`: each format's rendering of one computed plan of
 //!   100,000 waypoints, beside the JSON plan's.
@@ -75,6 +78,19 @@ fn plan_json(body: &[u8], limits: &Limits) -> Vec<u8> {
         .body
 }
 
+/// From the request's bytes to the waypoints, each with its `[lon, lat]`
+/// when the contour is placed on the Earth: the response's numbers before
+/// any is written.
+fn plan_points(body: &[u8], limits: &Limits) -> (usize, Option<Vec<[f64; 2]>>) {
+    let request: PlanRequest = serde_json::from_slice(body).unwrap();
+    let spec = PlanSpec::parse(&request, limits, Finiteness::Finite).unwrap();
+    let out = spec.compute().unwrap();
+    let lon_lat = spec
+        .frame
+        .map(|f| f.to_geographic_all(out.waypoints.iter().map(|w| [w.x, w.y])));
+    (out.waypoints.len(), lon_lat)
+}
+
 fn plans(c: &mut Criterion) {
     let limits = Limits::default();
     let count = 10_000;
@@ -87,6 +103,15 @@ fn plans(c: &mut Criterion) {
     });
     group.bench_function("lon-lat", |b| {
         b.iter(|| plan_json(black_box(geographic.as_bytes()), &limits));
+    });
+    group.finish();
+    let mut group = c.benchmark_group("geography/planning");
+    group.throughput(Throughput::Elements(count));
+    group.bench_function("metres", |b| {
+        b.iter(|| plan_points(black_box(metric.as_bytes()), &limits));
+    });
+    group.bench_function("lon-lat", |b| {
+        b.iter(|| plan_points(black_box(geographic.as_bytes()), &limits));
     });
     group.finish();
 }
@@ -130,6 +155,14 @@ fn projection(c: &mut Criterion) {
             black_box(&local)
                 .iter()
                 .map(|&p| frame.to_geographic(p))
+                .fold(0.0, |acc, [lon, lat]| acc + lon + lat)
+        });
+    });
+    group.bench_function("to_geographic_all", |b| {
+        b.iter(|| {
+            frame
+                .to_geographic_all(black_box(&local).iter().copied())
+                .iter()
                 .fold(0.0, |acc, [lon, lat]| acc + lon + lat)
         });
     });
