@@ -120,14 +120,17 @@ impl LocalFrame {
     /// fill the processor's vector lanes. The same operations on each point
     /// as [`LocalFrame::to_geographic`], so the same bits.
     pub fn to_geographic_all(&self, local: impl Iterator<Item = [f64; 2]>) -> Vec<[f64; 2]> {
-        let local: Vec<[f64; 2]> = local.collect();
-        let mut out = Vec::with_capacity(local.len());
-        let mut chunks = local.chunks_exact(LANES);
-        for chunk in &mut chunks {
-            let lanes: [[f64; 2]; LANES] = std::array::from_fn(|i| chunk[i]);
-            out.extend_from_slice(&self.inverse(lanes));
+        let mut out = Vec::with_capacity(local.size_hint().0);
+        let (mut lanes, mut filled) = ([[0.0; 2]; LANES], 0);
+        for point in local {
+            lanes[filled] = point;
+            filled += 1;
+            if filled == LANES {
+                out.extend_from_slice(&self.inverse(lanes));
+                filled = 0;
+            }
         }
-        out.extend(chunks.remainder().iter().map(|&p| self.to_geographic(p)));
+        out.extend(lanes[..filled].iter().map(|&p| self.to_geographic(p)));
         out
     }
 
