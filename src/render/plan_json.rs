@@ -164,11 +164,17 @@ pub(crate) fn push_waypoint_lines(
     frame: Option<&LocalFrame>,
     yaws: Option<&[f64]>,
 ) {
+    // Projected in one pass before writing, as the plan's JSON is.
+    let lon_lat = frame.map(|f| f.to_geographic_all(waypoints.iter().map(|w| [w.x, w.y])));
     let mut w = Writer::new(out);
     for (i, waypoint) in waypoints.iter().enumerate() {
-        let lon_lat = frame.map(|f| f.to_geographic([waypoint.x, waypoint.y]));
         w.record::<WAYPOINT_RECORD_BYTES>(|r| {
-            waypoint_object(r, waypoint, lon_lat, yaws.map(|y| y[i]));
+            waypoint_object(
+                r,
+                waypoint,
+                lon_lat.as_ref().map(|l| l[i]),
+                yaws.map(|y| y[i]),
+            );
             r.raw(b"\n");
         });
     }
