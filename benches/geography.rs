@@ -96,23 +96,21 @@ fn plans(c: &mut Criterion) {
     let count = 10_000;
     let geographic = geographic(count).to_string();
     let metric = metric(count).to_string();
+    let bodies = [
+        ("metres", metric.as_bytes()),
+        ("lon-lat", geographic.as_bytes()),
+    ];
     let mut group = c.benchmark_group("geography/plan");
     group.throughput(Throughput::Elements(count));
-    group.bench_function("metres", |b| {
-        b.iter(|| plan_json(black_box(metric.as_bytes()), &limits));
-    });
-    group.bench_function("lon-lat", |b| {
-        b.iter(|| plan_json(black_box(geographic.as_bytes()), &limits));
-    });
+    for (name, body) in bodies {
+        group.bench_function(name, |b| b.iter(|| plan_json(black_box(body), &limits)));
+    }
     group.finish();
     let mut group = c.benchmark_group("geography/planning");
     group.throughput(Throughput::Elements(count));
-    group.bench_function("metres", |b| {
-        b.iter(|| plan_points(black_box(metric.as_bytes()), &limits));
-    });
-    group.bench_function("lon-lat", |b| {
-        b.iter(|| plan_points(black_box(geographic.as_bytes()), &limits));
-    });
+    for (name, body) in bodies {
+        group.bench_function(name, |b| b.iter(|| plan_points(black_box(body), &limits)));
+    }
     group.finish();
 }
 
