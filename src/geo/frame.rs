@@ -116,9 +116,10 @@ impl LocalFrame {
 
     /// [`LocalFrame::to_geographic`] of each of `local`, in one pass,
     /// [`LANES`] points at a time: the inverse is a chain of divisions and
-    /// square roots, and the points' chains side by side, free of branches,
-    /// fill the processor's vector lanes. The same operations on each point
-    /// as [`LocalFrame::to_geographic`], so the same bits.
+    /// square roots, and the points' chains side by side, free of branches
+    /// between them, overlap in the processor's pipelines. The same
+    /// operations on each point as [`LocalFrame::to_geographic`], so the
+    /// same bits.
     pub fn to_geographic_all(&self, local: impl Iterator<Item = [f64; 2]>) -> Vec<[f64; 2]> {
         let mut out = Vec::with_capacity(local.size_hint().0);
         let (mut lanes, mut filled) = ([[0.0; 2]; LANES], 0);
