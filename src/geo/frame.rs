@@ -7,10 +7,9 @@
 //! dropped (an orthographic projection onto the plane). The way back is
 //! exact: the point of the ellipsoid under plane point (e, n) is where the
 //! plane's normal through it meets the ellipsoid, a quadratic in the height,
-//! then back to longitude and latitude. Both directions are closed forms
-//! (the latitude of a point on the ellipsoid is one arctangent), so a round trip returns
-//! the same point to well under a micrometre anywhere within
-//! [`MAX_EXTENT`] of the origin.
+//! then back to longitude and latitude (the latitude of a point on the
+//! ellipsoid is one arctangent), so a round trip returns the same point to
+//! well under a micrometre anywhere within [`MAX_EXTENT`] of the origin.
 //!
 //! The way back measures both angles from the origin's: the longitude
 //! from its meridian, the latitude from its parallel, each the arctangent
@@ -18,7 +17,9 @@
 //! longitude's grows as 1/cos φ). For |t| ≤ [`SERIES_LIMIT`] the
 //! arctangent's series to t⁹ is exact to the last bit (the next term is
 //! below 2 × 10⁻¹⁸ of t), and costs a fraction of a library arctangent; a
-//! larger t, near a pole, takes the library's.
+//! larger t, near a pole, takes the library's. The height's root likewise
+//! comes from its series within [`HEIGHT_SERIES_LIMIT`] (about 64 km), and
+//! from the quadratic's closed form beyond.
 //!
 //! Lengths in the plane are those on the ground times the cosine of the
 //! angle between the two surfaces' normals, along the direction that tilts
@@ -48,6 +49,11 @@ pub const MAX_LATITUDE: f64 = 89.0;
 /// Largest |t| whose arctangent the way back takes from its series.
 const SERIES_LIMIT: f64 = 0.02;
 
+/// Largest |x| = |qa·qc/qb²| for which the way back takes the height from
+/// its series (x is about ρ²/(4R²), 1.5 × 10⁻⁵ at [`MAX_EXTENT`]): the first
+/// term left out, 14x⁴, is then below 6 × 10⁻¹⁸.
+const HEIGHT_SERIES_LIMIT: f64 = 2.5e-5;
+
 /// Points [`LocalFrame::to_geographic_all`] takes side by side.
 const LANES: usize = 4;
 
@@ -62,14 +68,16 @@ pub struct LocalFrame {
     east: [f64; 3],
     north: [f64; 3],
     up: [f64; 3],
-    /// sin and cos of the origin's longitude and latitude.
-    lon_sin_cos: (f64, f64),
+    /// sin and cos of the origin's latitude.
     lat_sin_cos: (f64, f64),
-    /// The ellipsoid's quadratic form applied to `up` (`W·U`, with W the
-    /// diagonal 1/a², 1/a², 1/b²), and U·W·U: the height's quadratic
-    /// coefficients that do not depend on the point.
-    weighted_up: [f64; 3],
-    up_weight: f64,
+    /// The origin's distance from the Earth's axis, N₀ cos φ₀, and from
+    /// the equator's plane, N₀ (1 − e²) sin φ₀, metres.
+    meridian: [f64; 2],
+    /// The height's quadratic qa·h² + qb·h + qc = 0 under plane point
+    /// (e, n): qa, qb = `qb[0]` + n·`qb[1]`, qc = e²·`qc[0]` + n²·`qc[1]`.
+    qa: f64,
+    qb: [f64; 2],
+    qc: [f64; 2],
 }
 
 impl LocalFrame {
@@ -80,18 +88,22 @@ impl LocalFrame {
         let (lon, lat) = (origin[0].to_radians(), origin[1].to_radians());
         let (sl, cl) = lon.sin_cos();
         let (sp, cp) = lat.sin_cos();
-        let up = [cp * cl, cp * sl, sp];
-        let weighted_up = [0, 1, 2].map(|i| ELLIPSOID_WEIGHTS[i] * up[i]);
+        let prime_vertical = WGS84_A / (1.0 - E2 * sp * sp).sqrt();
+        let (a2, b2) = (WGS84_A * WGS84_A, WGS84_B * WGS84_B);
         Self {
             origin,
             centre: ecef(lon, lat),
             east: [-sl, cl, 0.0],
             north: [-sp * cl, -sp * sl, cp],
-            up,
-            lon_sin_cos: (sl, cl),
+            up: [cp * cl, cp * sl, sp],
             lat_sin_cos: (sp, cp),
-            weighted_up,
-            up_weight: dot(weighted_up, up),
+            meridian: [prime_vertical * cp, prime_vertical * (1.0 - E2) * sp],
+            qa: cp * cp / a2 + sp * sp / b2,
+            qb: [
+                2.0 * prime_vertical / a2,
+                2.0 * sp * cp * (1.0 / b2 - 1.0 / a2),
+            ],
+            qc: [1.0 / a2, sp * sp / a2 + cp * cp / b2],
         }
     }
 
@@ -114,91 +126,119 @@ impl LocalFrame {
         self.inverse([local])[0]
     }
 
-    /// [`LocalFrame::to_geographic`] of each of `local`, in one pass,
-    /// [`LANES`] points at a time: the inverse is a chain of divisions and
-    /// square roots, and the points' chains side by side, free of branches
+    /// [`LocalFrame::to_geographic`] of each of `local`, lazily, in
+    /// passes of [`LANES`] points: the inverse is a chain of divisions and
+    /// a square root, and the points' chains side by side, free of branches
     /// between them, overlap in the processor's pipelines. The same
     /// operations on each point as [`LocalFrame::to_geographic`], so the
-    /// same bits.
-    pub fn to_geographic_all(&self, local: impl Iterator<Item = [f64; 2]>) -> Vec<[f64; 2]> {
-        let mut out = Vec::with_capacity(local.size_hint().0);
-        let (mut lanes, mut filled) = ([[0.0; 2]; LANES], 0);
-        for point in local {
-            lanes[filled] = point;
-            filled += 1;
-            if filled == LANES {
-                out.extend_from_slice(&self.inverse(lanes));
-                filled = 0;
-            }
+    /// same bits; nothing is allocated.
+    pub fn to_geographic_all<I>(&self, local: I) -> ToGeographic<'_, I::IntoIter>
+    where
+        I: IntoIterator<Item = [f64; 2]>,
+    {
+        ToGeographic {
+            frame: self,
+            local: local.into_iter(),
+            pass: [[0.0; 2]; LANES],
+            taken: 0,
+            filled: 0,
         }
-        out.extend(lanes[..filled].iter().map(|&p| self.to_geographic(p)));
-        out
     }
 
     /// The way back for `N` points side by side, lane by lane the same
-    /// operations. P(h) = c + e·E + n·N + h·U on the ellipsoid
-    /// x²/a² + y²/a² + z²/b² = 1 is a quadratic in the height h, whose root
-    /// nearest the plane is taken in the form that keeps its precision when
-    /// h is small against the Earth's radius; then [`LocalFrame::geodetic`].
+    /// operations, all in the origin's meridian plane; the lanes whose
+    /// series do not hold ([`LocalFrame::solve`]) are solved again one by
+    /// one.
+    ///
+    /// Plane point (e, n) at height h above the plane is
+    /// P = C + e·E + n·N + h·U, with C the origin and E, N, U its east,
+    /// north and up. With the ellipsoid's form W = diag(1/a², 1/a², 1/b²),
+    /// C·W·C = 1, and C·W·E, C·W·N, U·W·E and E·W·N are 0, so P is on the
+    /// ellipsoid where qa·h² + qb·h + qc = 0, with qa = U·W·U,
+    /// qb = 2(N₀/a² + n sin φ₀ cos φ₀ (1/b² − 1/a²)) and
+    /// qc = e²/a² + n² (sin² φ₀/a² + cos² φ₀/b²): no large coordinate and
+    /// no difference of nearly equal ones. Its root nearest the plane is
+    /// h = −(qc/qb)·C(x) with x = qa·qc/qb², about ρ²/(4R²) at ρ from the
+    /// origin, and C(x) = (1 − √(1 − 4x))/(2x) = 1 + x + 2x² + 5x³ + …
+    /// (Catalan's numbers): one division, no square root; beyond
+    /// [`HEIGHT_SERIES_LIMIT`] the closed form.
+    ///
+    /// Measured toward the origin's meridian P is at
+    /// u = N₀ cos φ₀ − n sin φ₀ + h cos φ₀, east of it at v = e, and above
+    /// the equator at z = N₀ (1 − e²) sin φ₀ + n cos φ₀ + h sin φ₀. A point
+    /// at latitude φ is `(N cos φ cos λ, N cos φ sin λ, N (1 − e²) sin φ)`,
+    /// so with ρ = √(u² + v²) its distance from the axis, tan φ = z / w
+    /// where w = (1 − e²) ρ, and
+    /// tan(φ − φ₀) = (z cos φ₀ − w sin φ₀) / (w cos φ₀ + z sin φ₀);
+    /// tan(λ − λ₀) = v / u, with u > 0 within [`MAX_EXTENT`]. Both tangents
+    /// come from one reciprocal.
     fn inverse<const N: usize>(&self, local: [[f64; 2]; N]) -> [[f64; 2]; N] {
-        let base: [[f64; N]; 3] = std::array::from_fn(|k| {
-            lanes(|i| self.centre[k] + local[i][0] * self.east[k] + local[i][1] * self.north[k])
-        });
-        let qa = self.up_weight;
-        let qb: [f64; N] = lanes(|i| {
-            2.0 * (self.weighted_up[0] * base[0][i]
-                + self.weighted_up[1] * base[1][i]
-                + self.weighted_up[2] * base[2][i])
-        });
-        let qc: [f64; N] = lanes(|i| {
-            ELLIPSOID_WEIGHTS[0] * base[0][i] * base[0][i]
-                + ELLIPSOID_WEIGHTS[1] * base[1][i] * base[1][i]
-                + ELLIPSOID_WEIGHTS[2] * base[2][i] * base[2][i]
-                - 1.0
-        });
-        let h: [f64; N] = lanes(|i| {
-            let disc = (qb[i] * qb[i] - 4.0 * qa * qc[i]).max(0.0).sqrt();
-            // One division for either form of the root, chosen by a select.
-            let (num, den) = if qb[i] >= 0.0 {
-                (-2.0 * qc[i], qb[i] + disc)
-            } else {
-                (-qb[i] + disc, 2.0 * qa)
-            };
-            num / den
-        });
-        let p: [[f64; N]; 3] = std::array::from_fn(|k| lanes(|i| base[k][i] + h[i] * self.up[k]));
-        self.geodetic(p)
-    }
-
-    /// `[lon, lat]` in degrees of ECEF points on the ellipsoid (`p[axis][lane]`),
-    /// each angle measured from the origin's. A point at latitude φ is
-    /// `(N cos φ cos λ, N cos φ sin λ, N (1 − e²) sin φ)`, so with ρ its
-    /// distance from the axis, tan φ = z / w where w = (1 − e²) ρ, and
-    /// tan(φ − φ₀) = (z cos φ₀ − w sin φ₀) / (w cos φ₀ + z sin φ₀); in the
-    /// origin's meridian frame, u toward it and v east of it,
-    /// tan(λ − λ₀) = v / u, with u > 0 within [`MAX_EXTENT`].
-    fn geodetic<const N: usize>(&self, p: [[f64; N]; 3]) -> [[f64; 2]; N] {
-        let (sl, cl) = self.lon_sin_cos;
-        let (sp, cp) = self.lat_sin_cos;
-        let u: [f64; N] = lanes(|i| p[0][i] * cl + p[1][i] * sl);
-        let v: [f64; N] = lanes(|i| p[1][i] * cl - p[0][i] * sl);
-        // ρ never comes near overflow or underflow here (it is at most the
-        // semi-major axis), so the plain square root serves for `hypot`.
-        let w: [f64; N] = lanes(|i| (1.0 - E2) * (u[i] * u[i] + v[i] * v[i]).sqrt());
-        let t_lon: [f64; N] = lanes(|i| v[i] / u[i]);
-        let t_lat: [f64; N] = lanes(|i| (p[2][i] * cp - w[i] * sp) / (w[i] * cp + p[2][i] * sp));
-        let mut d_lon: [f64; N] = lanes(|i| atan_series(t_lon[i]));
-        let mut d_lat: [f64; N] = lanes(|i| atan_series(t_lat[i]));
-        // Near a pole the series' range is left: the library's arctangent.
+        let (mut out, held) = self.solve::<N, false>(local);
         for i in 0..N {
-            if t_lon[i].abs() > SERIES_LIMIT {
-                d_lon[i] = t_lon[i].atan();
-            }
-            if t_lat[i].abs() > SERIES_LIMIT {
-                d_lat[i] = t_lat[i].atan();
+            if !held[i] {
+                out[i] = self.solve::<1, true>([local[i]]).0[0];
             }
         }
-        std::array::from_fn(|i| {
+        out
+    }
+
+    /// The steps of [`LocalFrame::inverse`]. Without `EXACT` every lane
+    /// takes both series whatever its range, with no branch, and says
+    /// whether they held for it (the lanes that did not are solved again);
+    /// with `EXACT` each lane takes the closed form of the root beyond
+    /// [`HEIGHT_SERIES_LIMIT`] and the library's arctangent beyond
+    /// [`SERIES_LIMIT`]. Where the series hold, the same operations either
+    /// way.
+    #[inline(always)]
+    fn solve<const N: usize, const EXACT: bool>(
+        &self,
+        local: [[f64; 2]; N],
+    ) -> ([[f64; 2]; N], [bool; N]) {
+        let (sp, cp) = self.lat_sin_cos;
+        let e: [f64; N] = lanes(|i| local[i][0]);
+        let n: [f64; N] = lanes(|i| local[i][1]);
+        let qa = self.qa;
+        let qb: [f64; N] = lanes(|i| self.qb[0] + n[i] * self.qb[1]);
+        let qc: [f64; N] = lanes(|i| e[i] * e[i] * self.qc[0] + n[i] * n[i] * self.qc[1]);
+        let r: [f64; N] = lanes(|i| 1.0 / qb[i]);
+        let k: [f64; N] = lanes(|i| qc[i] * r[i]);
+        let x: [f64; N] = lanes(|i| qa * k[i] * r[i]);
+        let height_held: [bool; N] =
+            std::array::from_fn(|i| qb[i] > 0.0 && x[i].abs() <= HEIGHT_SERIES_LIMIT);
+        let mut h: [f64; N] = lanes(|i| -k[i] * (1.0 + x[i] * (1.0 + x[i] * (2.0 + 5.0 * x[i]))));
+        if EXACT {
+            for i in 0..N {
+                if !height_held[i] {
+                    h[i] = nearest_root(qa, qb[i], qc[i]);
+                }
+            }
+        }
+        let u: [f64; N] = lanes(|i| self.meridian[0] - n[i] * sp + h[i] * cp);
+        let z: [f64; N] = lanes(|i| self.meridian[1] + n[i] * cp + h[i] * sp);
+        // ρ never comes near overflow or underflow here (it is at most the
+        // semi-major axis), so the plain square root serves for `hypot`.
+        let w: [f64; N] = lanes(|i| (1.0 - E2) * (u[i] * u[i] + e[i] * e[i]).sqrt());
+        let den: [f64; N] = lanes(|i| w[i] * cp + z[i] * sp);
+        let r: [f64; N] = lanes(|i| 1.0 / (u[i] * den[i]));
+        let t_lon: [f64; N] = lanes(|i| e[i] * den[i] * r[i]);
+        let t_lat: [f64; N] = lanes(|i| (z[i] * cp - w[i] * sp) * u[i] * r[i]);
+        let mut d_lon: [f64; N] = lanes(|i| atan_series(t_lon[i]));
+        let mut d_lat: [f64; N] = lanes(|i| atan_series(t_lat[i]));
+        if EXACT {
+            // Near a pole the series' range is left: the library's arctangent.
+            for i in 0..N {
+                if t_lon[i].abs() > SERIES_LIMIT {
+                    d_lon[i] = t_lon[i].atan();
+                }
+                if t_lat[i].abs() > SERIES_LIMIT {
+                    d_lat[i] = t_lat[i].atan();
+                }
+            }
+        }
+        let held = std::array::from_fn(|i| {
+            height_held[i] && t_lon[i].abs() <= SERIES_LIMIT && t_lat[i].abs() <= SERIES_LIMIT
+        });
+        let out = std::array::from_fn(|i| {
             let lon = self.origin[0] + d_lon[i].to_degrees();
             // Back into [−180, 180] past the antimeridian.
             let lon = if lon > 180.0 {
@@ -209,7 +249,8 @@ impl LocalFrame {
                 lon
             };
             [lon, self.origin[1] + d_lat[i].to_degrees()]
-        })
+        });
+        (out, held)
     }
 
     /// The straight-line distance, metres, from the origin to the point at
@@ -235,6 +276,59 @@ impl LocalFrame {
     }
 }
 
+/// The iterator of [`LocalFrame::to_geographic_all`]: `[lon, lat]` of each
+/// local point, projected [`LANES`] at a time.
+#[derive(Debug, Clone)]
+pub struct ToGeographic<'a, I> {
+    frame: &'a LocalFrame,
+    local: I,
+    /// The current pass's `[lon, lat]`: `pass[taken..filled]` are still to
+    /// be yielded.
+    pass: [[f64; 2]; LANES],
+    taken: usize,
+    filled: usize,
+}
+
+impl<I: Iterator<Item = [f64; 2]>> Iterator for ToGeographic<'_, I> {
+    type Item = [f64; 2];
+
+    #[inline]
+    fn next(&mut self) -> Option<[f64; 2]> {
+        if self.taken == self.filled {
+            let mut points = [[0.0; 2]; LANES];
+            let mut filled = 0;
+            for point in self.local.by_ref().take(LANES) {
+                points[filled] = point;
+                filled += 1;
+            }
+            if filled == LANES {
+                self.pass = self.frame.inverse(points);
+            } else {
+                for (out, &point) in self.pass.iter_mut().zip(&points[..filled]) {
+                    *out = self.frame.to_geographic(point);
+                }
+            }
+            (self.taken, self.filled) = (0, filled);
+            if filled == 0 {
+                return None;
+            }
+        }
+        self.taken += 1;
+        Some(self.pass[self.taken - 1])
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let ready = self.filled - self.taken;
+        let (low, high) = self.local.size_hint();
+        (
+            low.saturating_add(ready),
+            high.and_then(|h| h.checked_add(ready)),
+        )
+    }
+}
+
+impl<I: ExactSizeIterator<Item = [f64; 2]>> ExactSizeIterator for ToGeographic<'_, I> {}
+
 /// ECEF coordinates of the point at longitude `lon`, latitude `lat`
 /// (radians), height 0.
 fn ecef(lon: f64, lat: f64) -> [f64; 3] {
@@ -243,13 +337,6 @@ fn ecef(lon: f64, lat: f64) -> [f64; 3] {
     let n = WGS84_A / (1.0 - E2 * sp * sp).sqrt();
     [n * cp * cl, n * cp * sl, n * (1.0 - E2) * sp]
 }
-
-/// The diagonal of the ellipsoid's quadratic form: x²/a² + y²/a² + z²/b².
-const ELLIPSOID_WEIGHTS: [f64; 3] = [
-    1.0 / (WGS84_A * WGS84_A),
-    1.0 / (WGS84_A * WGS84_A),
-    1.0 / (WGS84_B * WGS84_B),
-];
 
 /// arctan t, radians, for |t| ≤ [`SERIES_LIMIT`]: the series
 /// t − t³/3 + t⁵/5 − t⁷/7 + t⁹/9, where the first term left out, t¹¹/11, is
@@ -261,9 +348,26 @@ fn atan_series(t: f64) -> f64 {
     t + t * tail
 }
 
+/// The root of qa·h² + qb·h + qc = 0 nearest 0, in the form that keeps its
+/// precision when it is small: one division for either form, chosen by the
+/// sign of qb.
+fn nearest_root(qa: f64, qb: f64, qc: f64) -> f64 {
+    let disc = (qb * qb - 4.0 * qa * qc).max(0.0).sqrt();
+    if qb >= 0.0 {
+        -2.0 * qc / (qb + disc)
+    } else {
+        (-qb + disc) / (2.0 * qa)
+    }
+}
+
 /// `N` lanes, the `i`-th `f(i)`.
+#[inline(always)]
 fn lanes<const N: usize>(f: impl Fn(usize) -> f64) -> [f64; N] {
-    std::array::from_fn(f)
+    let mut out = [0.0; N];
+    for (i, lane) in out.iter_mut().enumerate() {
+        *lane = f(i);
+    }
+    out
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -322,20 +426,53 @@ mod tests {
     }
 
     #[test]
+    fn the_heights_series_agrees_with_the_quadratics_root() {
+        for origin in [[0.0, 0.0], [21.2265, 45.747], [10.0, 88.9]] {
+            let frame = LocalFrame::new(origin);
+            let mut far = 0.0_f64;
+            for k in 0..400 {
+                let angle = f64::from(k) * 0.7;
+                let radius = 64_000.0 * f64::from(k) / 399.0;
+                let (e, n) = (radius * angle.cos(), radius * angle.sin());
+                let qb = frame.qb[0] + n * frame.qb[1];
+                let qc = e * e * frame.qc[0] + n * n * frame.qc[1];
+                let x = frame.qa * qc / (qb * qb);
+                let exact = nearest_root(frame.qa, qb, qc);
+                let series = -(qc / qb) * (1.0 + x * (1.0 + x * (2.0 + 5.0 * x)));
+                if x <= HEIGHT_SERIES_LIMIT {
+                    far = far.max(radius);
+                    assert!(
+                        (series - exact).abs() <= 4.0 * f64::EPSILON * exact.abs(),
+                        "{origin:?} ({e}, {n}): {series} against {exact}"
+                    );
+                }
+            }
+            // The series serves beyond the largest extent a contour may have.
+            assert!(far > 1.2 * MAX_EXTENT, "{origin:?}: {far}");
+        }
+    }
+
+    #[test]
     fn points_side_by_side_go_back_as_each_alone_to_the_bit() {
         // At 88.9° the longitude's arctangent leaves the series' range some
         // way out from the origin, so lanes of one pass take both forms.
-        for origin in [[21.2265, 45.747], [-179.99, -10.0], [10.0, 88.9]] {
+        // Out to 400 km (70 km by the pole), past both series' ranges, so
+        // that lanes of one pass take either form.
+        for (origin, reach) in [
+            ([21.2265, 45.747], 8.0 * MAX_EXTENT),
+            ([-179.99, -10.0], 8.0 * MAX_EXTENT),
+            ([10.0, 88.9], 1.4 * MAX_EXTENT),
+        ] {
             let frame = LocalFrame::new(origin);
             for count in [0, 1, 3, 4, 5, 37] {
                 let local: Vec<[f64; 2]> = (0..count)
                     .map(|k| {
                         let angle = f64::from(k) * 2.4;
-                        let radius = MAX_EXTENT * f64::from(k % 7) / 6.0;
+                        let radius = reach * f64::from(k % 7) / 6.0;
                         [radius * angle.cos(), radius * angle.sin()]
                     })
                     .collect();
-                let all = frame.to_geographic_all(local.iter().copied());
+                let all: Vec<_> = frame.to_geographic_all(local.iter().copied()).collect();
                 assert_eq!(all.len(), local.len());
                 for (p, q) in local.iter().zip(&all) {
                     let alone = frame.to_geographic(*p);
@@ -345,6 +482,19 @@ mod tests {
                         "{origin:?} {p:?}"
                     );
                 }
+            }
+        }
+        // A pass that mixes points near the origin with points 600 km out,
+        // beyond both series' ranges, in every order.
+        let frame = LocalFrame::new([21.2265, 45.747]);
+        let mixed = [[0.0, 0.0], [6e5, 0.0], [10.0, -10.0], [-4e5, 4.5e5]];
+        for turn in 0..mixed.len() {
+            let mut pass = mixed;
+            pass.rotate_left(turn);
+            let all: Vec<_> = frame.to_geographic_all(pass).collect();
+            for (p, q) in pass.iter().zip(&all) {
+                let alone = frame.to_geographic(*p);
+                assert_eq!(alone.map(f64::to_bits), q.map(f64::to_bits), "{p:?}");
             }
         }
         let frame = LocalFrame::new([10.0, 88.9]);

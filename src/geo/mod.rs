@@ -11,5 +11,5 @@ pub mod geojson;
 pub mod place;
 pub mod ring;
 
-pub use frame::LocalFrame;
+pub use frame::{LocalFrame, ToGeographic};
 pub use place::{Placed, place};

@@ -400,7 +400,6 @@ impl Placement {
         if let Some(frame) = &self.frame {
             (columns.lon, columns.lat) = frame
                 .to_geographic_all(waypoints.iter().map(|w| [w.x, w.y]))
-                .into_iter()
                 .map(|[lon, lat]| (lon, lat))
                 .unzip();
         }

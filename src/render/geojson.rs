@@ -57,7 +57,9 @@ pub fn plan(spec: &PlanSpec, out: &PlanOutput) -> Result<Vec<u8>, ServiceError> 
     // Projected once: `exact` writes the body twice, and the path and the
     // points both need each waypoint.
     let ring = ring(frame, contour);
-    let lon_lat = frame.to_geographic_all(out.waypoints.iter().map(|p| [p.x, p.y]));
+    let lon_lat = frame
+        .to_geographic_all(out.waypoints.iter().map(|p| [p.x, p.y]))
+        .collect::<Vec<_>>();
     Ok(exact(|w| {
         w.raw(b"{\"features\":[");
         contour_features(w, &ring, contour, diameter);
@@ -89,8 +91,12 @@ pub fn simulation(spec: &SimulationSpec, out: &SimulationOutput) -> Result<Vec<u
     let yaws = headings(&out.waypoints, None);
     // Projected once: `exact` writes the body twice.
     let ring = ring(frame, contour);
-    let path = frame.to_geographic_all(out.samples.iter().map(|s| [s.x, s.y]));
-    let lon_lat = frame.to_geographic_all(out.waypoints.iter().map(|p| [p.x, p.y]));
+    let path = frame
+        .to_geographic_all(out.samples.iter().map(|s| [s.x, s.y]))
+        .collect::<Vec<_>>();
+    let lon_lat = frame
+        .to_geographic_all(out.waypoints.iter().map(|p| [p.x, p.y]))
+        .collect::<Vec<_>>();
     Ok(exact(|w| {
         w.raw(b"{\"features\":[");
         contour_features(w, &ring, contour, diameter);
@@ -134,7 +140,9 @@ pub fn fleet_plan(spec: &FleetSpec, outputs: &[PlanOutput]) -> Result<Vec<u8>, S
                 cursor: out.cursor.clone(),
                 ..NextWire::new(out.next, &robot.plan)
             })?;
-            let lon_lat = frame.to_geographic_all(out.waypoints.iter().map(|p| [p.x, p.y]));
+            let lon_lat = frame
+                .to_geographic_all(out.waypoints.iter().map(|p| [p.x, p.y]))
+                .collect::<Vec<_>>();
             Ok((next, lon_lat, super::plan::yaws(out)))
         })
         .collect::<Result<Vec<_>, ServiceError>>()?;
@@ -174,9 +182,13 @@ pub fn fleet_simulation(
         .map(|i| {
             let report = value(&run_report(&out.report.robots[i], out.output_interval))?;
             let summary = value(&out.summaries[i].as_ref().map(LapSummaryWire::from))?;
-            let path = frame.to_geographic_all(out.samples[i].iter().map(|s| [s.x, s.y]));
+            let path = frame
+                .to_geographic_all(out.samples[i].iter().map(|s| [s.x, s.y]))
+                .collect::<Vec<_>>();
             let waypoints = &out.waypoints[i];
-            let lon_lat = frame.to_geographic_all(waypoints.iter().map(|p| [p.x, p.y]));
+            let lon_lat = frame
+                .to_geographic_all(waypoints.iter().map(|p| [p.x, p.y]))
+                .collect::<Vec<_>>();
             let dropped = out.report.dropouts.iter().find(|d| d.robot == i);
             Ok((
                 report,
@@ -225,7 +237,9 @@ fn ring(frame: &LocalFrame, contour: &SampledContour) -> (Vec<[f64; 2]>, bool) {
         .map(|s| [s.point.x, s.point.y])
         .collect();
     let ccw = twice_signed_area(&local) >= 0.0;
-    let mut ring = frame.to_geographic_all(local.iter().copied());
+    let mut ring = frame
+        .to_geographic_all(local.iter().copied())
+        .collect::<Vec<_>>();
     if let Some(&first) = ring.first() {
         ring.push(first);
     }
@@ -404,7 +418,9 @@ pub(crate) fn contour_features_value(
         .iter()
         .map(|s| [s.point.x, s.point.y])
         .collect();
-    let mut ring = frame.to_geographic_all(local.iter().copied());
+    let mut ring = frame
+        .to_geographic_all(local.iter().copied())
+        .collect::<Vec<_>>();
     if let Some(&first) = ring.first() {
         ring.push(first);
     }

@@ -496,7 +496,7 @@ fn line_feature(
 /// [`BOUNDARY`]'s FeatureCollection: the closed contour.
 fn boundary_collection(w: &mut Writer<'_>, route: &Route<'_>, frame: &LocalFrame) {
     w.raw(b"{\"type\":\"FeatureCollection\",\"features\":[");
-    let lon_lat = closed_contour(route).map(|p| frame.to_geographic(p));
+    let lon_lat = frame.to_geographic_all(closed_contour(route));
     line_feature(w, b"contour", lon_lat, |w| {
         w.raw(b",\"perimeter\":");
         w.number(route.contour.perimeter());
@@ -514,21 +514,21 @@ fn boundary_collection(w: &mut Writer<'_>, route: &Route<'_>, frame: &LocalFrame
 /// [`WAYPOINTS`]' FeatureCollection: the path, from two waypoints on (a
 /// LineString needs two positions), then a Point per waypoint.
 fn waypoint_collection(w: &mut Writer<'_>, route: &Route<'_>, frame: &LocalFrame) {
-    let lon_lat = |p: &patrol_core::Waypoint| frame.to_geographic([p.x, p.y]);
+    let lon_lat = || frame.to_geographic_all(route.waypoints.iter().map(|p| [p.x, p.y]));
     w.raw(b"{\"type\":\"FeatureCollection\",\"features\":[");
     let path = route.waypoints.len() >= 2;
     if path {
-        line_feature(w, b"path", route.waypoints.iter().map(lon_lat), |w| {
+        line_feature(w, b"path", lon_lat(), |w| {
             w.raw(b",\"first_index\":");
             w.integer(route.waypoints[0].index);
         });
     }
-    for (i, p) in route.waypoints.iter().enumerate() {
+    for (i, (p, point)) in route.waypoints.iter().zip(lon_lat()).enumerate() {
         if path || i > 0 {
             w.raw(b",");
         }
         w.raw(b"{\"type\":\"Feature\",\"geometry\":{\"type\":\"Point\",\"coordinates\":");
-        w.point(lon_lat(p));
+        w.point(point);
         w.raw(b"},\"properties\":{\"role\":\"waypoint\",\"index\":");
         w.integer(p.index);
         w.raw(b",\"yaw\":");

@@ -87,10 +87,8 @@ pub fn render(
                 return Err(ServiceError::NeedsOrigin { format: GPS_FORMAT });
             };
             // Converted once: `exact` writes the body twice.
-            let lon_lat: Vec<[f64; 2]> = route
-                .waypoints
-                .iter()
-                .map(|p| frame.to_geographic([p.x, p.y]))
+            let lon_lat: Vec<[f64; 2]> = frame
+                .to_geographic_all(route.waypoints.iter().map(|p| [p.x, p.y]))
                 .collect();
             exact(|w| {
                 let mut out = Out::new(w, syntax);

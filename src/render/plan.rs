@@ -105,11 +105,15 @@ pub fn response(spec: &PlanSpec, out: &PlanOutput) -> PlanResponse {
 /// `lat` on the Earth and `yaw` when the spec asks for headings.
 pub fn waypoint_wires(spec: &PlanSpec, out: &PlanOutput) -> Vec<WaypointWire> {
     let yaws = spec.headings.then(|| yaws(out));
+    let mut lon_lat = spec
+        .frame
+        .as_ref()
+        .map(|f| f.to_geographic_all(out.waypoints.iter().map(|w| [w.x, w.y])));
     out.waypoints
         .iter()
         .enumerate()
         .map(|(i, w)| {
-            let lon_lat = spec.frame.as_ref().map(|f| f.to_geographic([w.x, w.y]));
+            let lon_lat = lon_lat.as_mut().and_then(Iterator::next);
             WaypointWire {
                 lon: lon_lat.map(|p| p[0]),
                 lat: lon_lat.map(|p| p[1]),

@@ -65,10 +65,8 @@ pub fn plan(route: &Route<'_>, _options: &ExportOptions) -> Result<Vec<u8>, Serv
         return Err(ServiceError::NeedsOrigin { format: FORMAT });
     };
     // Converted once: `exact` writes the body twice.
-    let waypoints: Vec<[f64; 2]> = route
-        .waypoints
-        .iter()
-        .map(|w| frame.to_geographic([w.x, w.y]))
+    let waypoints: Vec<[f64; 2]> = frame
+        .to_geographic_all(route.waypoints.iter().map(|w| [w.x, w.y]))
         .collect();
     // Counter-clockwise in metres east and north, so clockwise reversed.
     let polygon: Vec<[f64; 2]> = fence::in_local(route)
