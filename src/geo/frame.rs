@@ -27,6 +27,8 @@
 //! [`LocalFrame::scale_error`], about ρ²/(2R²) at ρ metres from the origin
 //! (1.2 × 10⁻⁶ at 10 km, 3.1 × 10⁻⁵ at 50 km).
 
+use std::iter::FusedIterator;
+
 /// WGS 84 semi-major axis a, metres.
 pub const WGS84_A: f64 = 6_378_137.0;
 /// WGS 84 flattening f.
@@ -50,8 +52,9 @@ pub const MAX_LATITUDE: f64 = 89.0;
 const SERIES_LIMIT: f64 = 0.02;
 
 /// Largest |x| = |qa·qc/qb²| for which the way back takes the height from
-/// its series (x is about ρ²/(4R²), 1.5 × 10⁻⁵ at [`MAX_EXTENT`]): the first
-/// term left out, 14x⁴, is then below 6 × 10⁻¹⁸.
+/// its series (x is about d²/(4R²) at d metres from the origin,
+/// 1.5 × 10⁻⁵ at [`MAX_EXTENT`]): the terms left out, from 14x⁴ on, are
+/// then below 6 × 10⁻¹⁸ of the series' sum.
 const HEIGHT_SERIES_LIMIT: f64 = 2.5e-5;
 
 /// Points [`LocalFrame::to_geographic_all`] takes side by side.
@@ -71,7 +74,8 @@ pub struct LocalFrame {
     /// sin and cos of the origin's latitude.
     lat_sin_cos: (f64, f64),
     /// The origin's distance from the Earth's axis, N₀ cos φ₀, and from
-    /// the equator's plane, N₀ (1 − e²) sin φ₀, metres.
+    /// the equator's plane, N₀ (1 − e²) sin φ₀, metres, with
+    /// N₀ = a / √(1 − e² sin² φ₀) the prime vertical radius there.
     meridian: [f64; 2],
     /// The height's quadratic qa·h² + qb·h + qc = 0 under plane point
     /// (e, n): qa, qb = `qb[0]` + n·`qb[1]`, qc = e²·`qc[0]` + n²·`qc[1]`.
@@ -127,11 +131,12 @@ impl LocalFrame {
     }
 
     /// [`LocalFrame::to_geographic`] of each of `local`, lazily, in
-    /// passes of [`LANES`] points: the inverse is a chain of divisions and
-    /// a square root, and the points' chains side by side, free of branches
-    /// between them, overlap in the processor's pipelines. The same
-    /// operations on each point as [`LocalFrame::to_geographic`], so the
-    /// same bits; nothing is allocated.
+    /// passes of [`LANES`] points (the last one to three alone): the
+    /// inverse is a chain of divisions and a square root, and the points'
+    /// chains side by side, free of branches between them, overlap in the
+    /// processor's pipelines. The same operations on each point as
+    /// [`LocalFrame::to_geographic`], so the same bits; nothing is
+    /// allocated.
     pub fn to_geographic_all<I>(&self, local: I) -> ToGeographic<'_, I::IntoIter>
     where
         I: IntoIterator<Item = [f64; 2]>,
@@ -142,25 +147,29 @@ impl LocalFrame {
             pass: [[0.0; 2]; LANES],
             taken: 0,
             filled: 0,
+            ended: false,
         }
     }
 
     /// The way back for `N` points side by side, lane by lane the same
     /// operations, all in the origin's meridian plane; the lanes whose
-    /// series do not hold ([`LocalFrame::solve`]) are solved again one by
-    /// one.
+    /// height leaves its series ([`LocalFrame::solve`]) are solved again one
+    /// by one.
     ///
     /// Plane point (e, n) at height h above the plane is
     /// P = C + e·E + n·N + h·U, with C the origin and E, N, U its east,
     /// north and up. With the ellipsoid's form W = diag(1/a², 1/a², 1/b²),
-    /// C·W·C = 1, and C·W·E, C·W·N, U·W·E and E·W·N are 0, so P is on the
-    /// ellipsoid where qa·h² + qb·h + qc = 0, with qa = U·W·U,
+    /// W·C = (N₀/a²)·U (the normal at C), so C·W·C = 1 and
+    /// C·W·E = C·W·N = 0; U·W·E = E·W·N = 0 and
+    /// U·W·N = sin φ₀ cos φ₀ (1/b² − 1/a²). P is on the ellipsoid where
+    /// qa·h² + qb·h + qc = 0, with qa = U·W·U,
     /// qb = 2(N₀/a² + n sin φ₀ cos φ₀ (1/b² − 1/a²)) and
-    /// qc = e²/a² + n² (sin² φ₀/a² + cos² φ₀/b²): no large coordinate and
-    /// no difference of nearly equal ones. Its root nearest the plane is
-    /// h = −(qc/qb)·C(x) with x = qa·qc/qb², about ρ²/(4R²) at ρ from the
-    /// origin, and C(x) = (1 − √(1 − 4x))/(2x) = 1 + x + 2x² + 5x³ + …
-    /// (Catalan's numbers): one division, no square root; beyond
+    /// qc = e²/a² + n² (sin² φ₀/a² + cos² φ₀/b²): coefficients free of
+    /// large coordinates and of differences of nearly equal numbers. The
+    /// root nearest the plane is h = −(qc/qb)·C(x) with x = qa·qc/qb²
+    /// (about d²/(4R²) at d metres from the origin), and
+    /// C(x) = (1 − √(1 − 4x))/(2x) = 1 + x + 2x² + 5x³ + … (Catalan's
+    /// numbers): one division, no square root; beyond
     /// [`HEIGHT_SERIES_LIMIT`] the closed form.
     ///
     /// Measured toward the origin's meridian P is at
@@ -168,7 +177,7 @@ impl LocalFrame {
     /// the equator at z = N₀ (1 − e²) sin φ₀ + n cos φ₀ + h sin φ₀. A point
     /// at latitude φ is `(N cos φ cos λ, N cos φ sin λ, N (1 − e²) sin φ)`,
     /// so with ρ = √(u² + v²) its distance from the axis, tan φ = z / w
-    /// where w = (1 − e²) ρ, and
+    /// where w = (1 − e²) ρ (here e² is the eccentricity's square), and
     /// tan(φ − φ₀) = (z cos φ₀ − w sin φ₀) / (w cos φ₀ + z sin φ₀);
     /// tan(λ − λ₀) = v / u, with u > 0 within [`MAX_EXTENT`]. Both tangents
     /// come from one reciprocal.
@@ -183,12 +192,12 @@ impl LocalFrame {
     }
 
     /// The steps of [`LocalFrame::inverse`]. Without `EXACT` every lane
-    /// takes both series whatever its range, with no branch, and says
-    /// whether they held for it (the lanes that did not are solved again);
-    /// with `EXACT` each lane takes the closed form of the root beyond
-    /// [`HEIGHT_SERIES_LIMIT`] and the library's arctangent beyond
-    /// [`SERIES_LIMIT`]. Where the series hold, the same operations either
-    /// way.
+    /// takes the height's series whatever its range, with no branch, and
+    /// says whether it held (the lanes where it did not are solved again);
+    /// with `EXACT` a lane takes the closed form of the root beyond
+    /// [`HEIGHT_SERIES_LIMIT`]. Either way a lane takes the library's
+    /// arctangent beyond [`SERIES_LIMIT`]. Where the height's series holds,
+    /// the same operations either way.
     #[inline(always)]
     fn solve<const N: usize, const EXACT: bool>(
         &self,
@@ -201,11 +210,10 @@ impl LocalFrame {
         let qb: [f64; N] = lanes(|i| self.qb[0] + n[i] * self.qb[1]);
         let qc: [f64; N] = lanes(|i| e[i] * e[i] * self.qc[0] + n[i] * n[i] * self.qc[1]);
         let r: [f64; N] = lanes(|i| 1.0 / qb[i]);
-        let k: [f64; N] = lanes(|i| qc[i] * r[i]);
-        let x: [f64; N] = lanes(|i| qa * k[i] * r[i]);
+        let x: [f64; N] = lanes(|i| series_argument(qa, qc[i], r[i]));
         let height_held: [bool; N] =
             std::array::from_fn(|i| qb[i] > 0.0 && x[i].abs() <= HEIGHT_SERIES_LIMIT);
-        let mut h: [f64; N] = lanes(|i| -k[i] * (1.0 + x[i] * (1.0 + x[i] * (2.0 + 5.0 * x[i]))));
+        let mut h: [f64; N] = lanes(|i| height_series(qc[i], r[i], x[i]));
         if EXACT {
             for i in 0..N {
                 if !height_held[i] {
@@ -224,20 +232,15 @@ impl LocalFrame {
         let t_lat: [f64; N] = lanes(|i| (z[i] * cp - w[i] * sp) * u[i] * r[i]);
         let mut d_lon: [f64; N] = lanes(|i| atan_series(t_lon[i]));
         let mut d_lat: [f64; N] = lanes(|i| atan_series(t_lat[i]));
-        if EXACT {
-            // Near a pole the series' range is left: the library's arctangent.
-            for i in 0..N {
-                if t_lon[i].abs() > SERIES_LIMIT {
-                    d_lon[i] = t_lon[i].atan();
-                }
-                if t_lat[i].abs() > SERIES_LIMIT {
-                    d_lat[i] = t_lat[i].atan();
-                }
+        // Near a pole the series' range is left: the library's arctangent.
+        for i in 0..N {
+            if t_lon[i].abs() > SERIES_LIMIT {
+                d_lon[i] = t_lon[i].atan();
+            }
+            if t_lat[i].abs() > SERIES_LIMIT {
+                d_lat[i] = t_lat[i].atan();
             }
         }
-        let held = std::array::from_fn(|i| {
-            height_held[i] && t_lon[i].abs() <= SERIES_LIMIT && t_lat[i].abs() <= SERIES_LIMIT
-        });
         let out = std::array::from_fn(|i| {
             let lon = self.origin[0] + d_lon[i].to_degrees();
             // Back into [−180, 180] past the antimeridian.
@@ -250,7 +253,7 @@ impl LocalFrame {
             };
             [lon, self.origin[1] + d_lat[i].to_degrees()]
         });
-        (out, held)
+        (out, height_held)
     }
 
     /// The straight-line distance, metres, from the origin to the point at
@@ -277,8 +280,10 @@ impl LocalFrame {
 }
 
 /// The iterator of [`LocalFrame::to_geographic_all`]: `[lon, lat]` of each
-/// local point, projected [`LANES`] at a time.
+/// local point, projected [`LANES`] at a time. It ends with the first end of
+/// its points, and stays ended.
 #[derive(Debug, Clone)]
+#[must_use = "iterators are lazy and project nothing unless consumed"]
 pub struct ToGeographic<'a, I> {
     frame: &'a LocalFrame,
     local: I,
@@ -287,6 +292,8 @@ pub struct ToGeographic<'a, I> {
     pass: [[f64; 2]; LANES],
     taken: usize,
     filled: usize,
+    /// Whether the points have ended: no more are asked for.
+    ended: bool,
 }
 
 impl<I: Iterator<Item = [f64; 2]>> Iterator for ToGeographic<'_, I> {
@@ -295,12 +302,16 @@ impl<I: Iterator<Item = [f64; 2]>> Iterator for ToGeographic<'_, I> {
     #[inline]
     fn next(&mut self) -> Option<[f64; 2]> {
         if self.taken == self.filled {
+            if self.ended {
+                return None;
+            }
             let mut points = [[0.0; 2]; LANES];
             let mut filled = 0;
             for point in self.local.by_ref().take(LANES) {
                 points[filled] = point;
                 filled += 1;
             }
+            self.ended = filled < LANES;
             if filled == LANES {
                 self.pass = self.frame.inverse(points);
             } else {
@@ -319,6 +330,9 @@ impl<I: Iterator<Item = [f64; 2]>> Iterator for ToGeographic<'_, I> {
 
     fn size_hint(&self) -> (usize, Option<usize>) {
         let ready = self.filled - self.taken;
+        if self.ended {
+            return (ready, Some(ready));
+        }
         let (low, high) = self.local.size_hint();
         (
             low.saturating_add(ready),
@@ -328,6 +342,8 @@ impl<I: Iterator<Item = [f64; 2]>> Iterator for ToGeographic<'_, I> {
 }
 
 impl<I: ExactSizeIterator<Item = [f64; 2]>> ExactSizeIterator for ToGeographic<'_, I> {}
+
+impl<I: Iterator<Item = [f64; 2]>> FusedIterator for ToGeographic<'_, I> {}
 
 /// ECEF coordinates of the point at longitude `lon`, latitude `lat`
 /// (radians), height 0.
@@ -346,6 +362,20 @@ fn atan_series(t: f64) -> f64 {
     let s = t * t;
     let tail = s * (-1.0 / 3.0 + s * (1.0 / 5.0 + s * (-1.0 / 7.0 + s * (1.0 / 9.0))));
     t + t * tail
+}
+
+/// x = qa·qc/qb² of the height's series, from r = 1/qb.
+#[inline(always)]
+fn series_argument(qa: f64, qc: f64, r: f64) -> f64 {
+    qa * (qc * r) * r
+}
+
+/// The root of qa·h² + qb·h + qc = 0 nearest 0 from its series,
+/// −(qc/qb)·(1 + x + 2x² + 5x³), from r = 1/qb and x
+/// ([`series_argument`]); within [`HEIGHT_SERIES_LIMIT`] only.
+#[inline(always)]
+fn height_series(qc: f64, r: f64, x: f64) -> f64 {
+    -(qc * r) * (1.0 + x * (1.0 + x * (2.0 + 5.0 * x)))
 }
 
 /// The root of qa·h² + qb·h + qc = 0 nearest 0, in the form that keeps its
@@ -436,9 +466,10 @@ mod tests {
                 let (e, n) = (radius * angle.cos(), radius * angle.sin());
                 let qb = frame.qb[0] + n * frame.qb[1];
                 let qc = e * e * frame.qc[0] + n * n * frame.qc[1];
-                let x = frame.qa * qc / (qb * qb);
                 let exact = nearest_root(frame.qa, qb, qc);
-                let series = -(qc / qb) * (1.0 + x * (1.0 + x * (2.0 + 5.0 * x)));
+                let r = 1.0 / qb;
+                let x = series_argument(frame.qa, qc, r);
+                let series = height_series(qc, r, x);
                 if x <= HEIGHT_SERIES_LIMIT {
                     far = far.max(radius);
                     assert!(
@@ -454,10 +485,9 @@ mod tests {
 
     #[test]
     fn points_side_by_side_go_back_as_each_alone_to_the_bit() {
-        // At 88.9° the longitude's arctangent leaves the series' range some
-        // way out from the origin, so lanes of one pass take both forms.
-        // Out to 400 km (70 km by the pole), past both series' ranges, so
-        // that lanes of one pass take either form.
+        // Out to 400 km (70 km by the pole, where the longitude's
+        // arctangent leaves its series' range some way out), past both
+        // series' ranges, so that lanes of one pass take either form.
         for (origin, reach) in [
             ([21.2265, 45.747], 8.0 * MAX_EXTENT),
             ([-179.99, -10.0], 8.0 * MAX_EXTENT),
@@ -500,6 +530,26 @@ mod tests {
         let frame = LocalFrame::new([10.0, 88.9]);
         let [lon, _] = frame.to_geographic([MAX_EXTENT, 0.0]);
         assert!((lon - 10.0).abs() > SERIES_LIMIT.to_degrees(), "{lon}");
+    }
+
+    #[test]
+    fn the_projected_points_count_down_and_stay_ended() {
+        let frame = LocalFrame::new([21.2265, 45.747]);
+        let mut all = frame.to_geographic_all([[1.0, 2.0]; 9]);
+        for left in (1..=9).rev() {
+            assert_eq!(all.len(), left);
+            assert!(all.next().is_some());
+        }
+        assert_eq!(all.len(), 0);
+        assert!(all.next().is_none() && all.next().is_none());
+        // Points that come again after their end are not read.
+        let mut calls = 0;
+        let restarting = std::iter::from_fn(|| {
+            calls += 1;
+            (calls != 4).then_some([0.0, 0.0])
+        })
+        .take(6);
+        assert_eq!(frame.to_geographic_all(restarting).count(), 3);
     }
 
     #[test]
