@@ -162,10 +162,15 @@ impl Sink<FleetSource> for NdjsonFleet<'_> {
                 })
                 .collect()
         });
-        let frame = self.spec.shared.frame.as_ref();
+        let mut lon_lat = self
+            .spec
+            .shared
+            .frame
+            .as_ref()
+            .map(|f| f.to_geographic_all(items.iter().map(|i| [i.waypoint.x, i.waypoint.y])));
         for (n, item) in items.iter().enumerate() {
             let w = &item.waypoint;
-            let lon_lat = frame.map(|f| f.to_geographic([w.x, w.y]));
+            let lon_lat = lon_lat.as_mut().and_then(Iterator::next);
             let line = FleetWaypointWire {
                 robot: self.spec.robots[item.robot].id.clone(),
                 waypoint: WaypointWire {
