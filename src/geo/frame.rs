@@ -133,8 +133,8 @@ impl LocalFrame {
     /// [`LocalFrame::to_geographic`] of each of `local`, lazily, in
     /// passes of [`LANES`] points (the last one to three alone): the
     /// inverse is a chain of divisions and a square root, and the points'
-    /// chains side by side, free of branches between them, overlap in the
-    /// processor's pipelines. The same operations on each point as
+    /// chains side by side, with no branch before the arctangents' range
+    /// checks, overlap in the processor's pipelines. The same operations on each point as
     /// [`LocalFrame::to_geographic`], so the same bits; nothing is
     /// allocated.
     pub fn to_geographic_all<I>(&self, local: I) -> ToGeographic<'_, I::IntoIter>
