@@ -883,7 +883,7 @@ mod tests {
             "id": "robot_path",
             "geometry": {
                 "type": "LineString",
-                "coordinates": frame.to_geographic_all(out.samples.iter().map(|s| [s.x, s.y])).collect::<Vec<_>>(),
+                "coordinates": out.samples.iter().map(|s| frame.to_geographic([s.x, s.y])).collect::<Vec<_>>(),
             },
             "properties": {
                 "role": "robot_path",
@@ -893,20 +893,13 @@ mod tests {
             }
         }));
         let yaws = crate::render::export::headings(&out.waypoints, None);
-        let lon_lat = frame.to_geographic_all(out.waypoints.iter().map(|w| [w.x, w.y]));
-        features.extend(
-            out.waypoints
-                .iter()
-                .zip(&yaws)
-                .zip(lon_lat)
-                .map(|((w, yaw), point)| {
-                    json!({
-                        "type": "Feature",
-                        "geometry": {"type": "Point", "coordinates": point},
-                        "properties": {"role": "waypoint", "index": w.index, "yaw": yaw}
-                    })
-                }),
-        );
+        features.extend(out.waypoints.iter().zip(&yaws).map(|(w, yaw)| {
+            json!({
+                "type": "Feature",
+                "geometry": {"type": "Point", "coordinates": frame.to_geographic([w.x, w.y])},
+                "properties": {"role": "waypoint", "index": w.index, "yaw": yaw}
+            })
+        }));
         json!({"type": "FeatureCollection", "features": features})
     }
 
