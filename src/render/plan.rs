@@ -105,21 +105,15 @@ pub fn response(spec: &PlanSpec, out: &PlanOutput) -> PlanResponse {
 /// `lat` on the Earth and `yaw` when the spec asks for headings.
 pub fn waypoint_wires(spec: &PlanSpec, out: &PlanOutput) -> Vec<WaypointWire> {
     let yaws = spec.headings.then(|| yaws(out));
-    let mut lon_lat = spec
-        .frame
-        .as_ref()
-        .map(|f| f.to_geographic_all(out.waypoints.iter().map(|w| [w.x, w.y])));
     out.waypoints
         .iter()
+        .zip(lon_lats(spec.frame.as_ref(), &out.waypoints))
         .enumerate()
-        .map(|(i, w)| {
-            let lon_lat = lon_lat.as_mut().and_then(Iterator::next);
-            WaypointWire {
-                lon: lon_lat.map(|p| p[0]),
-                lat: lon_lat.map(|p| p[1]),
-                yaw: yaws.as_ref().map(|y| y[i]),
-                ..WaypointWire::from(w)
-            }
+        .map(|(i, (w, lon_lat))| WaypointWire {
+            lon: lon_lat.map(|p| p[0]),
+            lat: lon_lat.map(|p| p[1]),
+            yaw: yaws.as_ref().map(|y| y[i]),
+            ..WaypointWire::from(w)
         })
         .collect()
 }
@@ -175,6 +169,19 @@ pub fn render(format: Format, spec: &PlanSpec, out: &PlanOutput) -> Result<Rende
 /// The heading of each waypoint of a computed plan (REP 103).
 pub fn yaws(out: &PlanOutput) -> Vec<f64> {
     headings(&out.waypoints, out.following.as_ref())
+}
+
+/// Each waypoint's `[lon, lat]` when `frame` places the plan on the Earth,
+/// `None` for each otherwise, in the waypoints' order: projected a few at a
+/// time as they are taken ([`LocalFrame::to_geographic_all`]).
+pub(crate) fn lon_lats<'a>(
+    frame: Option<&'a LocalFrame>,
+    waypoints: &'a [Waypoint],
+) -> impl Iterator<Item = Option<[f64; 2]>> + 'a {
+    let mut projected = frame.map(|f| f.to_geographic_all(waypoints.iter().map(|w| [w.x, w.y])));
+    waypoints
+        .iter()
+        .map(move |_| projected.as_mut().and_then(Iterator::next))
 }
 
 /// A computed plan as a route to export.

@@ -52,12 +52,10 @@ pub fn write(spec: &PlanSpec, out: &PlanOutput) -> Vec<u8> {
     );
     let mut w = Writer::new(&mut bytes);
     let frame = spec.frame.as_ref();
-    // Projected a few at a time as they are written.
-    let mut lon_lat = frame.map(|f| f.to_geographic_all(out.waypoints.iter().map(|w| [w.x, w.y])));
     let yaws = spec.headings.then(|| super::plan::yaws(out));
     w.raw(b"{\"waypoints\":[");
-    for (i, waypoint) in out.waypoints.iter().enumerate() {
-        let lon_lat = lon_lat.as_mut().and_then(Iterator::next);
+    let lon_lats = super::plan::lon_lats(frame, &out.waypoints);
+    for (i, (waypoint, lon_lat)) in out.waypoints.iter().zip(lon_lats).enumerate() {
         w.record(|r| {
             if i > 0 {
                 r.raw(b",");
@@ -160,11 +158,9 @@ pub(crate) fn push_waypoint_lines(
     frame: Option<&LocalFrame>,
     yaws: Option<&[f64]>,
 ) {
-    // Projected a few at a time as they are written, as the plan's JSON is.
-    let mut lon_lat = frame.map(|f| f.to_geographic_all(waypoints.iter().map(|w| [w.x, w.y])));
     let mut w = Writer::new(out);
-    for (i, waypoint) in waypoints.iter().enumerate() {
-        let lon_lat = lon_lat.as_mut().and_then(Iterator::next);
+    let lon_lats = super::plan::lon_lats(frame, waypoints);
+    for (i, (waypoint, lon_lat)) in waypoints.iter().zip(lon_lats).enumerate() {
         w.record::<WAYPOINT_RECORD_BYTES>(|r| {
             waypoint_object(r, waypoint, lon_lat, yaws.map(|y| y[i]));
             r.raw(b"\n");
