@@ -207,8 +207,8 @@ impl LocalFrame {
         let e: [f64; N] = lanes(|i| local[i][0]);
         let n: [f64; N] = lanes(|i| local[i][1]);
         let qa = self.qa;
-        let qb: [f64; N] = lanes(|i| self.qb[0] + n[i] * self.qb[1]);
-        let qc: [f64; N] = lanes(|i| e[i] * e[i] * self.qc[0] + n[i] * n[i] * self.qc[1]);
+        let qb: [f64; N] = lanes(|i| self.height_qb(n[i]));
+        let qc: [f64; N] = lanes(|i| self.height_qc(e[i], n[i]));
         let r: [f64; N] = lanes(|i| 1.0 / qb[i]);
         let x: [f64; N] = lanes(|i| series_argument(qa, qc[i], r[i]));
         let height_held: [bool; N] =
@@ -254,6 +254,18 @@ impl LocalFrame {
             [lon, self.origin[1] + d_lat[i].to_degrees()]
         });
         (out, height_held)
+    }
+
+    /// qb of the height's quadratic under plane point (·, `n`).
+    #[inline(always)]
+    fn height_qb(&self, n: f64) -> f64 {
+        self.qb[0] + n * self.qb[1]
+    }
+
+    /// qc of the height's quadratic under plane point (`e`, `n`).
+    #[inline(always)]
+    fn height_qc(&self, e: f64, n: f64) -> f64 {
+        e * e * self.qc[0] + n * n * self.qc[1]
     }
 
     /// The straight-line distance, metres, from the origin to the point at
@@ -464,8 +476,7 @@ mod tests {
                 let angle = f64::from(k) * 0.7;
                 let radius = 64_000.0 * f64::from(k) / 399.0;
                 let (e, n) = (radius * angle.cos(), radius * angle.sin());
-                let qb = frame.qb[0] + n * frame.qb[1];
-                let qc = e * e * frame.qc[0] + n * n * frame.qc[1];
+                let (qb, qc) = (frame.height_qb(n), frame.height_qc(e, n));
                 let exact = nearest_root(frame.qa, qb, qc);
                 let r = 1.0 / qb;
                 let x = series_argument(frame.qa, qc, r);
